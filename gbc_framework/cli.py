@@ -1,0 +1,269 @@
+"""The ``gbc`` command line: grasp, segment, plugins, validate, schema, example.
+
+Bad arguments or input print one line (``gbc: error: ...``) and exit 2; ``--debug`` shows tracebacks.
+Exit codes: 0 success; 1 a run failed or found no force-closure grasp; 2 bad arguments or input.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import traceback
+from pathlib import Path
+from typing import Any, Sequence
+
+from . import __version__
+from .errors import GBCError, MeshError
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"gbc: error: {message} (see '{self.prog} --help')\n")
+        raise SystemExit(2)
+
+
+def _common(p: argparse.ArgumentParser, top: bool) -> None:
+    default = False if top else argparse.SUPPRESS
+    p.add_argument("--debug", action="store_true", default=default, help="show tracebacks of errors")
+    p.add_argument("--strict-plugins", action="store_true", default=default, help="a third-party plugin that fails to load is an error")
+    p.add_argument("-v", "--verbose", action="store_true", default=default, help="print progress of each stage on stderr")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="gbc", description="Grasping By Components: where should a robot hand grasp this object?")
+    parser.add_argument("--version", action="version", version=f"gbc {__version__}")
+    _common(parser, top=True)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    g = sub.add_parser("grasp", help="run the whole pipeline on one or more meshes")
+    g.add_argument("meshes", nargs="+", metavar="MESH", help="OBJ, STL, PLY, OFF or GLB file(s), in metres")
+    g.add_argument("-p", "--pipeline", metavar="PIPELINE.yaml", help="pipeline file (default: the shipped default pipeline)")
+    g.add_argument("-o", "--outdir", default="gbc-out", metavar="OUTDIR", help="where grasp.json and segmentation.seg go (default: gbc-out)")
+    g.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the pipeline's)")
+    g.add_argument("--fingers", type=int, metavar="N", help="number of fingers (overrides stages.closure.params.fingers)")
+    _common(g, top=False)
+
+    s = sub.add_parser("segment", help="run the segmenter alone and write one label per input face")
+    s.add_argument("mesh", metavar="MESH")
+    s.add_argument("-p", "--pipeline", metavar="PIPELINE.yaml")
+    s.add_argument("-o", "--output", required=True, metavar="LABELS.seg")
+    s.add_argument("--seed", type=int, metavar="N")
+    _common(s, top=False)
+
+    pl = sub.add_parser("plugins", help="list every stage's plugins and any plugin that failed to load")
+    pl.add_argument("--json", action="store_true", help="machine-readable output")
+    _common(pl, top=False)
+
+    v = sub.add_parser("validate", help="check a pipeline file against the installed plugins")
+    v.add_argument("pipeline", metavar="PIPELINE.yaml")
+    _common(v, top=False)
+
+    sc = sub.add_parser("schema", help="print the JSON schema of pipeline files")
+    sc.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
+    _common(sc, top=False)
+
+    e = sub.add_parser("example", help="write a procedurally generated example object")
+    e.add_argument("name", nargs="?", metavar="NAME", help="example name (see --list)")
+    e.add_argument("-o", "--output", metavar="MESH", help="output mesh file (.ply, .obj, .stl, .off, .glb)")
+    e.add_argument("--list", action="store_true", help="list the examples")
+    _common(e, top=False)
+    return parser
+
+
+def _manager(args: argparse.Namespace, progress: bool = False):
+    from .manager import PluginManager
+
+    pm = PluginManager(strict=args.strict_plugins)
+    if progress and args.verbose:
+        from .observers import ProgressPrinter
+
+        pm.register(ProgressPrinter(), provider="gbc")
+    for err in pm.errors:
+        sys.stderr.write(f"gbc: warning: plugin {err.entry_point} ({err.provider}) not loaded: {err.error}\n")
+    return pm
+
+
+def _warn(lines: Sequence[str]) -> None:
+    for line in lines:
+        sys.stderr.write(f"gbc: warning: {line}\n")
+
+
+# ---------------------------------------------------------------------- commands
+
+
+def cmd_grasp(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .meshio import load_object
+    from .output import atomic_write_text, write_result
+    from .pipeline import Pipeline
+
+    pm = _manager(args, progress=True)
+    config = load_config(args.pipeline, pm, seed=args.seed, fingers=args.fingers)
+    pipeline = Pipeline(config, pm)
+    outdir = Path(args.outdir)
+    several = len(args.meshes) > 1
+    status = 0
+    batch: list[dict[str, Any]] = []
+    used: set[str] = set()
+    for mesh_path in args.meshes:
+        name = Path(mesh_path).stem
+        while several and name in used:
+            name += "_"
+        used.add(name)
+        target = outdir / name if several else outdir
+        row: dict[str, Any] = {"mesh": str(mesh_path), "outdir": str(target)}
+        try:
+            obj = load_object(mesh_path)
+            result = pipeline.run(obj)
+            json_path, seg_path = write_result(result, target)
+        except GBCError as exc:
+            if args.debug:
+                traceback.print_exc()
+            sys.stderr.write(f"gbc: error: {exc}\n")
+            status = max(status, 2 if isinstance(exc, MeshError) else 1)
+            row.update(ok=False, error=str(exc), error_type=type(exc).__name__)
+            batch.append(row)
+            continue
+        _warn(result.warnings)
+        print(_summary(result))
+        print(f"  -> {json_path}  {seg_path}")
+        row.update(ok=result.success, grasp=str(json_path), force_closure=result.closure.found, epsilon=result.closure.best.epsilon if result.closure.best else None)
+        batch.append(row)
+        if not result.success:
+            status = max(status, 1)
+    if several:
+        atomic_write_text(outdir / "batch.json", json.dumps({"schema": "gbc.batch/1", "objects": batch}, indent=1) + "\n")
+        done = sum(1 for r in batch if r.get("ok"))
+        print(f"{done}/{len(batch)} objects grasped; summary: {outdir / 'batch.json'}")
+    return status
+
+
+def _summary(result) -> str:
+    best = result.closure.best
+    n_parts = len(result.parts)
+    parts = f"{n_parts} part{'s' if n_parts != 1 else ''} ({result.segmentation.method})"
+    chosen = f"chose part {result.selection.part_label} ({result.selection.method})"
+    if result.closure.found and best is not None:
+        fc = f"force closure: yes, eps = {best.epsilon:.4f}, {best.fingers} fingers"
+    else:
+        fc = f"force closure: no ({result.closure.reason or 'no grasp'})"
+    extra = ""
+    if result.hand is not None:
+        extra += f", hand {result.hand.hand}: {'ok' if result.hand.success else 'failed (' + result.hand.reason + ')'}"
+    if result.approach is not None:
+        extra += f", approach: {'found' if result.approach.found else 'not found (' + result.approach.reason + ')'}"
+    return f"{result.object.source}: {parts}, {chosen}, {fc}{extra}, {result.timings.get('total', 0.0):.2f} s"
+
+
+def cmd_segment(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .meshio import load_object
+    from .output import write_seg
+    from .pipeline import Pipeline
+
+    pm = _manager(args, progress=True)
+    pipeline = Pipeline(load_config(args.pipeline, pm, seed=args.seed), pm)
+    obj = load_object(args.mesh)
+    _warn(obj.warnings)
+    seg = pipeline.segment(obj)
+    write_seg(args.output, seg.face_labels)
+    print(f"{obj.source}: {seg.part_count} parts ({seg.method}), {obj.face_count} face labels -> {args.output}")
+    return 0
+
+
+def cmd_plugins(args: argparse.Namespace) -> int:
+    pm = _manager(args)
+    info = pm.describe()
+    if args.json:
+        print(json.dumps(info, indent=1))
+        return 0
+    for stage, plugins in info["stages"].items():
+        print(f"{stage}:")
+        for p in plugins:
+            print(f"  {p['name']:<16} {p['provider']} {p['version']:<10} {p['description']}")
+    print("hands:")
+    for h in info["hands"]:
+        print(f"  {h['name']:<16} {h['provider']} {h['version']:<10} {h['description']}")
+    if not info["hands"]:
+        print("  (none)")
+    if info["errors"]:
+        print("failed to load:")
+        for e in info["errors"]:
+            print(f"  {e['entry_point']} ({e['provider']}): {e['error']}")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from .config import load_config
+
+    config = load_config(args.pipeline, _manager(args))
+    choices = ", ".join(f"{s}={c.plugin.name}" for s, c in config.stages.items())
+    print(f"{args.pipeline}: valid ({choices}; seed {config.seed})")
+    return 0
+
+
+def cmd_schema(args: argparse.Namespace) -> int:
+    from .config import pipeline_json_schema
+
+    text = json.dumps(pipeline_json_schema(_manager(args)), indent=1) + "\n"
+    if args.output:
+        Path(args.output).write_text(text, encoding="utf-8")
+        print(f"wrote {args.output}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def cmd_example(args: argparse.Namespace) -> int:
+    from .examples import EXAMPLES, make_example
+
+    if args.list or not args.name:
+        for e in EXAMPLES.values():
+            print(f"  {e.name:<12} {e.description}")
+        return 0
+    if not args.output:
+        raise GBCError("example: give an output file with -o MESH")
+    mesh = make_example(args.name)
+    out = Path(args.output)
+    if out.suffix.lower() not in (".ply", ".obj", ".stl", ".off", ".glb"):
+        raise GBCError(f"example: cannot write {out.suffix or 'a file without extension'}; use .ply, .obj, .stl, .off or .glb")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    mesh.export(out)
+    print(f"wrote {out}: {args.name}, {len(mesh.faces)} faces, {len(mesh.vertices)} vertices")
+    return 0
+
+
+COMMANDS = {
+    "grasp": cmd_grasp,
+    "segment": cmd_segment,
+    "plugins": cmd_plugins,
+    "validate": cmd_validate,
+    "schema": cmd_schema,
+    "example": cmd_example,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except GBCError as exc:
+        if args.debug:
+            traceback.print_exc()
+        sys.stderr.write(f"gbc: error: {exc}\n")
+        return exc.exit_code
+    except KeyboardInterrupt:
+        sys.stderr.write("gbc: interrupted\n")
+        return 130
+    except Exception as exc:  # a bug: say so in one line unless debugging
+        if args.debug:
+            raise
+        sys.stderr.write(f"gbc: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)\n")
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

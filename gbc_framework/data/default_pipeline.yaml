@@ -1,0 +1,20 @@
+# GBC default pipeline: used for every stage a pipeline file leaves out.
+version: 1
+seed: 0
+stages:
+  segmenter:
+    plugin: components
+  primitives:
+    plugin: obb
+  selector:
+    plugin: largest
+  closure:
+    plugin: sampling
+    params:
+      fingers: 4
+      mu: 0.5
+      cone_edges: 8
+  hand:
+    plugin: none
+  approach:
+    plugin: none

@@ -1,0 +1,137 @@
+"""Result files: ``grasp.json`` (schema ``gbc.grasp/1``) and ``.seg`` label files (one label per input face)."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .records import ClosureResult, ContactGrasp, ObjectModel, PipelineResult
+
+GRASP_SCHEMA = "gbc.grasp/1"
+
+
+def jsonable(value: Any) -> Any:
+    """Plain JSON data from records, arrays and paths; NaN and ±inf become null (strict JSON)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (np.bool_,)):
+        return bool(value)
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, Mapping):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    return value
+
+
+def object_summary(obj: ObjectModel) -> dict[str, Any]:
+    return {
+        "source": str(obj.source),
+        "name": obj.name,
+        "faces": obj.face_count,
+        "vertices": obj.vertex_count,
+        "watertight": obj.watertight,
+        "diagonal": obj.diagonal,
+        "center_of_mass": jsonable(obj.center_of_mass),
+        "torque_scale": obj.torque_scale,
+    }
+
+
+def contact_grasp_dict(g: ContactGrasp) -> dict[str, Any]:
+    return {
+        "fingers": g.fingers,
+        "contacts": [{"point": jsonable(p), "normal": jsonable(n)} for p, n in zip(g.points, g.normals)],
+        "mu": g.mu,
+        "cone_edges": g.cone_edge_count,
+        "force_closure": g.force_closure,
+        "epsilon": jsonable(g.epsilon),
+        "quality": jsonable(g.quality),
+        "method": g.method,
+    }
+
+
+def closure_dict(c: ClosureResult) -> dict[str, Any]:
+    return {
+        "method": c.method,
+        "found": c.found,
+        "reason": c.reason,
+        "stats": jsonable(c.stats),
+        "grasps": [contact_grasp_dict(g) for g in c.grasps],
+    }
+
+
+def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str, Any]:
+    """The grasp.json document for one pipeline result."""
+    best = result.closure.best
+    return {
+        "schema": GRASP_SCHEMA,
+        "object": object_summary(result.object),
+        "success": result.success,
+        "segmentation": {"method": result.segmentation.method, "parts": len(result.parts), "file": seg_file, "info": jsonable(result.segmentation.info)},
+        "parts": [
+            {"label": p.label, "faces": int(len(p.face_ids)), "area": p.area, "centroid": jsonable(p.centroid), "extents": jsonable(p.extents)}
+            for p in result.parts
+        ],
+        "primitives": [jsonable(p) for p in result.primitives],
+        "selection": {
+            "part": result.selection.part_label,
+            "method": result.selection.method,
+            "scores": {str(k): jsonable(v) for k, v in result.selection.scores.items()},
+            "info": jsonable(result.selection.info),
+        },
+        "grasp": contact_grasp_dict(best) if best is not None else None,
+        "closure": closure_dict(result.closure),
+        "hand": jsonable(result.hand),
+        "approach": jsonable(result.approach),
+        "timings": jsonable(result.timings),
+        "provenance": jsonable(result.provenance),
+        "warnings": list(result.warnings),
+    }
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write a file so readers never see it half-written (temp file + rename)."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_seg(path: str | Path, labels: np.ndarray) -> None:
+    """One integer label per line, in input-face order (the segmentation benchmark's .seg format)."""
+    atomic_write_text(path, "".join(f"{int(v)}\n" for v in np.asarray(labels)))
+
+
+def read_seg(path: str | Path) -> np.ndarray:
+    """Read a .seg file back into an integer array."""
+    return np.loadtxt(path, dtype=np.int64, ndmin=1)
+
+
+def write_result(result: PipelineResult, outdir: str | Path) -> tuple[Path, Path]:
+    """Write ``grasp.json`` and ``segmentation.seg`` into ``outdir``; return both paths."""
+    out = Path(outdir)
+    seg_path = out / "segmentation.seg"
+    json_path = out / "grasp.json"
+    write_seg(seg_path, result.segmentation.face_labels)
+    atomic_write_text(json_path, json.dumps(result_dict(result, seg_path.name), indent=1, allow_nan=False) + "\n")
+    return json_path, seg_path

@@ -1,0 +1,51 @@
+"""Turn a segmentation into Part records (faces, area, centroid, principal extents)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .records import ObjectModel, Part, Segmentation
+
+
+def check_segmentation(obj: ObjectModel, seg: Segmentation) -> Segmentation:
+    """Verify one label per input face; relabel to 0..k-1 in order of first appearance."""
+    labels = seg.face_labels
+    if labels.shape != (obj.face_count,):
+        raise ValueError(f"segmenter returned {labels.shape[0] if labels.ndim else 0} labels for {obj.face_count} faces")
+    if labels.min() < 0:
+        raise ValueError("segmenter returned a negative label")
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    order = np.argsort(np.argsort(first))
+    relabelled = order[inverse]
+    if np.array_equal(relabelled, labels):
+        return seg
+    return Segmentation(relabelled, seg.method, dict(seg.info))
+
+
+def principal_extents(points: np.ndarray) -> np.ndarray:
+    """Side lengths of the box aligned with the points' principal axes, largest first."""
+    centred = points - points.mean(axis=0)
+    if len(points) < 2:
+        return np.zeros(3)
+    _, _, vt = np.linalg.svd(centred, full_matrices=False)
+    proj = centred @ vt.T
+    ext = np.zeros(3)
+    ext[: proj.shape[1]] = proj.max(axis=0) - proj.min(axis=0)
+    return np.sort(ext)[::-1]
+
+
+def parts_from_segmentation(obj: ObjectModel, seg: Segmentation) -> tuple[Part, ...]:
+    """One Part per label, ordered by label."""
+    labels = seg.face_labels
+    areas = obj.mesh.area_faces
+    centers = obj.mesh.triangles_center
+    order = np.argsort(labels, kind="stable")
+    bounds = np.flatnonzero(np.diff(labels[order])) + 1
+    parts = []
+    for group in np.split(order, bounds):
+        label = int(labels[group[0]])
+        a = areas[group]
+        total = float(a.sum())
+        centroid = (centers[group] * a[:, None]).sum(axis=0) / total if total > 0 else centers[group].mean(axis=0)
+        verts = obj.mesh.vertices[np.unique(obj.mesh.faces[group])]
+        parts.append(Part(label=label, face_ids=group, area=total, centroid=centroid, extents=principal_extents(verts)))
+    return tuple(parts)

@@ -1,0 +1,211 @@
+"""Runs the six stages in order on one object, timing each and calling the observer hooks.
+
+Plugins are resolved and instantiated once, when the Pipeline is built; each stage is then a direct
+method call. A stage that raises becomes a :class:`StageError` naming the object, stage and plugin.
+"""
+from __future__ import annotations
+
+import importlib.metadata as metadata
+import platform
+import sys
+import time
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from . import __version__
+from .config import PipelineConfig
+from .contacts import evaluate_contacts
+from .errors import GBCError, PluginError, StageError
+from .manager import PluginManager
+from .parts import check_segmentation, parts_from_segmentation
+from .records import (
+    STAGES,
+    ApproachPath,
+    ClosureResult,
+    ContactGrasp,
+    HandGrasp,
+    ObjectModel,
+    PipelineResult,
+    PluginInfo,
+    Primitive,
+    Provenance,
+    Segmentation,
+    Selection,
+)
+from .stages import STAGE_INTERFACES, RunContext
+
+PROVENANCE_PACKAGES = ("numpy", "scipy", "trimesh", "pluggy", "pydantic", "torch", "pytorch-kinematics", "coal", "ompl")
+
+
+class Pipeline:
+    """A validated pipeline with its plugins instantiated, ready to run on any number of objects."""
+
+    def __init__(self, config: PipelineConfig, manager: PluginManager):
+        self.config = config
+        self.manager = manager
+        self.plugins: dict[str, Any] = {}
+        for stage in STAGES:
+            choice = config.stages[stage]
+            try:
+                instance = choice.plugin.spec.factory(choice.params)
+            except GBCError:
+                raise
+            except Exception as exc:
+                raise PluginError(f"{stage} plugin {choice.plugin.name!r} could not be created: {type(exc).__name__}: {exc}") from exc
+            if not isinstance(instance, STAGE_INTERFACES[stage]):
+                raise PluginError(
+                    f"{stage} plugin {choice.plugin.name!r} ({choice.plugin.provider}) does not implement "
+                    f"{STAGE_INTERFACES[stage].__name__}"
+                )
+            self.plugins[stage] = instance
+
+    # ------------------------------------------------------------------ helpers
+
+    def _context(self, stage: str) -> RunContext:
+        seq = np.random.SeedSequence([self.config.seed, STAGES.index(stage)])
+        return RunContext(seed=self.config.seed, rng=np.random.default_rng(seq), stage=stage)
+
+    def _run_stage(self, stage: str, obj: ObjectModel, call: Callable[[RunContext], Any], warnings: list[str], timings: dict[str, float]) -> Any:
+        name = self.config.stages[stage].plugin.name
+        warnings.extend(self.manager.notify("gbc_before_stage", stage=stage, plugin=name, obj=obj))
+        ctx = self._context(stage)
+        start = time.perf_counter()
+        try:
+            output = call(ctx)
+        except Exception as exc:
+            warnings.extend(self.manager.notify("gbc_on_stage_error", stage=stage, plugin=name, obj=obj, error=exc))
+            raise StageError(str(obj.source), stage, name, exc) from exc
+        seconds = time.perf_counter() - start
+        timings[stage] = seconds
+        warnings.extend(ctx.warnings)
+        warnings.extend(self.manager.notify("gbc_after_stage", stage=stage, plugin=name, obj=obj, output=output, seconds=seconds))
+        return output
+
+    def provenance(self) -> Provenance:
+        """Versions, the full config and the seed: enough to reproduce a run."""
+        packages = {}
+        for pkg in PROVENANCE_PACKAGES:
+            try:
+                packages[pkg] = metadata.version(pkg)
+            except metadata.PackageNotFoundError:
+                pass
+        plugins = tuple(
+            PluginInfo(stage, c.plugin.name, c.plugin.provider, c.plugin.version, c.params.model_dump(mode="json"))
+            for stage, c in self.config.stages.items()
+        )
+        return Provenance(
+            gbc_version=__version__,
+            python=sys.version.split()[0],
+            platform=platform.platform(),
+            seed=self.config.seed,
+            config=self.config.as_dict(),
+            plugins=plugins,
+            plugin_errors=tuple(e.as_dict() for e in self.manager.errors),
+            packages=packages,
+        )
+
+    # ------------------------------------------------------------------ running
+
+    def segment(self, obj: ObjectModel) -> Segmentation:
+        """Run the segmenter alone (what ``gbc segment`` does)."""
+        warnings: list[str] = []
+        timings: dict[str, float] = {}
+        seg = self._run_stage("segmenter", obj, lambda ctx: _checked_segmentation(obj, self.plugins["segmenter"].segment(obj, ctx)), warnings, timings)
+        return seg
+
+    def run(self, obj: ObjectModel) -> PipelineResult:
+        """All six stages on one object."""
+        warnings: list[str] = list(obj.warnings)
+        warnings.extend(self.manager.notify("gbc_before_pipeline", obj=obj, config=self.config.as_dict()))
+        try:
+            result = self._run(obj, warnings)
+        except Exception as exc:
+            self.manager.notify("gbc_on_pipeline_error", obj=obj, error=exc)
+            raise
+        extra = self.manager.notify("gbc_after_pipeline", obj=obj, result=result)
+        if extra:
+            result = _with_warnings(result, extra)
+        return result
+
+    def _run(self, obj: ObjectModel, warnings: list[str]) -> PipelineResult:
+        timings: dict[str, float] = {}
+        p = self.plugins
+        seg = self._run_stage("segmenter", obj, lambda ctx: _checked_segmentation(obj, p["segmenter"].segment(obj, ctx)), warnings, timings)
+        t0 = time.perf_counter()
+        parts = parts_from_segmentation(obj, seg)
+        timings["parts"] = time.perf_counter() - t0
+        prims = self._run_stage("primitives", obj, lambda ctx: _checked_primitives(parts, p["primitives"].fit(obj, parts, ctx)), warnings, timings)
+        sel = self._run_stage("selector", obj, lambda ctx: _checked_selection(parts, p["selector"].select(obj, parts, prims, ctx)), warnings, timings)
+        part = next(x for x in parts if x.label == sel.part_label)
+        prim = next((x for x in prims if x.part_label == part.label), None)
+        closure = self._run_stage("closure", obj, lambda ctx: _verified_closure(obj, p["closure"].plan(obj, part, prim, ctx), ctx), warnings, timings)
+        hand = self._run_stage("hand", obj, lambda ctx: _checked_type(p["hand"].place(obj, part, closure, ctx), HandGrasp, "hand"), warnings, timings)
+        approach = self._run_stage("approach", obj, lambda ctx: _checked_type(p["approach"].plan(obj, hand, ctx), ApproachPath, "approach"), warnings, timings)
+        timings["total"] = float(sum(timings.values()))
+        return PipelineResult(
+            object=obj,
+            segmentation=seg,
+            parts=parts,
+            primitives=tuple(prims),
+            selection=sel,
+            closure=closure,
+            hand=hand,
+            approach=approach,
+            timings=timings,
+            provenance=self.provenance(),
+            warnings=tuple(warnings),
+        )
+
+
+def _with_warnings(result: PipelineResult, extra: Iterable[str]) -> PipelineResult:
+    from dataclasses import replace
+
+    return replace(result, warnings=tuple(result.warnings) + tuple(extra))
+
+
+def _checked_type(value: Any, kind: type, stage: str) -> Any:
+    if value is not None and not isinstance(value, kind):
+        raise TypeError(f"{stage} stage returned {type(value).__name__}, expected {kind.__name__} or None")
+    return value
+
+
+def _checked_segmentation(obj: ObjectModel, seg: Any) -> Segmentation:
+    if not isinstance(seg, Segmentation):
+        raise TypeError(f"segmenter returned {type(seg).__name__}, expected Segmentation")
+    return check_segmentation(obj, seg)
+
+
+def _checked_primitives(parts: tuple, prims: Any) -> tuple[Primitive, ...]:
+    prims = tuple(prims)
+    if len(prims) != len(parts) or not all(isinstance(p, Primitive) for p in prims):
+        raise TypeError(f"primitives stage must return one Primitive per part ({len(parts)}), got {len(prims)} items")
+    if sorted(p.part_label for p in prims) != sorted(p.label for p in parts):
+        raise ValueError("primitives stage returned primitives for parts that do not exist")
+    return prims
+
+
+def _checked_selection(parts: tuple, sel: Any) -> Selection:
+    if not isinstance(sel, Selection):
+        raise TypeError(f"selector returned {type(sel).__name__}, expected Selection")
+    if sel.part_label not in {p.label for p in parts}:
+        raise ValueError(f"selector chose part {sel.part_label}, which does not exist")
+    return sel
+
+
+def _verified_closure(obj: ObjectModel, result: Any, ctx: RunContext) -> ClosureResult:
+    """Re-check every grasp that claims force closure with the exact test: no silently wrong grasp."""
+    if not isinstance(result, ClosureResult):
+        raise TypeError(f"closure stage returned {type(result).__name__}, expected ClosureResult")
+    checked: list[ContactGrasp] = []
+    for g in result.grasps:
+        if g.force_closure:
+            again = evaluate_contacts(obj, np.asarray(g.points), np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3), g.method, g.quality)
+            if not again.force_closure:
+                ctx.warn(f"plugin claimed force closure for a grasp that fails the exact test; verdict corrected")
+                g = again
+        checked.append(g)
+    checked.sort(key=lambda g: (not g.force_closure, -g.epsilon))
+    from dataclasses import replace
+
+    return replace(result, grasps=tuple(checked))

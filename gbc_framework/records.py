@@ -1,0 +1,310 @@
+"""Frozen records passed between the stages. Units: metres, radians, seconds; arrays are read-only.
+
+Data flows one way: ObjectModel -> Segmentation -> Part/Primitive -> Selection -> ClosureResult
+-> HandGrasp -> ApproachPath, all collected in a PipelineResult.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import trimesh
+
+STAGES: tuple[str, ...] = ("segmenter", "primitives", "selector", "closure", "hand", "approach")
+"""The six stages, in the order the pipeline runs them."""
+
+PRIMITIVE_KINDS: tuple[str, ...] = (
+    "box",
+    "cylinder",
+    "sphere",
+    "bent_box",
+    "bent_cylinder",
+    "tapered_box",
+    "tapered_cylinder",
+)
+"""The paper's 7 superquadric classes; a failed fit has kind ``"unknown"``."""
+
+
+def frozen_array(values: Any, dtype: Any = float, shape_tail: tuple[int, ...] | None = None, name: str = "array") -> np.ndarray:
+    """Copy ``values`` into a read-only array, checking the trailing shape when given."""
+    arr = np.array(values, dtype=dtype, copy=True)
+    if shape_tail is not None:
+        if arr.size == 0 and arr.ndim == 1:
+            arr = arr.reshape((0,) + shape_tail)
+        if arr.shape[arr.ndim - len(shape_tail):] != shape_tail:
+            raise ValueError(f"{name} must have shape (..., {', '.join(map(str, shape_tail))}), got {arr.shape}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class ObjectModel:
+    """A loaded object: merged-vertex mesh whose faces are the input file's faces, in input order.
+
+    ``mesh.faces[i]`` is input face ``i`` (vertices merged for connectivity only), so every per-face
+    label maps back to the file. ``center_of_mass`` is the volume centroid of a watertight mesh, the
+    area centroid otherwise; ``torque_scale`` is the largest distance from it to the surface.
+    """
+
+    source: Path
+    mesh: trimesh.Trimesh
+    center_of_mass: np.ndarray
+    torque_scale: float
+    watertight: bool
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def name(self) -> str:
+        return self.source.stem
+
+    @property
+    def face_count(self) -> int:
+        return int(len(self.mesh.faces))
+
+    @property
+    def vertex_count(self) -> int:
+        return int(len(self.mesh.vertices))
+
+    @property
+    def diagonal(self) -> float:
+        """Length of the axis-aligned bounding-box diagonal (m): the object's size scale."""
+        return float(np.linalg.norm(self.mesh.extents))
+
+
+@dataclass(frozen=True, eq=False)
+class Segmentation:
+    """One part label per input face (labels 0..k-1, every label used), from one segmenter."""
+
+    face_labels: np.ndarray
+    method: str
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        labels = frozen_array(self.face_labels, dtype=np.int64, name="face_labels")
+        if labels.ndim != 1:
+            raise ValueError(f"face_labels must be 1-D, got shape {labels.shape}")
+        object.__setattr__(self, "face_labels", labels)
+
+    @property
+    def part_count(self) -> int:
+        return int(len(np.unique(self.face_labels)))
+
+
+@dataclass(frozen=True, eq=False)
+class Part:
+    """One segment of the object: its input faces and size figures."""
+
+    label: int
+    face_ids: np.ndarray
+    area: float
+    centroid: np.ndarray
+    extents: np.ndarray
+    """Side lengths (m) of the part's oriented bounding box, largest first."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "face_ids", frozen_array(self.face_ids, dtype=np.int64, name="face_ids"))
+        object.__setattr__(self, "centroid", frozen_array(self.centroid, shape_tail=(3,), name="centroid"))
+        object.__setattr__(self, "extents", frozen_array(self.extents, shape_tail=(3,), name="extents"))
+
+    def submesh(self, obj: ObjectModel) -> trimesh.Trimesh:
+        """The part's faces as a mesh of their own (vertices re-indexed)."""
+        return obj.mesh.submesh([self.face_ids], append=True, repair=False)
+
+
+@dataclass(frozen=True, eq=False)
+class Primitive:
+    """A shape primitive fitted to one part: a (possibly tapered or bent) superquadric.
+
+    ``sizes`` are the semi-axes a1, a2, a3 (m) along the primitive frame's x, y, z; ``pose`` maps
+    primitive-frame points to object coordinates. ``epsilon`` = (ε1, ε2); ``taper`` = (Kx, Ky);
+    ``bend`` = (curvature k in 1/m, bending-plane angle α in rad). ``kind`` is one of
+    PRIMITIVE_KINDS or ``"unknown"`` when the fit failed (``reason`` says why).
+    """
+
+    part_label: int
+    kind: str
+    sizes: np.ndarray
+    pose: np.ndarray
+    epsilon: tuple[float, float] = (1.0, 1.0)
+    taper: tuple[float, float] = (0.0, 0.0)
+    bend: tuple[float, float] = (0.0, 0.0)
+    residual: float = float("nan")
+    chamfer_rel: float = float("nan")
+    fit_seconds: float = 0.0
+    margins: Mapping[str, float] = field(default_factory=dict)
+    reason: str = ""
+    method: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sizes", frozen_array(self.sizes, shape_tail=(3,), name="sizes"))
+        object.__setattr__(self, "pose", frozen_array(self.pose, shape_tail=(4, 4), name="pose"))
+        if self.kind not in PRIMITIVE_KINDS + ("unknown",):
+            raise ValueError(f"primitive kind {self.kind!r} is not one of {', '.join(PRIMITIVE_KINDS)} or 'unknown'")
+
+
+@dataclass(frozen=True, eq=False)
+class Selection:
+    """The part chosen for grasping, with the score each part got (higher = more graspable)."""
+
+    part_label: int
+    scores: Mapping[int, float]
+    method: str
+    info: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class ContactGrasp:
+    """n point contacts with friction on the chosen part and their exact force-closure verdict.
+
+    ``normals`` point out of the object; ``cone_edges`` (n, m, 3) are the linearized friction-cone
+    force directions (pointing into the object, unit normal component). ``force_closure`` and
+    ``epsilon`` (Ferrari–Canny L1, torques scaled by ``torque_scale``) come from the exact test in
+    :mod:`gbc_framework.wrench`, whatever method proposed the contacts.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    mu: float
+    cone_edges: np.ndarray
+    force_closure: bool
+    epsilon: float
+    quality: Mapping[str, float] = field(default_factory=dict)
+    method: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", frozen_array(self.points, shape_tail=(3,), name="points"))
+        object.__setattr__(self, "normals", frozen_array(self.normals, shape_tail=(3,), name="normals"))
+        object.__setattr__(self, "cone_edges", frozen_array(self.cone_edges, name="cone_edges"))
+        if len(self.points) != len(self.normals):
+            raise ValueError("points and normals must have the same length")
+
+    @property
+    def fingers(self) -> int:
+        return int(len(self.points))
+
+    @property
+    def cone_edge_count(self) -> int:
+        return int(self.cone_edges.shape[1]) if self.cone_edges.ndim == 3 else 0
+
+
+@dataclass(frozen=True, eq=False)
+class ClosureResult:
+    """What the closure stage found: grasps ranked best first (maybe none) and, if none, why."""
+
+    grasps: tuple[ContactGrasp, ...]
+    method: str
+    reason: str = ""
+    stats: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def best(self) -> ContactGrasp | None:
+        return self.grasps[0] if self.grasps else None
+
+    @property
+    def found(self) -> bool:
+        return bool(self.grasps) and self.grasps[0].force_closure
+
+
+@dataclass(frozen=True, eq=False)
+class FingerContact:
+    """Where one finger of a hand touches the object."""
+
+    finger: str
+    link: str
+    point: np.ndarray
+    normal: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point", frozen_array(self.point, shape_tail=(3,), name="point"))
+        object.__setattr__(self, "normal", frozen_array(self.normal, shape_tail=(3,), name="normal"))
+
+
+@dataclass(frozen=True, eq=False)
+class HandGrasp:
+    """A hand placed on the object: wrist pose (4×4, object frame), every joint value by name (rad or m)."""
+
+    hand: str
+    success: bool
+    wrist_pose: np.ndarray
+    joints: Mapping[str, float]
+    contacts: tuple[FingerContact, ...] = ()
+    force_closure: bool = False
+    epsilon: float = 0.0
+    clearance: float = float("nan")
+    reason: str = ""
+    method: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "wrist_pose", frozen_array(self.wrist_pose, shape_tail=(4, 4), name="wrist_pose"))
+
+
+@dataclass(frozen=True, eq=False)
+class ApproachPath:
+    """Wrist poses (k, 4, 4) from a pre-grasp pose to the grasp pose, collision-free when ``found``."""
+
+    found: bool
+    waypoints: np.ndarray
+    planner: str
+    reason: str = ""
+    length: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "waypoints", frozen_array(self.waypoints, shape_tail=(4, 4), name="waypoints"))
+
+
+@dataclass(frozen=True, eq=False)
+class PluginInfo:
+    """Which plugin ran a stage, who provides it and with what parameters."""
+
+    stage: str
+    name: str
+    provider: str
+    version: str
+    params: Mapping[str, Any]
+
+
+@dataclass(frozen=True, eq=False)
+class Provenance:
+    """Enough to reproduce a run: versions, the validated config, the seed, plugin load failures."""
+
+    gbc_version: str
+    python: str
+    platform: str
+    seed: int
+    config: Mapping[str, Any]
+    plugins: tuple[PluginInfo, ...]
+    plugin_errors: tuple[Mapping[str, str], ...] = ()
+    packages: Mapping[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class PipelineResult:
+    """Everything one pipeline run produced for one object, with per-stage wall times (s)."""
+
+    object: ObjectModel
+    segmentation: Segmentation
+    parts: tuple[Part, ...]
+    primitives: tuple[Primitive, ...]
+    selection: Selection
+    closure: ClosureResult
+    hand: HandGrasp | None
+    approach: ApproachPath | None
+    timings: Mapping[str, float]
+    provenance: Provenance
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def selected_part(self) -> Part:
+        return next(p for p in self.parts if p.label == self.selection.part_label)
+
+    @property
+    def success(self) -> bool:
+        """A force-closure grasp was found (and, when a hand/approach stage ran, it succeeded too)."""
+        ok = self.closure.found
+        if self.hand is not None:
+            ok = ok and self.hand.success
+        if self.approach is not None:
+            ok = ok and self.approach.found
+        return ok

@@ -1,0 +1,90 @@
+"""One small interface per stage; a plugin's factory returns an object with that stage's method.
+
+Every entry method receives a :class:`RunContext` with the run's seed and a random generator of its
+own for that stage (so swapping one stage never changes another stage's random draws).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, Sequence, runtime_checkable
+
+import numpy as np
+
+from .records import (
+    ApproachPath,
+    ClosureResult,
+    HandGrasp,
+    ObjectModel,
+    Part,
+    Primitive,
+    Segmentation,
+    Selection,
+)
+
+
+@dataclass
+class RunContext:
+    """Per-stage run state: the pipeline seed, this stage's generator, and a place for warnings."""
+
+    seed: int
+    rng: np.random.Generator
+    stage: str
+    warnings: list[str] = field(default_factory=list)
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def warn(self, message: str) -> None:
+        """Record a warning that ends up in the result (and on the console)."""
+        self.warnings.append(f"{self.stage}: {message}")
+
+
+@runtime_checkable
+class Segmenter(Protocol):
+    """Splits the surface into parts: one label per input face."""
+
+    def segment(self, obj: ObjectModel, ctx: RunContext) -> Segmentation: ...
+
+
+@runtime_checkable
+class PrimitiveFitter(Protocol):
+    """Describes each part by a shape primitive (one Primitive per part, same order)."""
+
+    def fit(self, obj: ObjectModel, parts: Sequence[Part], ctx: RunContext) -> Sequence[Primitive]: ...
+
+
+@runtime_checkable
+class Selector(Protocol):
+    """Chooses the part to grasp."""
+
+    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection: ...
+
+
+@runtime_checkable
+class ClosurePlanner(Protocol):
+    """Finds n-finger force-closure contacts on the chosen part."""
+
+    def plan(self, obj: ObjectModel, part: Part, primitive: Primitive | None, ctx: RunContext) -> ClosureResult: ...
+
+
+@runtime_checkable
+class HandPlacer(Protocol):
+    """Puts a hand model on the object so that its fingertips realise a force-closure grasp."""
+
+    def place(self, obj: ObjectModel, part: Part, closure: ClosureResult, ctx: RunContext) -> HandGrasp | None: ...
+
+
+@runtime_checkable
+class ApproachPlanner(Protocol):
+    """Plans the wrist's motion to the grasp pose without hitting the object."""
+
+    def plan(self, obj: ObjectModel, grasp: HandGrasp | None, ctx: RunContext) -> ApproachPath | None: ...
+
+
+STAGE_INTERFACES: dict[str, type] = {
+    "segmenter": Segmenter,
+    "primitives": PrimitiveFitter,
+    "selector": Selector,
+    "closure": ClosurePlanner,
+    "hand": HandPlacer,
+    "approach": ApproachPlanner,
+}
+"""Stage name -> the Protocol its plugins implement."""

@@ -1,0 +1,14 @@
+"""GBC's built-in plugins (installed as the ``gbc_plugins`` package): one module per plugin.
+
+They register through the same hooks a third-party package uses; the manager imports the modules
+listed in BUILTIN_PLUGINS explicitly (no entry-point scan is needed for them).
+"""
+
+BUILTIN_PLUGINS: tuple[str, ...] = (
+    "gbc_plugins.segmenters.whole",
+    "gbc_plugins.segmenters.components",
+    "gbc_plugins.primitives.obb",
+    "gbc_plugins.selectors.largest",
+    "gbc_plugins.closure.sampling",
+    "gbc_plugins.hands.none",
+)

@@ -1,0 +1,92 @@
+"""Closure ``sampling``: random n-contact sets on the chosen part, kept when the exact test says
+force closure, ranked by ε (the ablation baseline every faster method is compared with).
+
+Sets are drawn in batches; a vectorized necessary condition (every coordinate direction ±e_i must
+have a wrench on its positive side, and the wrenches must have rank 6) discards most non-closure sets
+before the exact LP runs on the survivors. The search is bounded by iterations and seconds.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from gbc_framework import StagePlugin, hookimpl
+from gbc_framework.contacts import ClosureParams, evaluate_contacts, sample_surface
+from gbc_framework.records import ClosureResult, ObjectModel, Part, Primitive
+from gbc_framework.stages import RunContext
+from gbc_framework.wrench import contact_wrenches, friction_cone_edges
+
+BATCH = 256
+
+
+class SamplingClosure:
+    """Random contact sets + exact force-closure test."""
+
+    def __init__(self, params: ClosureParams):
+        self.params = params
+
+    def plan(self, obj: ObjectModel, part: Part, primitive: Primitive | None, ctx: RunContext) -> ClosureResult:
+        prm = self.params
+        n, m = prm.fingers, prm.cone_edges
+        start = time.perf_counter()
+        points, normals, _ = sample_surface(obj, part, prm.candidates, ctx.rng)
+        cones = friction_cone_edges(normals, prm.mu, m)  # (N, m, 3)
+        wrenches = contact_wrenches(points, cones, obj.center_of_mass, obj.torque_scale)  # (N, m, 6)
+        size = float(np.linalg.norm(part.extents)) or obj.diagonal
+        min_gap = prm.min_separation * size
+        found = []
+        drawn = exact_tests = 0
+        while drawn < prm.max_iterations and time.perf_counter() - start < prm.max_seconds:
+            b = min(BATCH, prm.max_iterations - drawn)
+            drawn += b
+            sets = _draw_sets(ctx.rng, len(points), b, n)
+            keep = _separated(points[sets], min_gap) & _may_be_closure(wrenches[sets].reshape(b, n * m, 6))
+            for idx in sets[keep]:
+                exact_tests += 1
+                grasp = evaluate_contacts(obj, points[idx], normals[idx], prm.mu, m, "sampling")
+                if grasp.force_closure:
+                    found.append(grasp)
+                if (prm.stop_after and len(found) >= prm.stop_after) or time.perf_counter() - start >= prm.max_seconds:
+                    break
+            if prm.stop_after and len(found) >= prm.stop_after:
+                break
+        found.sort(key=lambda g: -g.epsilon)
+        stats = {"sets_drawn": drawn, "exact_tests": exact_tests, "force_closure_found": len(found), "seconds": time.perf_counter() - start}
+        reason = "" if found else f"no force-closure {n}-finger grasp found in {drawn} random sets (budget: {prm.max_iterations} sets, {prm.max_seconds} s)"
+        return ClosureResult(tuple(found[: prm.keep]), method="sampling", reason=reason, stats=stats)
+
+
+def _draw_sets(rng: np.random.Generator, count: int, batch: int, n: int) -> np.ndarray:
+    """``batch`` sets of ``n`` distinct indices in [0, count)."""
+    sets = rng.integers(0, count, size=(batch, n))
+    for _ in range(8):
+        s = np.sort(sets, axis=1)
+        dup = (np.diff(s, axis=1) == 0).any(axis=1)
+        if not dup.any():
+            break
+        sets[dup] = rng.integers(0, count, size=(int(dup.sum()), n))
+    return sets
+
+
+def _separated(pts: np.ndarray, min_gap: float) -> np.ndarray:
+    """(B,) True where all contacts of a set are at least ``min_gap`` apart (and distinct)."""
+    d = np.linalg.norm(pts[:, :, None, :] - pts[:, None, :, :], axis=-1)
+    n = pts.shape[1]
+    d[:, np.arange(n), np.arange(n)] = np.inf
+    return d.min(axis=(1, 2)) > max(min_gap, 1e-12)
+
+
+def _may_be_closure(w: np.ndarray) -> np.ndarray:
+    """(B,) necessary condition for force closure: each ±e_i has a wrench strictly on its side; rank 6."""
+    pos = (w > 1e-12).any(axis=1).all(axis=1)
+    neg = (w < -1e-12).any(axis=1).all(axis=1)
+    ok = pos & neg
+    if ok.any():
+        sv = np.linalg.svd(w[ok], compute_uv=False)
+        ok[np.flatnonzero(ok)] = sv[:, -1] > 1e-9 * sv[:, 0]
+    return ok
+
+
+@hookimpl
+def gbc_closures():
+    yield StagePlugin("sampling", SamplingClosure, ClosureParams, "random contact sets kept when the exact LP test says force closure (baseline)")
