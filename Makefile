@@ -21,7 +21,7 @@ demo: setup
 	@echo "results: $(DEMO)/grasp.json (contacts, verdict, timings) and $(DEMO)/segmentation.seg (one label per face)"
 
 test: setup
-	GBC_DISABLE_PLUGIN_AUTOLOAD=1 $(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q
 
 bench: setup
 	$(BIN)/python benchmarks/closure_sampling.py

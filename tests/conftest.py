@@ -1,0 +1,59 @@
+"""Shared fixtures. Entry-point autoloading is off for the whole suite, so plugins installed on the
+machine cannot leak into the tests; tests of entry points turn it back on explicitly."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+os.environ["GBC_DISABLE_PLUGIN_AUTOLOAD"] = "1"
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+import trimesh  # noqa: E402
+
+from gbc_framework.examples import make_example  # noqa: E402
+from gbc_framework.manager import PluginManager  # noqa: E402
+from gbc_framework.meshio import load_object  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+
+
+def shared_path(*parts: str) -> Path:
+    """A path inside ../shared, or skip the test when it is not there (a user's fresh clone)."""
+    p = SHARED.joinpath(*parts)
+    if not p.exists():
+        pytest.skip(f"{p} not available")
+    return p
+
+
+@pytest.fixture
+def manager() -> PluginManager:
+    return PluginManager(autoload=False)
+
+
+@pytest.fixture(scope="session")
+def mug_path(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("examples") / "mug.ply"
+    make_example("mug").export(path)
+    return path
+
+
+@pytest.fixture(scope="session")
+def mug(mug_path):
+    return load_object(mug_path)
+
+
+@pytest.fixture
+def two_boxes_path(tmp_path) -> Path:
+    a = trimesh.creation.box(extents=[0.1, 0.05, 0.05])
+    b = trimesh.creation.box(extents=[0.03, 0.03, 0.03])
+    b.apply_translation([0.2, 0, 0])
+    path = tmp_path / "two_boxes.stl"
+    trimesh.util.concatenate([a, b]).export(path)
+    return path
+
+
+def sphere_points(n: int, rng: np.random.Generator) -> np.ndarray:
+    p = rng.normal(size=(n, 3))
+    return p / np.linalg.norm(p, axis=1, keepdims=True)

@@ -1,0 +1,108 @@
+"""Mesh input: formats, face order, and one-line errors for bad input."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from gbc_framework.errors import MeshError
+from gbc_framework.meshio import load_object, object_from_mesh
+
+
+def test_stl_vertices_are_merged_and_faces_keep_file_order(tmp_path):
+    box = trimesh.creation.box(extents=[0.1, 0.2, 0.3])
+    path = tmp_path / "box.stl"
+    box.export(path)
+    raw = trimesh.load(path, process=False)
+    obj = load_object(path)
+    assert obj.face_count == len(raw.faces) == 12
+    assert obj.vertex_count == 8  # STL stores 36 corners; merged for connectivity
+    np.testing.assert_allclose(obj.mesh.triangles_center, raw.triangles_center, atol=1e-7)
+    assert obj.watertight
+    np.testing.assert_allclose(obj.center_of_mass, 0.0, atol=1e-9)
+    assert obj.torque_scale == pytest.approx(np.linalg.norm([0.05, 0.1, 0.15]))
+
+
+@pytest.mark.parametrize("suffix", [".obj", ".ply", ".off", ".glb"])
+def test_every_supported_format_loads(tmp_path, suffix, mug_path):
+    mesh = trimesh.load(mug_path, process=False)
+    path = tmp_path / f"mug{suffix}"
+    mesh.export(path)
+    obj = load_object(path)
+    assert obj.face_count == len(mesh.faces)
+    assert obj.watertight
+
+
+def test_scene_with_two_meshes_is_merged_in_order(tmp_path):
+    a = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
+    b = trimesh.creation.icosphere(radius=0.05)
+    b.apply_translation([0.3, 0, 0])
+    scene = trimesh.Scene([a, b])
+    path = tmp_path / "scene.glb"
+    scene.export(path)
+    obj = load_object(path)
+    assert obj.face_count == len(a.faces) + len(b.faces)
+
+
+def test_inverted_mesh_gets_outward_normals():
+    box = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
+    box.invert()
+    obj = object_from_mesh(box, "inverted.stl")
+    assert obj.mesh.volume > 0
+    outward = np.einsum("ij,ij->i", obj.mesh.face_normals, obj.mesh.triangles_center - obj.center_of_mass)
+    assert (outward > 0).all()
+
+
+def test_open_surface_is_accepted_with_a_warning():
+    box = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
+    open_box = trimesh.Trimesh(box.vertices, box.faces[2:], process=False)
+    obj = object_from_mesh(open_box, "open.stl")
+    assert not obj.watertight
+    assert any("not watertight" in w for w in obj.warnings)
+
+
+def test_large_extent_warns_about_units():
+    obj = object_from_mesh(trimesh.creation.box(extents=[100.0, 50.0, 20.0]), "mm.stl")
+    assert any("millimetres" in w for w in obj.warnings)
+
+
+def _write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize(
+    "name,content,message",
+    [
+        ("empty.ply", "", "empty file"),
+        ("cloud.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n", "no faces"),
+        ("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n", "NaN"),
+        ("flat.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n", "degenerate"),
+        ("point.off", "OFF\n3 1 0\n0 0 0\n0 0 0\n0 0 0\n3 0 1 2\n", "zero size"),
+        ("mesh.xyz", "0 0 0\n", "unsupported mesh format"),
+        ("garbage.ply", "this is not a ply file\n", "cannot read"),
+    ],
+)
+def test_bad_files_give_one_line_errors_naming_the_file(tmp_path, name, content, message):
+    path = _write(tmp_path, name, content)
+    with pytest.raises(MeshError) as info:
+        load_object(path)
+    text = str(info.value)
+    assert str(path) in text and message in text and "\n" not in text
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(MeshError, match="file not found"):
+        load_object(tmp_path / "nope.ply")
+
+
+def test_too_many_faces_is_rejected(mug_path):
+    with pytest.raises(MeshError, match="too large"):
+        load_object(mug_path, max_faces=100)
+
+
+def test_out_of_range_face_index_is_rejected():
+    mesh = trimesh.Trimesh(np.eye(3), np.array([[0, 1, 5]]), process=False, validate=False)
+    with pytest.raises(MeshError, match="does not exist"):
+        object_from_mesh(mesh, "bad.off")
