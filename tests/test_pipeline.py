@@ -1,0 +1,139 @@
+"""The pipeline end to end on generated objects, with the baseline plugins."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gbc_framework import NoParams, StagePlugin, hookimpl
+from gbc_framework.config import build_config
+from gbc_framework.contacts import sample_surface
+from gbc_framework.errors import PluginError, StageError
+from gbc_framework.manager import PluginManager
+from gbc_framework.meshio import load_object
+from gbc_framework.pipeline import Pipeline
+from gbc_framework.records import ClosureResult, ContactGrasp, Segmentation
+from gbc_framework.wrench import force_closure, grasp_wrenches
+
+FAST = {"closure": {"plugin": "sampling", "params": {"stop_after": 5, "max_seconds": 5}}}
+
+
+def _run(obj, stages=None, seed=0, plugins=()):
+    pm = PluginManager(autoload=False, plugins=plugins)
+    return Pipeline(build_config({"seed": seed, "stages": {**FAST, **(stages or {})}}, pm), pm).run(obj)
+
+
+def test_default_pipeline_finds_an_exactly_verified_grasp_on_the_mug(mug):
+    result = _run(mug)
+    best = result.closure.best
+    assert result.success and best.force_closure and best.fingers == 4
+    w = grasp_wrenches(best.points, best.normals, best.mu, best.cone_edge_count, mug.center_of_mass, mug.torque_scale)
+    assert force_closure(w)
+    assert best.epsilon > 0
+    # contacts lie on the surface and normals point outward
+    closest, dist, tri = mug.mesh.nearest.on_surface(best.points)
+    assert dist.max() < 1e-9
+    np.testing.assert_allclose(best.normals, mug.mesh.face_normals[tri], atol=1e-9)
+    assert result.segmentation.face_labels.shape == (mug.face_count,)
+    assert set(result.timings) >= {"segmenter", "primitives", "selector", "closure", "hand", "approach", "total"}
+    assert result.provenance.seed == 0 and result.provenance.config["stages"]["closure"]["plugin"] == "sampling"
+
+
+def test_runs_are_deterministic_for_a_seed(mug):
+    a, b, c = _run(mug, seed=4), _run(mug, seed=4), _run(mug, seed=5)
+    np.testing.assert_array_equal(a.closure.best.points, b.closure.best.points)
+    assert not np.array_equal(a.closure.best.points, c.closure.best.points)
+
+
+def test_grasps_are_ranked_by_epsilon(mug):
+    result = _run(mug)
+    eps = [g.epsilon for g in result.closure.grasps]
+    assert eps == sorted(eps, reverse=True) and len(eps) == 5
+
+
+def test_components_and_largest_pick_the_bigger_box(two_boxes_path):
+    obj = load_object(two_boxes_path)
+    result = _run(obj, {"segmenter": {"plugin": "components"}})
+    assert len(result.parts) == 2
+    big = max(result.parts, key=lambda p: p.area)
+    assert result.selection.part_label == big.label
+    # every contact is on the chosen part
+    chosen = obj.mesh.triangles_center[big.face_ids]
+    assert (result.closure.best.points[:, 0] < 0.1).all() and chosen[:, 0].max() < 0.1
+
+
+def test_two_fingers_cannot_reach_closure_and_say_why(mug):
+    result = _run(mug, {"closure": {"plugin": "sampling", "params": {"fingers": 2, "max_iterations": 300}}})
+    assert not result.closure.found and not result.success
+    assert "no force-closure 2-finger grasp" in result.closure.reason
+
+
+def test_budget_in_seconds_is_respected(mug):
+    result = _run(mug, {"closure": {"plugin": "sampling", "params": {"fingers": 2, "max_iterations": 10**9, "max_seconds": 0.3}}})
+    assert result.closure.stats["seconds"] < 1.5
+
+
+class Liar:
+    @hookimpl
+    def gbc_closures(self):
+        class Planner:
+            def __init__(self, params):
+                pass
+
+            def plan(self, obj, part, primitive, ctx):
+                pts, nrm, _ = sample_surface(obj, part, 2, ctx.rng)
+                g = ContactGrasp(pts, nrm, 0.5, np.zeros((2, 8, 3)), force_closure=True, epsilon=1.0, method="liar")
+                return ClosureResult((g,), method="liar")
+
+        yield StagePlugin("liar", Planner, NoParams)
+
+
+def test_a_false_force_closure_claim_is_corrected(mug):
+    result = _run(mug, {"closure": {"plugin": "liar"}}, plugins=[Liar()])
+    assert not result.closure.found and result.closure.best.epsilon == 0.0
+    assert any("fails the exact test" in w for w in result.warnings)
+
+
+class WrongLabels:
+    @hookimpl
+    def gbc_segmenters(self):
+        class Seg:
+            def __init__(self, params):
+                pass
+
+            def segment(self, obj, ctx):
+                return Segmentation(np.zeros(3, dtype=int), "short")
+
+        class NotASegmenter:
+            def __init__(self, params):
+                pass
+
+        yield StagePlugin("short", Seg, NoParams)
+        yield StagePlugin("hollow", NotASegmenter, NoParams)
+
+
+def test_wrong_label_count_is_a_stage_error(mug):
+    with pytest.raises(StageError, match=r"stage segmenter \(plugin 'short'\).*3 labels for 1164 faces"):
+        _run(mug, {"segmenter": {"plugin": "short"}}, plugins=[WrongLabels()])
+
+
+def test_plugin_without_the_stage_method_is_rejected_when_built(mug):
+    with pytest.raises(PluginError, match="does not implement Segmenter"):
+        _run(mug, {"segmenter": {"plugin": "hollow"}}, plugins=[WrongLabels()])
+
+
+def test_labels_are_renumbered_in_order_of_appearance(mug):
+    class Sparse:
+        @hookimpl
+        def gbc_segmenters(self):
+            class Seg:
+                def __init__(self, params):
+                    pass
+
+                def segment(self, obj, ctx):
+                    return Segmentation(np.where(obj.mesh.triangles_center[:, 2] > 0, 7, 3), "sparse")
+
+            yield StagePlugin("sparse", Seg, NoParams)
+
+    result = _run(mug, {"segmenter": {"plugin": "sparse"}}, plugins=[Sparse()])
+    assert sorted(np.unique(result.segmentation.face_labels)) == [0, 1]
+    assert [p.label for p in result.parts] == [0, 1]
