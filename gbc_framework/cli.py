@@ -170,7 +170,8 @@ def cmd_segment(args: argparse.Namespace) -> int:
     _warn(obj.warnings)
     seg = pipeline.segment(obj)
     write_seg(args.output, seg.face_labels)
-    print(f"{obj.source}: {seg.part_count} parts ({seg.method}), {obj.face_count} face labels -> {args.output}")
+    parts = f"{seg.part_count} part{'s' if seg.part_count != 1 else ''}"
+    print(f"{obj.source}: {parts} ({seg.method}), {obj.face_count} face labels -> {args.output}")
     return 0
 
 
@@ -180,13 +181,15 @@ def cmd_plugins(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(info, indent=1))
         return 0
+    rows = [p for plugins in info["stages"].values() for p in plugins] + info["hands"]
+    width = max((len(f"{r['provider']} {r['version']}") for r in rows), default=10)
     for stage, plugins in info["stages"].items():
         print(f"{stage}:")
         for p in plugins:
-            print(f"  {p['name']:<16} {p['provider']} {p['version']:<10} {p['description']}")
+            print(f"  {p['name']:<16} {(p['provider'] + ' ' + p['version']):<{width}}  {p['description']}")
     print("hands:")
     for h in info["hands"]:
-        print(f"  {h['name']:<16} {h['provider']} {h['version']:<10} {h['description']}")
+        print(f"  {h['name']:<16} {(h['provider'] + ' ' + h['version']):<{width}}  {h['description']}")
     if not info["hands"]:
         print("  (none)")
     if info["errors"]:
