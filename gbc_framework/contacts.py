@@ -69,3 +69,23 @@ def evaluate_contacts(
         quality=figures,
         method=method,
     )
+
+
+def draw_index_sets(rng: np.random.Generator, count: int, batch: int, n: int) -> np.ndarray:
+    """``batch`` sets of ``n`` distinct indices in [0, count)."""
+    sets = rng.integers(0, count, size=(batch, n))
+    for _ in range(8):
+        s = np.sort(sets, axis=1)
+        dup = (np.diff(s, axis=1) == 0).any(axis=1)
+        if not dup.any():
+            break
+        sets[dup] = rng.integers(0, count, size=(int(dup.sum()), n))
+    return sets
+
+
+def well_separated(pts: np.ndarray, min_gap: float) -> np.ndarray:
+    """(B,) True where all contacts of a set are at least ``min_gap`` apart (and distinct)."""
+    d = np.linalg.norm(pts[:, :, None, :] - pts[:, None, :, :], axis=-1)
+    n = pts.shape[1]
+    d[:, np.arange(n), np.arange(n)] = np.inf
+    return d.min(axis=(1, 2)) > max(min_gap, 1e-12)

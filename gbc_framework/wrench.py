@@ -114,6 +114,18 @@ def epsilon_l1(wrenches: np.ndarray) -> float:
     return hull_quality(wrenches)[0]
 
 
+def may_be_force_closure(wrench_sets: np.ndarray, check_rank: bool = True) -> np.ndarray:
+    """Vectorized necessary condition for stacks of wrench sets (B, K, 6): each ±e_i has a wrench
+    strictly on its positive side (else e_i or −e_i separates the set from the origin) and, with
+    ``check_rank``, the set has rank 6. False means certainly not force closure."""
+    w = np.asarray(wrench_sets, dtype=float)
+    ok = (w > 0).any(axis=1).all(axis=1) & (w < 0).any(axis=1).all(axis=1)
+    if check_rank and ok.any():
+        sv = np.linalg.svd(w[ok], compute_uv=False)
+        ok[np.flatnonzero(ok)] = sv[:, -1] > RANK_TOLERANCE * sv[:, 0]
+    return ok
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     norm = np.linalg.norm(v, axis=-1, keepdims=True)
     if not (norm > 0).all():

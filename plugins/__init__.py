@@ -10,5 +10,6 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.primitives.obb",
     "gbc_plugins.selectors.largest",
     "gbc_plugins.closure.sampling",
+    "gbc_plugins.closure.prop1",
     "gbc_plugins.hands.none",
 )

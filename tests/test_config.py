@@ -19,7 +19,7 @@ def _problems(data, manager, **kw):
 def test_empty_file_gives_the_default_pipeline(manager):
     cfg = build_config(None, manager, "p.yaml")
     assert set(cfg.stages) == set(STAGES)
-    assert cfg.stages["closure"].plugin.name == "sampling"
+    assert cfg.stages["closure"].plugin.name == "prop1"
     assert cfg.stages["closure"].params.fingers == 4
 
 

@@ -9,7 +9,7 @@ stages:
   selector:
     plugin: largest
   closure:
-    plugin: sampling
+    plugin: prop1
     params:
       fingers: 4
       mu: 0.5

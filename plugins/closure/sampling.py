@@ -1,9 +1,8 @@
 """Closure ``sampling``: random n-contact sets on the chosen part, kept when the exact test says
 force closure, ranked by ε (the ablation baseline every faster method is compared with).
 
-Sets are drawn in batches; a vectorized necessary condition (every coordinate direction ±e_i must
-have a wrench on its positive side, and the wrenches must have rank 6) discards most non-closure sets
-before the exact LP runs on the survivors. The search is bounded by iterations and seconds.
+Sets are drawn in batches; a vectorized necessary condition (``wrench.may_be_force_closure``)
+discards most non-closure sets before the exact LP runs on the survivors. The search is bounded by iterations and seconds.
 """
 from __future__ import annotations
 
@@ -11,10 +10,10 @@ import time
 
 import numpy as np
 from gbc_framework import StagePlugin, hookimpl
-from gbc_framework.contacts import ClosureParams, evaluate_contacts, sample_surface
+from gbc_framework.contacts import ClosureParams, draw_index_sets, evaluate_contacts, sample_surface, well_separated
 from gbc_framework.records import ClosureResult, ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
-from gbc_framework.wrench import contact_wrenches, friction_cone_edges
+from gbc_framework.wrench import contact_wrenches, friction_cone_edges, may_be_force_closure
 
 BATCH = 256
 
@@ -39,8 +38,8 @@ class SamplingClosure:
         while drawn < prm.max_iterations and time.perf_counter() - start < prm.max_seconds:
             b = min(BATCH, prm.max_iterations - drawn)
             drawn += b
-            sets = _draw_sets(ctx.rng, len(points), b, n)
-            keep = _separated(points[sets], min_gap) & _may_be_closure(wrenches[sets].reshape(b, n * m, 6))
+            sets = draw_index_sets(ctx.rng, len(points), b, n)
+            keep = well_separated(points[sets], min_gap) & may_be_force_closure(wrenches[sets].reshape(b, n * m, 6))
             for idx in sets[keep]:
                 exact_tests += 1
                 grasp = evaluate_contacts(obj, points[idx], normals[idx], prm.mu, m, "sampling")
@@ -54,37 +53,6 @@ class SamplingClosure:
         stats = {"sets_drawn": drawn, "exact_tests": exact_tests, "force_closure_found": len(found), "seconds": time.perf_counter() - start}
         reason = "" if found else f"no force-closure {n}-finger grasp found in {drawn} random sets (budget: {prm.max_iterations} sets, {prm.max_seconds} s)"
         return ClosureResult(tuple(found[: prm.keep]), method="sampling", reason=reason, stats=stats)
-
-
-def _draw_sets(rng: np.random.Generator, count: int, batch: int, n: int) -> np.ndarray:
-    """``batch`` sets of ``n`` distinct indices in [0, count)."""
-    sets = rng.integers(0, count, size=(batch, n))
-    for _ in range(8):
-        s = np.sort(sets, axis=1)
-        dup = (np.diff(s, axis=1) == 0).any(axis=1)
-        if not dup.any():
-            break
-        sets[dup] = rng.integers(0, count, size=(int(dup.sum()), n))
-    return sets
-
-
-def _separated(pts: np.ndarray, min_gap: float) -> np.ndarray:
-    """(B,) True where all contacts of a set are at least ``min_gap`` apart (and distinct)."""
-    d = np.linalg.norm(pts[:, :, None, :] - pts[:, None, :, :], axis=-1)
-    n = pts.shape[1]
-    d[:, np.arange(n), np.arange(n)] = np.inf
-    return d.min(axis=(1, 2)) > max(min_gap, 1e-12)
-
-
-def _may_be_closure(w: np.ndarray) -> np.ndarray:
-    """(B,) necessary condition for force closure: each ±e_i has a wrench strictly on its side; rank 6."""
-    pos = (w > 1e-12).any(axis=1).all(axis=1)
-    neg = (w < -1e-12).any(axis=1).all(axis=1)
-    ok = pos & neg
-    if ok.any():
-        sv = np.linalg.svd(w[ok], compute_uv=False)
-        ok[np.flatnonzero(ok)] = sv[:, -1] > 1e-9 * sv[:, 0]
-    return ok
 
 
 @hookimpl

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from gbc_framework.wrench import may_be_force_closure
+
 BETA_TOLERANCE = 1e-9
 """β components must be below −BETA_TOLERANCE (relative to |γ|) to count as strictly negative."""
 
@@ -110,19 +112,62 @@ def cone_margins(beta: np.ndarray, pairs: bool) -> np.ndarray:
     return np.maximum(single, pair)
 
 
-def candidate_margins(inverses: np.ndarray, edge_wrenches: np.ndarray, pairs: bool, chunk: int = 4096) -> np.ndarray:
-    """Margins of every candidate as the n-th contact against every basis of one (n−1)-set.
+def _chunks(total: int, first: int, largest: int):
+    """Slices of growing size (first, 2·first, … up to largest): cheap early exits, big later batches."""
+    start, size = 0, first
+    while start < total:
+        yield slice(start, min(start + size, total))
+        start += size
+        size = min(2 * size, largest)
 
-    ``inverses`` (Kb, 6, 6); ``edge_wrenches`` (N, m, 6) → (N,) best margin over the bases.
+
+def scan_candidates(
+    inverses: np.ndarray,
+    unit_edges: np.ndarray,
+    pairs: bool,
+    order: np.ndarray,
+    need: int,
+    first_chunk: int = 256,
+    chunk: int = 4096,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Test candidates as the n-th contact against the bases of one (n−1)-set, stopping early.
+
+    ``inverses`` (Kb, 6, 6); ``unit_edges`` (N, m, 6) unit-normalised edge wrenches; candidates are
+    visited in ``order``. Phase 1 applies the single-edge test (the paper's) to growing chunks until
+    ``need`` candidates are certified; phase 2 (``pairs``) tests edge pairs on the candidates phase
+    1 did not certify, again until ``need``. Returns certified indices, their margins and the number
+    of candidate tests made.
     """
-    n = len(edge_wrenches)
-    unit = edge_wrenches / np.linalg.norm(edge_wrenches, axis=-1, keepdims=True)
-    out = np.full(n, -np.inf)
-    for s in range(0, n, chunk):
-        e = unit[s : s + chunk]
-        beta = np.einsum("bij,nmj->bnmi", inverses, e)  # (Kb, n, m, 6)
-        out[s : s + chunk] = cone_margins(beta, pairs).max(axis=0)
-    return out
+    hits: list[np.ndarray] = []
+    margins: list[np.ndarray] = []
+    found = tested = 0
+    rejected: list[np.ndarray] = []
+    for sl in _chunks(len(order), first_chunk, chunk):
+        idx = order[sl]
+        tested += len(idx)
+        beta = np.einsum("bij,nmj->bnmi", inverses, unit_edges[idx])  # (Kb, c, m, 6)
+        margin = cone_margins(beta, False).max(axis=0)
+        ok = margin > BETA_TOLERANCE
+        hits.append(idx[ok])
+        margins.append(margin[ok])
+        rejected.append(idx[~ok])
+        found += int(ok.sum())
+        if found >= need:
+            break
+    if pairs and found < need:
+        rest = np.concatenate(rejected)
+        for sl in _chunks(len(rest), first_chunk, chunk):
+            idx = rest[sl]
+            tested += len(idx)
+            beta = np.einsum("bij,nmj->bnmi", inverses, unit_edges[idx])
+            margin = cone_margins(beta, True).max(axis=0)
+            ok = margin > BETA_TOLERANCE
+            hits.append(idx[ok])
+            margins.append(margin[ok])
+            found += int(ok.sum())
+            if found >= need:
+                break
+    return np.concatenate(hits), np.concatenate(margins), tested
 
 
 def single_basis_throughput_test(inverse: np.ndarray, edge_wrenches_t: np.ndarray, m: int) -> np.ndarray:
@@ -134,12 +179,6 @@ def single_basis_throughput_test(inverse: np.ndarray, edge_wrenches_t: np.ndarra
     beta = inverse @ edge_wrenches_t  # (6, N*m)
     neg = (beta < -BETA_TOLERANCE).all(axis=0)
     return neg.reshape(-1, m).any(axis=1)
-
-
-def may_be_force_closure(wrenches: np.ndarray) -> np.ndarray:
-    """Cheap necessary condition on stacks of wrench sets (G, K, 6): every ±e_i has a wrench strictly
-    on its positive side (otherwise a separating direction exists and the set cannot be force closure)."""
-    return (wrenches > 0).any(axis=1).all(axis=1) & (wrenches < 0).any(axis=1).all(axis=1)
 
 
 def certify_grasps(edge_wrenches: np.ndarray, n_bases: int, pairs: bool, all_roles: bool, chunk: int = 256) -> np.ndarray:
@@ -158,7 +197,7 @@ def certify_grasps(edge_wrenches: np.ndarray, n_bases: int, pairs: bool, all_rol
     for s in range(0, g, chunk):
         block = w[s : s + chunk]
         unit = block / np.linalg.norm(block, axis=-1, keepdims=True)
-        todo = np.flatnonzero(may_be_force_closure(block.reshape(len(block), n * m, 6)))
+        todo = np.flatnonzero(may_be_force_closure(block.reshape(len(block), n * m, 6), check_rank=False))
         done = np.zeros(len(block), dtype=bool)
         for r, others in zip(roles, others_of):
             if len(todo) == 0:
