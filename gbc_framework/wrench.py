@@ -126,6 +126,30 @@ def may_be_force_closure(wrench_sets: np.ndarray, check_rank: bool = True) -> np
     return ok
 
 
+def separated_from_origin(wrench_sets: np.ndarray, iterations: int = 12) -> np.ndarray:
+    """(G,) True where a hyperplane provably separates the origin from a wrench set (G, K, 6).
+
+    A few Frank–Wolfe (Gilbert) steps toward the point of conv(W) nearest the origin; when every
+    wrench has x·w > 0 for the current iterate x, x is a separating direction, so the set is not
+    force closure. Never True for a force-closure set (it only reports explicit separations).
+    """
+    w = wrench_sets
+    g = len(w)
+    rows = np.arange(g)
+    x = w.mean(axis=1)
+    separated = np.zeros(g, dtype=bool)
+    for _ in range(iterations):
+        dots = np.einsum("gkd,gd->gk", w, x)
+        j = np.argmin(dots, axis=1)
+        separated |= dots[rows, j] > 1e-12
+        v = w[rows, j] - x
+        vv = np.einsum("gd,gd->g", v, v)
+        t = np.clip(-np.einsum("gd,gd->g", x, v) / np.maximum(vv, 1e-300), 0.0, 1.0)
+        x = x + t[:, None] * v
+    dots = np.einsum("gkd,gd->gk", w, x)
+    return separated | (dots.min(axis=1) > 1e-12)
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     norm = np.linalg.norm(v, axis=-1, keepdims=True)
     if not (norm > 0).all():

@@ -122,3 +122,14 @@ def test_epsilon_is_zero_when_origin_is_outside():
     p = np.array([[0.1, 0, 1], [-0.1, 0, 1], [0, 0.1, 1], [0, -0.1, 1.0]])
     n = np.tile([0.0, 0.0, 1.0], (4, 1))
     assert epsilon_l1(grasp_wrenches(p, n, 0.5, 8, np.zeros(3), 1.0)) == 0.0
+
+
+def test_separation_screen_never_rejects_a_force_closure_grasp():
+    from gbc_framework.wrench import separated_from_origin
+
+    rng = np.random.default_rng(12)
+    sets = np.stack([_sphere_grasp(sphere_points(4, rng), mu=0.4, edges=6) for _ in range(600)])
+    exact = np.array([force_closure(w) for w in sets])
+    separated = separated_from_origin(sets)
+    assert not (separated & exact).any()
+    assert separated[~exact].mean() > 0.5  # and it catches most of the others

@@ -2,7 +2,8 @@
 force closure, ranked by ε (the ablation baseline every faster method is compared with).
 
 Sets are drawn in batches; a vectorized necessary condition (``wrench.may_be_force_closure``)
-discards most non-closure sets before the exact LP runs on the survivors. The search is bounded by iterations and seconds.
+and a few Frank–Wolfe steps that look for a separating hyperplane (``wrench.separated_from_origin``)
+discard most non-closure sets before the exact LP runs on the survivors. The search is bounded by iterations and seconds.
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from gbc_framework import StagePlugin, hookimpl
 from gbc_framework.contacts import ClosureParams, draw_index_sets, evaluate_contacts, sample_surface, well_separated
 from gbc_framework.records import ClosureResult, ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
-from gbc_framework.wrench import contact_wrenches, friction_cone_edges, may_be_force_closure
+from gbc_framework.wrench import contact_wrenches, friction_cone_edges, may_be_force_closure, separated_from_origin
 
 BATCH = 256
 
@@ -39,7 +40,9 @@ class SamplingClosure:
             b = min(BATCH, prm.max_iterations - drawn)
             drawn += b
             sets = draw_index_sets(ctx.rng, len(points), b, n)
-            keep = well_separated(points[sets], min_gap) & may_be_force_closure(wrenches[sets].reshape(b, n * m, 6))
+            candidate_sets = wrenches[sets].reshape(b, n * m, 6)
+            keep = well_separated(points[sets], min_gap) & may_be_force_closure(candidate_sets)
+            keep[keep] = ~separated_from_origin(candidate_sets[keep])
             for idx in sets[keep]:
                 exact_tests += 1
                 grasp = evaluate_contacts(obj, points[idx], normals[idx], prm.mu, m, "sampling")

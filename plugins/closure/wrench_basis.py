@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbc_framework.wrench import may_be_force_closure
+from gbc_framework.wrench import may_be_force_closure, separated_from_origin
 
 BETA_TOLERANCE = 1e-9
 """β components must be below −BETA_TOLERANCE (relative to |γ|) to count as strictly negative."""
@@ -197,14 +197,23 @@ def certify_grasps(edge_wrenches: np.ndarray, n_bases: int, pairs: bool, all_rol
     for s in range(0, g, chunk):
         block = w[s : s + chunk]
         unit = block / np.linalg.norm(block, axis=-1, keepdims=True)
-        todo = np.flatnonzero(may_be_force_closure(block.reshape(len(block), n * m, 6), check_rank=False))
+        flat = unit.reshape(len(block), n * m, 6)
+        # necessary conditions (±e_i, then a separating direction from Frank–Wolfe): most
+        # non-closure grasps stop here, before any basis is built
+        todo = may_be_force_closure(flat, check_rank=False)
+        todo[todo] = ~separated_from_origin(flat[todo])
+        todo = np.flatnonzero(todo)
         done = np.zeros(len(block), dtype=bool)
         for r, others in zip(roles, others_of):
             if len(todo) == 0:
                 break
             inverses, _ = basis_inverses(block[todo][:, others].reshape(len(todo), (n - 1) * m, 6), n_bases)
             beta = np.einsum("gbij,gmj->gbmi", inverses, unit[todo, r])  # (T, Kb, m, 6)
-            hit = cone_margins(beta, pairs).max(axis=1) > BETA_TOLERANCE
+            margin = cone_margins(beta, False).max(axis=1)
+            hit = margin > BETA_TOLERANCE
+            if pairs and not hit.all():
+                miss = np.flatnonzero(~hit)
+                hit[miss] = cone_margins(beta[miss], True).max(axis=1) > BETA_TOLERANCE
             done[todo[hit]] = True
             todo = todo[~hit]
         ok[s : s + chunk] = done
