@@ -1,4 +1,5 @@
-# The baseline pipeline with explicit parameters.
+# The ablation baselines with explicit parameters: connected components, largest part, random
+# contact sets checked by the exact test.
 version: 1
 seed: 0
 stages:
