@@ -143,6 +143,28 @@ class Primitive:
         if self.kind not in PRIMITIVE_KINDS + ("unknown",):
             raise ValueError(f"primitive kind {self.kind!r} is not one of {', '.join(PRIMITIVE_KINDS)} or 'unknown'")
 
+    def parameters(self) -> np.ndarray:
+        """The 15 superquadric parameters (see :mod:`gbc_framework.superquadric`)."""
+        from .superquadric import model_parameters
+
+        return model_parameters(self.sizes, self.epsilon, self.taper, self.bend, self.pose)
+
+    def sample_surface(self, count: int, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """``count`` area-uniform points on the fitted surface, with outward normals (object frame)."""
+        from .superquadric import sample_model_surface
+
+        if self.kind == "unknown":
+            raise ValueError(f"part {self.part_label} has no fitted primitive ({self.reason})")
+        return sample_model_surface(self.parameters(), count, rng or np.random.default_rng(0))
+
+    def to_mesh(self) -> trimesh.Trimesh:
+        """A triangle mesh of the fitted surface, for pictures."""
+        from .superquadric import superquadric_mesh
+
+        if self.kind == "unknown":
+            raise ValueError(f"part {self.part_label} has no fitted primitive ({self.reason})")
+        return superquadric_mesh(self.parameters())
+
 
 @dataclass(frozen=True, eq=False)
 class Selection:

@@ -5,7 +5,7 @@ stages:
   segmenter:
     plugin: components
   primitives:
-    plugin: obb
+    plugin: superquadric
   selector:
     plugin: largest
   closure:

@@ -1,0 +1,342 @@
+"""Fitting a superquadric to a point set and classifying it into the paper's 7 classes.
+
+The points are centred and scaled to unit bounding-box diagonal; every fit runs there and the result
+is scaled back. Steps:
+
+1. rigid fits (11 parameters) from the PCA frame with each principal axis tried as the shape axis z;
+2. from the best rigid fit, a tapered fit (Kx, Ky free; taper initialised from slice widths) and a
+   bent fit (k, α free; initialised from the curvature of slice centroids along z);
+3. model choice: a deformation is kept when it lowers the mean radial distance by more than
+   ``deformation_gain`` and is significant (|K| ≥ ``min_taper``, bend angle k·a3 ≥ ``min_bend``);
+4. class: the nearest of the (ε1, ε2) prototypes box (0.1, 0.1), cylinder (0.1, 1), sphere (1, 1);
+   a kept deformation gives tapered/bent box (ε2 < 0.5) or tapered/bent cylinder.
+
+The cost is Solina–Bajcsy's √(a1a2a3)(F^ε1 − 1) (or the radial distance), minimised by scipy's
+``least_squares`` with bounds and a robust loss; the Jacobian is a finite difference computed for
+all parameters in one vectorized evaluation.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.spatial import cKDTree
+
+from gbc_framework.superquadric import ALPHA, E1, E2, K, KX, KY, R, T, canonical_surface, from_canonical, inside_outside, log_inside_outside, rotation_vector, to_canonical
+
+PROTOTYPES = {"box": (0.1, 0.1), "cylinder": (0.1, 1.0), "sphere": (1.0, 1.0)}
+EPS_RANGE = (0.1, 1.0)
+
+
+@dataclass(frozen=True)
+class FitOptions:
+    """Knobs of the fit; documented in the plugin's params model."""
+
+    deformable: bool = True
+    cost: Literal["solina", "radial"] = "solina"
+    loss: str = "soft_l1"
+    f_scale: float = 0.05
+    fit_points: int = 400
+    max_nfev: int = 60
+    deformation_gain: float = 0.25
+    min_taper: float = 0.2
+    min_bend: float = 0.3
+    denoise_above: float = 0.003
+    tolerance: float = 1e-5
+
+
+@dataclass
+class SQFit:
+    """A fitted model (world units) with its class and figures."""
+
+    params: np.ndarray
+    kind: str
+    residual: float
+    chamfer_rel: float
+    margins: dict[str, float] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    @property
+    def pose(self) -> np.ndarray:
+        from gbc_framework.superquadric import rotation_matrices
+
+        m = np.eye(4)
+        m[:3, :3] = rotation_matrices(self.params[R])
+        m[:3, 3] = self.params[T]
+        return m
+
+
+def _residuals(pb: np.ndarray, pts: np.ndarray, cost: str, bent: bool = True, tapered: bool = True) -> np.ndarray:
+    can = to_canonical(pts, pb, bent, tapered)
+    log_f = np.minimum(log_inside_outside(can, pb), 700.0)
+    e1 = pb[..., E1][..., None]
+    if cost == "radial":
+        return np.linalg.norm(can, axis=-1) * (1.0 - np.exp(-0.5 * e1 * log_f))
+    vol = np.sqrt(np.prod(pb[..., :3], axis=-1))[..., None]
+    return vol * np.expm1(e1 * log_f)
+
+
+def radial_distance(p: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Approximate Euclidean distance of points to the model surface (radial, canonical frame)."""
+    can = to_canonical(pts, p)
+    f = inside_outside(can, p)
+    return np.abs(np.linalg.norm(can, axis=-1) * (1.0 - f ** (-p[E1] / 2.0)))
+
+
+def _bounds(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    lo = np.array([0.004] * 3 + [EPS_RANGE[0]] * 2 + [-0.95, -0.95, 0.0, -2 * np.pi] + [-1.0] * 3 + [-2 * np.pi] * 3)
+    hi = np.array([0.6] * 3 + [EPS_RANGE[1]] * 2 + [0.95, 0.95, 8.0, 2 * np.pi] + [1.0] * 3 + [2 * np.pi] * 3)
+    return lo[free], hi[free]
+
+
+def _solve(p0: np.ndarray, free: np.ndarray, pts: np.ndarray, opt: FitOptions, max_nfev: int | None = None) -> tuple[np.ndarray, float]:
+    lo, hi = _bounds(free)
+    x0 = np.clip(p0[free], lo + 1e-9, hi - 1e-9)
+    base = p0.copy()
+
+    def full(x: np.ndarray) -> np.ndarray:
+        p = np.broadcast_to(base, x.shape[:-1] + (15,)).copy()
+        p[..., free] = x
+        return p
+
+    bent = bool(np.isin(K, free).any() or base[K] != 0)
+    tapered = bool(np.isin([KX, KY], free).any() or base[KX] != 0 or base[KY] != 0)
+
+    def fun(x):
+        return _residuals(full(x), pts, opt.cost, bent, tapered)
+
+    def jac(x):
+        h = 1e-6 * np.maximum(1.0, np.abs(x))
+        xs = np.vstack([x, x + np.diag(h)])
+        r = _residuals(full(xs), pts, opt.cost, bent, tapered)
+        return ((r[1:] - r[0]) / h[:, None]).T
+
+    sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", loss=opt.loss, f_scale=opt.f_scale, max_nfev=max_nfev or opt.max_nfev, x_scale="jac",
+                        ftol=opt.tolerance, xtol=opt.tolerance, gtol=opt.tolerance)
+    p = full(sol.x)
+    return p, float(np.mean(radial_distance(p, pts)))
+
+
+RIGID = np.r_[0:5, 9:15]
+TAPERED = np.r_[0:7, 9:15]
+BENT = np.r_[0:5, 7:15]
+
+
+def _frames(pts: np.ndarray) -> list[np.ndarray]:
+    """PCA frames with each principal axis in turn as z (right-handed rotation matrices)."""
+    _, _, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
+    axes = np.zeros((3, 3))
+    axes[: len(vt)] = vt
+    frames = []
+    for zi in range(3):
+        xi, yi = [i for i in range(3) if i != zi]
+        rot = np.stack([axes[xi], axes[yi], axes[zi]], axis=1)
+        if np.linalg.det(rot) < 0:
+            rot[:, 0] = -rot[:, 0]
+        frames.append(rot)
+    return frames
+
+
+def _rigid_start(pts: np.ndarray, rot: np.ndarray) -> np.ndarray:
+    local = pts @ rot
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    p = np.zeros(15)
+    p[:3] = np.maximum((hi - lo) / 2.0, 0.005)
+    p[E1] = p[E2] = 0.6
+    p[T] = rot @ ((lo + hi) / 2.0)
+    p[R] = rotation_vector(rot)
+    return p
+
+
+def _slices(local: np.ndarray, a3: float, n: int = 9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-slice (z centre, xy centroid, xy spread) of points along the local z axis."""
+    edges = np.linspace(-a3, a3, n + 1)
+    idx = np.clip(np.searchsorted(edges, local[:, 2]) - 1, 0, n - 1)
+    counts = np.bincount(idx, minlength=n)
+    keep = counts >= 3
+    zc = 0.5 * (edges[:-1] + edges[1:])
+    cx = np.bincount(idx, local[:, 0], n) / np.maximum(counts, 1)
+    cy = np.bincount(idx, local[:, 1], n) / np.maximum(counts, 1)
+    sx = np.sqrt(np.maximum(np.bincount(idx, local[:, 0] ** 2, n) / np.maximum(counts, 1) - cx**2, 0))
+    sy = np.sqrt(np.maximum(np.bincount(idx, local[:, 1] ** 2, n) / np.maximum(counts, 1) - cy**2, 0))
+    return zc[keep], np.stack([cx, cy], 1)[keep], np.stack([sx, sy], 1)[keep]
+
+
+def _bend_start(rigid: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Bending initialised from the curvature of the slice centroids along z."""
+    from gbc_framework.superquadric import rotation_matrices
+
+    p = rigid.copy()
+    rot = rotation_matrices(p[R])
+    local = (pts - p[T]) @ rot
+    z, cen, spread = _slices(local, p[2])
+    if len(z) < 3:
+        p[K] = 0.5
+        return p
+    coef = np.polyfit(z, cen, 2)  # (3, 2): c2, c1, c0 per coordinate
+    c2 = coef[0]
+    curv = 2.0 * np.linalg.norm(c2)
+    p[K] = float(np.clip(curv, 0.05, 6.0))
+    p[ALPHA] = float(np.arctan2(c2[1], c2[0]))
+    p[T] = p[T] + rot @ np.array([coef[2, 0], coef[2, 1], 0.0])
+    half_chord = p[2]
+    s = min(half_chord * p[K], 0.999)
+    p[2] = min(np.arcsin(s) / p[K], 0.59)
+    if len(spread):
+        width = np.sqrt(2.0) * np.median(spread, axis=0)
+        p[0:2] = np.clip(width, 0.005, p[0:2])
+    return p
+
+
+def _taper_start(rigid: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    from gbc_framework.superquadric import rotation_matrices
+
+    p = rigid.copy()
+    local = (pts - p[T]) @ rotation_matrices(p[R])
+    z, _, spread = _slices(local, p[2])
+    if len(z) >= 3:
+        for i, ki in ((0, KX), (1, KY)):
+            slope, w0 = np.polyfit(z, spread[:, i], 1)
+            if w0 > 1e-6:
+                p[ki] = float(np.clip(slope * p[2] / w0, -0.9, 0.9))
+    return p
+
+
+def classify(e1: float, e2: float, deformation: str | None) -> tuple[str, dict[str, float]]:
+    """Class from squareness and the kept deformation, with the distance to each ε prototype."""
+    dist = {name: float(np.hypot(e1 - a, e2 - b)) for name, (a, b) in PROTOTYPES.items()}
+    order = sorted(dist, key=dist.get)
+    base = order[0]
+    margins = {f"eps_distance_{k}": v for k, v in dist.items()}
+    margins["eps_margin"] = dist[order[1]] - dist[order[0]]
+    if deformation is None:
+        return base, margins
+    section = "box" if e2 < 0.5 else "cylinder"
+    margins["section_margin"] = abs(e2 - 0.5)
+    return f"{deformation}_{section}", margins
+
+
+def chamfer_relative(p: np.ndarray, pts: np.ndarray) -> float:
+    """Mean distance from the points to the model surface (radial distance), / points' bbox diagonal.
+
+    One-sided on purpose: on a partial view the unseen side of the model has no points to match.
+    """
+    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    return float(radial_distance(p, pts).mean() / diag)
+
+
+def model_chamfer(p: np.ndarray, q: np.ndarray, count: int = 4000) -> float:
+    """Symmetric model-to-model distance: mean radial distance of each model's surface samples to
+    the other model (for benchmarks against a known ground truth), / q's bounding-box diagonal."""
+    vp, _ = canonical_surface(p, 60, 96)
+    vq, _ = canonical_surface(q, 60, 96)
+    sp, sq = from_canonical(vp, p), from_canonical(vq, q)
+    diag = float(np.linalg.norm(sq.max(axis=0) - sq.min(axis=0)))
+    return float(0.5 * (radial_distance(q, sp).mean() + radial_distance(p, sq).mean()) / diag)
+
+
+def local_planes(query: np.ndarray, cloud: np.ndarray, tree: cKDTree, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """For each query point: the normal of the plane through its k nearest cloud points and the
+    point's signed offset from that plane."""
+    _, nb = tree.query(query, k=min(k, len(cloud)))
+    nbr = cloud[nb]  # (Q, k, 3)
+    mean = nbr.mean(axis=1)
+    centred = nbr - mean[:, None, :]
+    cov = np.einsum("nki,nkj->nij", centred, centred)
+    normal = np.linalg.eigh(cov)[1][:, :, 0]
+    return normal, np.einsum("ni,ni->n", query - mean, normal)
+
+
+def estimate_noise(sub: np.ndarray, cloud: np.ndarray, k: int = 16) -> float:
+    """Scanner noise: median offset of points from their local planes (units of the bbox diagonal)."""
+    return float(np.median(np.abs(local_planes(sub, cloud, cKDTree(cloud), k)[1])))
+
+
+def denoise(cloud: np.ndarray, k: int = 16, iterations: int = 2) -> np.ndarray:
+    """Project every point onto the plane of its k nearest neighbours, ``iterations`` times."""
+    out = cloud
+    for _ in range(iterations):
+        normal, offset = local_planes(out, out, cKDTree(out), k)
+        out = out - offset[:, None] * normal
+    return out
+
+
+def denoise_subset(cloud: np.ndarray, pick, k: int = 16) -> np.ndarray:
+    """Denoise the fit points only: one pass over the whole cloud, a second for the picked points."""
+    once = denoise(cloud, k, iterations=1)
+    sub = once[pick]
+    normal, offset = local_planes(sub, once, cKDTree(once), k)
+    return sub - offset[:, None] * normal
+
+
+def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generator) -> SQFit:
+    """Fit and classify; raises ValueError for point sets that cannot define a solid."""
+    start = time.perf_counter()
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3 or not np.isfinite(pts).all():
+        raise ValueError("points must be a finite (N, 3) array")
+    if len(pts) < 10:
+        raise ValueError(f"only {len(pts)} points (at least 10 needed)")
+    centre = pts.mean(axis=0)
+    scale = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    if not scale > 0:
+        raise ValueError("all points coincide")
+    q = (pts - centre) / scale
+    sv = np.linalg.svd(q, compute_uv=False)
+    if sv[2] < 1e-4 * sv[0]:
+        raise ValueError("points are planar or collinear: no solid to fit")
+    pick = slice(None) if len(q) <= opt.fit_points else rng.choice(len(q), opt.fit_points, replace=False)
+    sub = q[pick]
+    noise = 0.0
+    if opt.denoise_above > 0 and len(q) >= 50:
+        noise = estimate_noise(sub, q)
+        if noise > opt.denoise_above:
+            sub = denoise_subset(q, pick)
+
+    # each principal axis as z: a short fit for each, then the best one is refined
+    rigid_fits = [_solve(_rigid_start(sub, rot), RIGID, sub, opt, max(opt.max_nfev // 3, 8)) for rot in _frames(sub)]
+    best = min(range(3), key=lambda i: rigid_fits[i][1])
+    rigid_fits[best] = _solve(rigid_fits[best][0], RIGID, sub, opt)
+    rigid, rigid_err = rigid_fits[best]
+    chosen, chosen_err, deformation = rigid, rigid_err, None
+    figures: dict[str, float] = {"rigid_distance": rigid_err, "noise": noise}
+    if opt.deformable:
+        # deformations act along z: start them from the rigid fit whose z is the longest principal
+        # axis (the axis of a handle, a bent or a tapered part), and from the best rigid fit too
+        # when the part is not clearly elongated
+        longest = rigid_fits[0][0]
+        elongated = longest[2] > 1.5 * max(longest[0], longest[1])
+        starts = [longest] if (best == 0 or elongated) else [longest, rigid]
+        tap, tap_err = min((_solve(_taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
+        bent, bent_err = min((_solve(_bend_start(s, sub), BENT, sub, opt) for s in starts), key=lambda f: f[1])
+        tap_gain = 1.0 - tap_err / max(rigid_err, 1e-12)
+        bend_gain = 1.0 - bent_err / max(rigid_err, 1e-12)
+        taper_mag = float(max(abs(tap[KX]), abs(tap[KY])))
+        bend_angle = float(bent[K] * bent[2])
+        figures.update(taper_gain=tap_gain, bend_gain=bend_gain, taper=taper_mag, bend_angle=bend_angle)
+        options = []
+        if tap_gain > opt.deformation_gain and taper_mag >= opt.min_taper:
+            options.append((tap_gain, tap, tap_err, "tapered"))
+        if bend_gain > opt.deformation_gain and bend_angle >= opt.min_bend:
+            options.append((bend_gain, bent, bent_err, "bent"))
+        if options:
+            _, chosen, chosen_err, deformation = max(options, key=lambda o: o[0])
+    kind, margins = classify(float(chosen[E1]), float(chosen[E2]), deformation)
+    margins.update(figures)
+
+    world = chosen.copy()
+    world[:3] *= scale
+    world[K] /= scale
+    world[T] = world[T] * scale + centre
+    dist = radial_distance(chosen, q) * scale
+    return SQFit(
+        params=world,
+        kind=kind,
+        residual=float(np.sqrt(np.mean(dist**2))),
+        chamfer_rel=chamfer_relative(chosen, q),
+        margins=margins,
+        seconds=time.perf_counter() - start,
+    )

@@ -1,0 +1,105 @@
+"""Primitives ``superquadric``: each part fitted with a superquadric and classified into the paper's
+7 models (box, cylinder, sphere, bent box, bent cylinder, tapered box, tapered cylinder).
+
+A part that cannot be fitted (too few points, planar or collinear points, non-finite coordinates,
+a solver failure) gets kind ``unknown`` with the reason, and the pipeline goes on.
+"""
+from __future__ import annotations
+
+import os
+import time
+from typing import Literal, Sequence
+
+import numpy as np
+from pydantic import Field
+
+from gbc_framework import PluginParams, StagePlugin, hookimpl
+from gbc_framework.records import ObjectModel, Part, Primitive
+from gbc_framework.stages import RunContext
+from gbc_framework.superquadric import ALPHA, E1, E2, K, KX, KY
+
+from .sq_fit import FitOptions, fit_superquadric
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small SVDs run far slower with several BLAS threads
+
+
+class SuperquadricParams(PluginParams):
+    model: Literal["deformable", "rigid"] = Field(
+        "deformable", description="deformable: 15 parameters (tapering, bending) and 7 classes; rigid: plain 11-parameter superellipsoid"
+    )
+    cost: Literal["solina", "radial"] = Field("solina", description="solina: √(a1a2a3)(F^ε1 − 1); radial: radial Euclidean distance")
+    loss: Literal["linear", "soft_l1", "huber", "cauchy"] = Field("soft_l1", description="robust loss of least_squares (outliers, partial views)")
+    fit_points: int = Field(250, ge=20, le=20000, description="points used by the solver (a random subset of the part)")
+    max_evaluations: int = Field(30, ge=5, le=1000, description="solver budget per fit (function evaluations)")
+    deformation_gain: float = Field(0.25, ge=0.0, lt=1.0, description="a deformation is kept when it lowers the mean distance by more than this fraction")
+    min_taper: float = Field(0.2, ge=0.0, le=1.0, description="|K| a kept taper must reach")
+    min_bend: float = Field(0.3, ge=0.0, le=3.2, description="bend angle k·a3 (rad) a kept bend must reach")
+    denoise_above: float = Field(0.003, ge=0.0, le=0.1, description="estimated noise (fraction of the part's size) above which points are smoothed before fitting; 0 disables")
+    max_points: int = Field(5000, ge=100, description="parts with more vertices are subsampled to this many")
+
+
+class SuperquadricFitter:
+    """Fits each part's vertices (faces' centroids for tiny parts)."""
+
+    def __init__(self, params: SuperquadricParams):
+        self.params = params
+        self.options = FitOptions(
+            deformable=params.model == "deformable",
+            cost=params.cost,
+            loss=params.loss,
+            fit_points=params.fit_points,
+            max_nfev=params.max_evaluations,
+            deformation_gain=params.deformation_gain,
+            min_taper=params.min_taper,
+            min_bend=params.min_bend,
+            denoise_above=params.denoise_above,
+        )
+
+    def fit(self, obj: ObjectModel, parts: Sequence[Part], ctx: RunContext) -> list[Primitive]:
+        return [self.fit_part(obj, part, ctx) for part in parts]
+
+    def fit_part(self, obj: ObjectModel, part: Part, ctx: RunContext) -> Primitive:
+        start = time.perf_counter()
+        method = f"superquadric/{self.params.model}"
+        try:
+            pts = part_points(obj, part, self.params.max_points, ctx.rng)
+            fit = fit_superquadric(pts, self.options, ctx.rng)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
+            ctx.warn(f"part {part.label}: no primitive fitted ({exc})")
+            return Primitive(part.label, "unknown", np.zeros(3), np.eye(4), reason=str(exc), method=method, fit_seconds=time.perf_counter() - start)
+        p = fit.params
+        return Primitive(
+            part_label=part.label,
+            kind=fit.kind,
+            sizes=p[:3],
+            pose=fit.pose,
+            epsilon=(float(p[E1]), float(p[E2])),
+            taper=(float(p[KX]), float(p[KY])),
+            bend=(float(p[K]), float(p[ALPHA])),
+            residual=fit.residual,
+            chamfer_rel=fit.chamfer_rel,
+            fit_seconds=time.perf_counter() - start,
+            margins=fit.margins,
+            method=method,
+        )
+
+
+def part_points(obj: ObjectModel, part: Part, max_points: int, rng: np.random.Generator) -> np.ndarray:
+    """The part's vertices (or face centroids and vertices when it has few), at most ``max_points``."""
+    faces = obj.mesh.faces[part.face_ids]
+    pts = obj.mesh.vertices[np.unique(faces)]
+    if len(pts) < 200:  # coarse CAD parts: add face centroids so the fit sees the faces, not only corners
+        pts = np.vstack([pts, obj.mesh.triangles_center[part.face_ids]])
+    if len(pts) > max_points:
+        pts = pts[rng.choice(len(pts), max_points, replace=False)]
+    return pts
+
+
+@hookimpl
+def gbc_primitives():
+    yield StagePlugin(
+        "superquadric",
+        SuperquadricFitter,
+        SuperquadricParams,
+        "superquadric fit (Barr tapering and bending) classified into the paper's 7 shape classes",
+    )

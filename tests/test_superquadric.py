@@ -1,0 +1,155 @@
+"""Superquadric geometry (Barr deformations), fitting and 7-class classification."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from gbc_framework.config import build_config
+from gbc_framework.manager import PluginManager
+from gbc_framework.meshio import object_from_mesh
+from gbc_framework.parts import parts_from_segmentation
+from gbc_framework.pipeline import Pipeline
+from gbc_framework.records import PRIMITIVE_KINDS, Part, Segmentation
+from gbc_framework.stages import RunContext
+from gbc_framework.superquadric import (
+    bend,
+    canonical_surface,
+    from_canonical,
+    inside_outside,
+    rotation_matrices,
+    superquadric_mesh,
+    taper,
+    to_canonical,
+    unbend,
+    untaper,
+)
+from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric, model_chamfer
+from gbc_plugins.primitives.sq_synthetic import random_model, synthetic_points
+from gbc_plugins.primitives.superquadric import SuperquadricFitter, SuperquadricParams
+
+
+def _params(k=6.0, alpha=0.7, kx=0.3, ky=-0.5):
+    return np.array([0.02, 0.03, 0.08, 0.4, 0.8, kx, ky, k, alpha, 0.1, -0.2, 0.3, 0.3, -0.2, 1.0])
+
+
+@pytest.mark.parametrize("k", [0.0, 1e-7, 0.5, 6.0, 15.0])
+def test_forward_then_inverse_is_identity(k):
+    rng = np.random.default_rng(int(k * 10))
+    p = _params(k=k)
+    pts = rng.uniform(-1, 1, (2000, 3)) * [0.03, 0.03, 0.09]
+    if k > 0:  # the bend is one-to-one on the side of the centre of curvature, within half a turn
+        r = pts[:, 0] * np.cos(p[8]) + pts[:, 1] * np.sin(p[8])
+        pts = pts[(r * k < 0.9) & (np.abs(pts[:, 2] * k) < 3.0)]
+    np.testing.assert_allclose(untaper(taper(pts, p), p), pts, atol=1e-12)
+    np.testing.assert_allclose(unbend(bend(pts, p), p), pts, atol=1e-9)
+    np.testing.assert_allclose(to_canonical(from_canonical(pts, p), p), pts, atol=1e-9)
+
+
+def test_bending_angle_is_curvature_times_height():
+    # a point on the axis at height z ends on the circle of radius 1/k, at angle γ = k·z
+    k, z = 4.0, 0.1
+    p = _params(k=k, alpha=0.0, kx=0.0, ky=0.0)
+    out = bend(np.array([[0.0, 0.0, z]]), p)[0]
+    assert out[0] == pytest.approx((1 - np.cos(k * z)) / k)
+    assert out[2] == pytest.approx(np.sin(k * z) / k)
+    assert np.hypot(1 / k - out[0], out[2]) == pytest.approx(1 / k)
+
+
+def test_surface_points_have_f_equal_one_and_the_mesh_is_closed():
+    p = _params()
+    verts, _ = canonical_surface(p)
+    np.testing.assert_allclose(inside_outside(to_canonical(from_canonical(verts, p), p), p), 1.0, atol=1e-9)
+    mesh = superquadric_mesh(p)
+    assert mesh.is_watertight and mesh.volume > 0
+    box = superquadric_mesh(np.array([0.02, 0.03, 0.08, 0.1, 0.1] + [0.0] * 10))
+    assert box.volume == pytest.approx(8 * 0.02 * 0.03 * 0.08, rel=0.03)
+
+
+def test_rotation_matrices_match_scipy():
+    r = np.random.default_rng(0).normal(size=(20, 3))
+    np.testing.assert_allclose(rotation_matrices(r), Rotation.from_rotvec(r).as_matrix(), atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", PRIMITIVE_KINDS)
+def test_each_class_is_recovered_from_clean_points(kind):
+    rng = np.random.default_rng(PRIMITIVE_KINDS.index(kind))
+    for _ in range(2):
+        p = random_model(kind, rng)
+        fit = fit_superquadric(synthetic_points(p, 2000, rng), FitOptions(), rng)
+        assert fit.kind == kind, fit.margins
+        assert model_chamfer(fit.params, p) < 0.01
+        assert fit.margins["eps_margin"] >= 0
+
+
+def test_a_clean_cylinder_gets_its_sizes():
+    rng = np.random.default_rng(5)
+    mesh = trimesh.creation.cylinder(radius=0.02, height=0.12, sections=96)
+    pts = trimesh.sample.sample_surface_even(mesh, 3000, seed=1)[0]
+    fit = fit_superquadric(pts, FitOptions(), rng)
+    assert fit.kind == "cylinder"
+    np.testing.assert_allclose(np.sort(fit.params[:3]), [0.02, 0.02, 0.06], rtol=0.05)
+
+
+def test_noisy_and_partial_views_still_classify():
+    rng = np.random.default_rng(9)
+    hits = 0
+    for kind in ("box", "cylinder", "bent_cylinder", "tapered_box"):
+        p = random_model(kind, rng)
+        fit = fit_superquadric(synthetic_points(p, 1500, rng, noise=0.01, visible=0.7), FitOptions(), rng)
+        hits += fit.kind == kind
+    assert hits >= 3
+
+
+def test_rigid_model_never_reports_a_deformation():
+    rng = np.random.default_rng(2)
+    p = random_model("bent_cylinder", rng)
+    fit = fit_superquadric(synthetic_points(p, 1500, rng), FitOptions(deformable=False), rng)
+    assert fit.kind in ("box", "cylinder", "sphere")
+
+
+def test_fits_stay_within_the_part_extent():
+    rng = np.random.default_rng(4)
+    pts = rng.normal(size=(800, 3)) * [0.01, 0.02, 0.05]  # a blob, not a superquadric
+    fit = fit_superquadric(pts, FitOptions(), rng)
+    diag = np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))
+    assert fit.params[:3].max() <= 0.6 * diag + 1e-9
+
+
+@pytest.mark.parametrize(
+    "points,message",
+    [
+        (np.zeros((5, 3)), "only 5 points"),
+        (np.c_[np.random.default_rng(0).random((50, 2)), np.zeros(50)], "planar or collinear"),
+        (np.full((50, 3), np.nan), "finite"),
+    ],
+)
+def test_bad_point_sets_raise_clear_errors(points, message):
+    with pytest.raises(ValueError, match=message):
+        fit_superquadric(points, FitOptions(), np.random.default_rng(0))
+
+
+def test_plugin_marks_unfittable_parts_unknown_and_goes_on(mug):
+    flat = trimesh.creation.box(extents=[0.1, 0.1, 0.1]).subdivide().subdivide()
+    flat = flat.submesh([np.flatnonzero(flat.triangles_center[:, 2] > 0.049)], append=True)  # the top face only
+    flat.apply_translation([0.3, 0, 0])
+    obj = object_from_mesh(trimesh.util.concatenate([trimesh.creation.box(extents=[0.04, 0.05, 0.1]), flat]), "mixed.stl")
+    labels = np.r_[np.zeros(12, dtype=int), np.ones(len(flat.faces), dtype=int)]
+    parts = parts_from_segmentation(obj, Segmentation(labels, "test"))
+    ctx = RunContext(0, np.random.default_rng(0), "primitives")
+    prims = SuperquadricFitter(SuperquadricParams()).fit(obj, parts, ctx)
+    assert prims[0].kind == "box" and prims[1].kind == "unknown"
+    assert "planar" in prims[1].reason and any("no primitive" in w for w in ctx.warnings)
+
+
+def test_primitive_record_samples_and_meshes_its_surface(mug):
+    pm = PluginManager(autoload=False)
+    result = Pipeline(build_config({"stages": {"segmenter": {"plugin": "whole"}}}, pm), pm).run(mug)
+    prim = result.primitives[0]
+    assert prim.kind in PRIMITIVE_KINDS and prim.method == "superquadric/deformable"
+    pts, normals = prim.sample_surface(500)
+    assert pts.shape == (500, 3) and np.allclose(np.linalg.norm(normals, axis=1), 1)
+    assert prim.to_mesh().is_watertight
+    np.testing.assert_allclose(prim.parameters()[:3], prim.sizes)
+    assert prim.chamfer_rel < 0.05 and prim.fit_seconds > 0
