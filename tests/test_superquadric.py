@@ -80,7 +80,7 @@ def test_each_class_is_recovered_from_clean_points(kind):
         fit = fit_superquadric(synthetic_points(p, 2000, rng), FitOptions(), rng)
         assert fit.kind == kind, fit.margins
         assert model_chamfer(fit.params, p) < 0.01
-        assert fit.margins["eps_margin"] >= 0
+        assert fit.margins["section_margin"] >= 0 and fit.margins["profile_margin"] >= 0
 
 
 def test_a_clean_cylinder_gets_its_sizes():

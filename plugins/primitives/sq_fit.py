@@ -8,8 +8,8 @@ is scaled back. Steps:
    bent fit (k, α free; initialised from the curvature of slice centroids along z);
 3. model choice: a deformation is kept when it lowers the mean radial distance by more than
    ``deformation_gain`` and is significant (|K| ≥ ``min_taper``, bend angle k·a3 ≥ ``min_bend``);
-4. class: the nearest of the (ε1, ε2) prototypes box (0.1, 0.1), cylinder (0.1, 1), sphere (1, 1);
-   a kept deformation gives tapered/bent box (ε2 < 0.5) or tapered/bent cylinder.
+4. class: square cross-section (ε2 < 0.6) → box; else flat profile (ε1 < 0.6) → cylinder; else
+   sphere; a kept deformation makes it a tapered/bent box or cylinder.
 
 The cost is Solina–Bajcsy's √(a1a2a3)(F^ε1 − 1) (or the radial distance), minimised by scipy's
 ``least_squares`` with bounds and a robust loss; the Jacobian is a finite difference computed for
@@ -27,7 +27,6 @@ from scipy.spatial import cKDTree
 
 from gbc_framework.superquadric import ALPHA, E1, E2, K, KX, KY, R, T, canonical_surface, from_canonical, inside_outside, log_inside_outside, rotation_vector, to_canonical
 
-PROTOTYPES = {"box": (0.1, 0.1), "cylinder": (0.1, 1.0), "sphere": (1.0, 1.0)}
 EPS_RANGE = (0.1, 1.0)
 
 
@@ -39,12 +38,12 @@ class FitOptions:
     cost: Literal["solina", "radial"] = "solina"
     loss: str = "soft_l1"
     f_scale: float = 0.05
-    fit_points: int = 400
-    max_nfev: int = 60
+    fit_points: int = 300
+    max_nfev: int = 40
     deformation_gain: float = 0.25
     min_taper: float = 0.2
     min_bend: float = 0.3
-    denoise_above: float = 0.003
+    denoise_above: float = 0.006
     tolerance: float = 1e-5
 
 
@@ -205,18 +204,26 @@ def _taper_start(rigid: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return p
 
 
+ROUND = 0.6
+"""Squareness above which a profile (ε1) or cross-section (ε2) counts as round. Noise, smoothing and
+tessellation round off a fitted box's edges, so the cut sits above the midpoint of [0.1, 1]."""
+
+
 def classify(e1: float, e2: float, deformation: str | None) -> tuple[str, dict[str, float]]:
-    """Class from squareness and the kept deformation, with the distance to each ε prototype."""
-    dist = {name: float(np.hypot(e1 - a, e2 - b)) for name, (a, b) in PROTOTYPES.items()}
-    order = sorted(dist, key=dist.get)
-    base = order[0]
-    margins = {f"eps_distance_{k}": v for k, v in dist.items()}
-    margins["eps_margin"] = dist[order[1]] - dist[order[0]]
+    """Class from squareness and the kept deformation.
+
+    Cross-section ε2 < ROUND: box family; else profile ε1 < ROUND: cylinder; else sphere. A kept
+    deformation makes a box or a cylinder (by ε2) tapered or bent. The margins say how far ε1 and ε2
+    are from the cuts (a small margin is a doubtful class).
+    """
+    margins = {"section_margin": abs(e2 - ROUND), "profile_margin": abs(e1 - ROUND)}
+    if e2 < ROUND:
+        base = "box"
+    else:
+        base = "cylinder" if (e1 < ROUND or deformation) else "sphere"
     if deformation is None:
         return base, margins
-    section = "box" if e2 < 0.5 else "cylinder"
-    margins["section_margin"] = abs(e2 - 0.5)
-    return f"{deformation}_{section}", margins
+    return f"{deformation}_{base}", margins
 
 
 def chamfer_relative(p: np.ndarray, pts: np.ndarray) -> float:
@@ -250,25 +257,29 @@ def local_planes(query: np.ndarray, cloud: np.ndarray, tree: cKDTree, k: int) ->
     return normal, np.einsum("ni,ni->n", query - mean, normal)
 
 
-def estimate_noise(sub: np.ndarray, cloud: np.ndarray, k: int = 16) -> float:
-    """Scanner noise: median offset of points from their local planes (units of the bbox diagonal)."""
-    return float(np.median(np.abs(local_planes(sub, cloud, cKDTree(cloud), k)[1])))
+def estimate_noise(sub: np.ndarray, cloud: np.ndarray, tree: cKDTree, k: int = 20) -> float:
+    """Scanner noise σ (units of the bbox diagonal): median over the query points of the residual
+    RMS of a local quadric fit to their k nearest neighbours. A quadric absorbs the surface's own
+    curvature, so sparse clean samples of a curved part do not look noisy."""
+    k = min(k, len(cloud))
+    _, nb = tree.query(sub, k=k)
+    nbr = cloud[nb]
+    centred = nbr - nbr.mean(axis=1, keepdims=True)
+    frames = np.linalg.eigh(np.einsum("nki,nkj->nij", centred, centred))[1]  # columns: normal first
+    local = np.einsum("nki,nij->nkj", centred, frames)
+    h, u, v = local[..., 0], local[..., 1], local[..., 2]
+    design = np.stack([u * u, u * v, v * v, u, v, np.ones_like(u)], axis=-1)  # (Q, k, 6)
+    gram = np.einsum("nki,nkj->nij", design, design) + 1e-12 * np.eye(6)
+    coef = np.linalg.solve(gram, np.einsum("nki,nk->ni", design, h)[..., None])[..., 0]
+    resid = h - np.einsum("nki,ni->nk", design, coef)
+    rms = np.sqrt((resid**2).sum(axis=1) / max(k - 6, 1))
+    return float(np.median(rms))
 
 
-def denoise(cloud: np.ndarray, k: int = 16, iterations: int = 2) -> np.ndarray:
-    """Project every point onto the plane of its k nearest neighbours, ``iterations`` times."""
-    out = cloud
-    for _ in range(iterations):
-        normal, offset = local_planes(out, out, cKDTree(out), k)
-        out = out - offset[:, None] * normal
-    return out
-
-
-def denoise_subset(cloud: np.ndarray, pick, k: int = 16) -> np.ndarray:
-    """Denoise the fit points only: one pass over the whole cloud, a second for the picked points."""
-    once = denoise(cloud, k, iterations=1)
-    sub = once[pick]
-    normal, offset = local_planes(sub, once, cKDTree(once), k)
+def denoise_subset(cloud: np.ndarray, pick, tree: cKDTree, k: int = 32) -> np.ndarray:
+    """Denoise the fit points only: each is projected on the plane of its k nearest cloud points."""
+    sub = cloud[pick]
+    normal, offset = local_planes(sub, cloud, tree, k)
     return sub - offset[:, None] * normal
 
 
@@ -292,9 +303,10 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
     sub = q[pick]
     noise = 0.0
     if opt.denoise_above > 0 and len(q) >= 50:
-        noise = estimate_noise(sub, q)
+        tree = cKDTree(q)
+        noise = estimate_noise(sub[:100], q, tree)
         if noise > opt.denoise_above:
-            sub = denoise_subset(q, pick)
+            sub = denoise_subset(q, pick, tree)
 
     # each principal axis as z: a short fit for each, then the best one is refined
     rigid_fits = [_solve(_rigid_start(sub, rot), RIGID, sub, opt, max(opt.max_nfev // 3, 8)) for rot in _frames(sub)]

@@ -29,12 +29,12 @@ class SuperquadricParams(PluginParams):
     )
     cost: Literal["solina", "radial"] = Field("solina", description="solina: √(a1a2a3)(F^ε1 − 1); radial: radial Euclidean distance")
     loss: Literal["linear", "soft_l1", "huber", "cauchy"] = Field("soft_l1", description="robust loss of least_squares (outliers, partial views)")
-    fit_points: int = Field(250, ge=20, le=20000, description="points used by the solver (a random subset of the part)")
-    max_evaluations: int = Field(30, ge=5, le=1000, description="solver budget per fit (function evaluations)")
+    fit_points: int = Field(300, ge=20, le=20000, description="points used by the solver (a random subset of the part)")
+    max_evaluations: int = Field(40, ge=5, le=1000, description="solver budget per fit (function evaluations)")
     deformation_gain: float = Field(0.25, ge=0.0, lt=1.0, description="a deformation is kept when it lowers the mean distance by more than this fraction")
     min_taper: float = Field(0.2, ge=0.0, le=1.0, description="|K| a kept taper must reach")
     min_bend: float = Field(0.3, ge=0.0, le=3.2, description="bend angle k·a3 (rad) a kept bend must reach")
-    denoise_above: float = Field(0.003, ge=0.0, le=0.1, description="estimated noise (fraction of the part's size) above which points are smoothed before fitting; 0 disables")
+    denoise_above: float = Field(0.006, ge=0.0, le=0.1, description="estimated noise σ (fraction of the part's size) above which points are smoothed before fitting; 0 disables")
     max_points: int = Field(5000, ge=100, description="parts with more vertices are subsampled to this many")
 
 
