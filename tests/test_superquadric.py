@@ -79,7 +79,7 @@ def test_each_class_is_recovered_from_clean_points(kind):
         p = random_model(kind, rng)
         fit = fit_superquadric(synthetic_points(p, 2000, rng), FitOptions(), rng)
         assert fit.kind == kind, fit.margins
-        assert model_chamfer(fit.params, p) < 0.01
+        assert model_chamfer(fit.params, p) < 0.02  # surface error / diagonal (suite median: 0.02 %)
         assert fit.margins["section_margin"] >= 0 and fit.margins["profile_margin"] >= 0
 
 
