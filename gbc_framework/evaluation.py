@@ -77,8 +77,8 @@ def consistency_errors(s1: np.ndarray, s2: np.ndarray, weights: np.ndarray | Non
     table, i1, i2 = _contingency(s1, s2, weights)
     size1, size2 = table.sum(axis=1), table.sum(axis=0)
     inter = table[i1, i2]
-    e12 = (size1[i1] - inter) / size1[i1]
-    e21 = (size2[i2] - inter) / size2[i2]
+    e12 = (size1[i1] - inter) / np.maximum(size1[i1], 1e-300)
+    e21 = (size2[i2] - inter) / np.maximum(size2[i2], 1e-300)
     n = len(s1)
     return float(min(e12.sum(), e21.sum()) / n), float(np.minimum(e12, e21).sum() / n)
 

@@ -7,6 +7,7 @@ listed in BUILTIN_PLUGINS explicitly (no entry-point scan is needed for them).
 BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.segmenters.whole",
     "gbc_plugins.segmenters.components",
+    "gbc_plugins.segmenters.curvature",
     "gbc_plugins.primitives.obb",
     "gbc_plugins.primitives.superquadric",
     "gbc_plugins.selectors.largest",

@@ -3,7 +3,7 @@ version: 1
 seed: 0
 stages:
   segmenter:
-    plugin: components
+    plugin: curvature
   primitives:
     plugin: superquadric
   selector:
