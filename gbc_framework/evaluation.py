@@ -8,7 +8,7 @@ scoring, every label is split into its connected components, as the benchmark do
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import permutations
+from itertools import combinations
 from typing import Iterable, Mapping, Sequence
 
 import numpy as np
@@ -138,6 +138,14 @@ def score_against_humans(labels: np.ndarray, humans: Sequence[np.ndarray], geom:
 
 
 def human_leave_one_out(humans: Sequence[np.ndarray], geom: MeshGeometry) -> dict[str, float | None]:
-    """Every human segmentation against every other (both orders), averaged."""
+    """Every human segmentation against every other, averaged over both orders of each pair.
+
+    Every metric but Rm and Rf is symmetric, and Rm(a, b) = Rf(b, a), so each unordered pair is
+    compared once and contributes its mean missing/false-alarm rate to both."""
     refs = [split_components(h, geom) for h in humans]
-    return average(compare(refs[i], refs[j], geom, split=False) for i, j in permutations(range(len(refs)), 2))
+    rows = []
+    for i, j in combinations(range(len(refs)), 2):
+        row = compare(refs[i], refs[j], geom, split=False)
+        row["Rm"] = row["Rf"] = 0.5 * (row["Rm"] + row["Rf"])
+        rows.append(row)
+    return average(rows)

@@ -8,6 +8,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.segmenters.whole",
     "gbc_plugins.segmenters.components",
     "gbc_plugins.segmenters.curvature",
+    "gbc_plugins.segmenters.spectral",
     "gbc_plugins.primitives.obb",
     "gbc_plugins.primitives.superquadric",
     "gbc_plugins.selectors.largest",

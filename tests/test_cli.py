@@ -97,7 +97,7 @@ def test_validate_and_schema(tmp_path):
     assert "stages.closure.params.mu" in line and "stages.closure.params.colour: unknown key" in line
     unknown = tmp_path / "unknown.yaml"
     unknown.write_text("stages:\n  segmenter: {plugin: x}\n")
-    assert "unknown segmenter 'x'; choose one of: components, whole" in _one_line_error(gbc("validate", str(unknown)))
+    assert "unknown segmenter 'x'; choose one of: components, curvature, spectral, whole" in _one_line_error(gbc("validate", str(unknown)))
     schema = json.loads(gbc("schema").stdout)
     assert schema["title"] == "GBC pipeline file"
 

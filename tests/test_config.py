@@ -41,7 +41,7 @@ def test_unknown_stage_names_its_path(manager):
 
 def test_unknown_plugin_lists_the_choices(manager):
     (p,) = _problems({"stages": {"segmenter": {"plugin": "nope"}}}, manager)
-    assert p == "stages.segmenter.plugin: unknown segmenter 'nope'; choose one of: components, whole"
+    assert p == "stages.segmenter.plugin: unknown segmenter 'nope'; choose one of: components, curvature, spectral, whole"
 
 
 def test_unknown_param_key_has_full_path(manager):

@@ -83,7 +83,7 @@ class SpherePrims:
 
 def test_hook_gbc_primitives(mug):
     result = _pipeline(SpherePrims(), {"primitives": {"plugin": "spheres"}}).run(mug)
-    assert [p.kind for p in result.primitives] == ["sphere"]
+    assert {p.kind for p in result.primitives} == {"sphere"} and len(result.primitives) == len(result.parts)
 
 
 class LastSelector:
@@ -229,7 +229,7 @@ def _observed_run(mug):
 
 
 def test_hook_gbc_before_pipeline(mug):
-    assert _observed_run(mug)[0] == ("before_pipeline", "components")
+    assert _observed_run(mug)[0] == ("before_pipeline", "curvature")
 
 
 def test_hook_gbc_after_pipeline(mug):

@@ -44,7 +44,7 @@ def test_builtins_cover_all_six_stages(manager):
 
 
 def test_unknown_names_list_the_choices(manager):
-    with pytest.raises(PluginError, match=r"unknown segmenter 'x'; choose one of: components, whole"):
+    with pytest.raises(PluginError, match=r"unknown segmenter 'x'; choose one of: components, curvature, spectral, whole"):
         manager.get("segmenter", "x")
     with pytest.raises(PluginError, match="unknown stage"):
         manager.stage_plugins("grasper")

@@ -1,0 +1,112 @@
+"""Segmenters `curvature` and `spectral`: parts at concavities, robustness, and the benchmark target."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from conftest import shared_path
+from gbc_framework.config import build_config
+from gbc_framework.errors import ConfigError
+from gbc_framework.evaluation import MeshGeometry, score_against_humans
+from gbc_framework.examples import make_example
+from gbc_framework.meshio import load_object, object_from_mesh
+from gbc_framework.output import read_seg
+from gbc_framework.stages import RunContext
+from gbc_plugins.segmenters.curvature import CurvatureParams, CurvatureSegmenter
+from gbc_plugins.segmenters.spectral import SpectralParams, SpectralSegmenter
+
+
+def _ctx():
+    return RunContext(0, np.random.default_rng(0), "segmenter")
+
+
+def _segment(obj, cls=CurvatureSegmenter, params=None):
+    seg = (cls or CurvatureSegmenter)(params or (CurvatureParams() if cls is CurvatureSegmenter else SpectralParams()))
+    return seg.segment(obj, _ctx())
+
+
+def _one_region_per_label(obj, labels):
+    from gbc_framework.evaluation import split_components
+
+    return len(np.unique(split_components(labels, MeshGeometry.of(obj.mesh)))) == len(np.unique(labels))
+
+
+@pytest.mark.parametrize("name,parts", [("mug", 2), ("hammer", 2), ("wine_glass", 3)])
+def test_generated_objects_split_at_their_junctions(name, parts):
+    obj = object_from_mesh(make_example(name), name)
+    seg = _segment(obj)
+    assert seg.part_count == parts
+    assert seg.face_labels.shape == (obj.face_count,)
+    assert _one_region_per_label(obj, seg.face_labels)
+
+
+def test_mug_handle_is_its_own_part():
+    obj = object_from_mesh(make_example("mug"), "mug")
+    labels = _segment(obj).face_labels
+    x = obj.mesh.triangles_center[:, 0]
+    handle, body = x > 0.045, x < 0.035  # the body's radius is 0.04 m
+    area = obj.mesh.area_faces
+    assert len(np.unique(labels[handle])) == 1
+    assert area[body & (labels != labels[handle][0])].sum() > 0.95 * area[body].sum()
+
+
+@pytest.mark.parametrize("mesh", [trimesh.creation.box(extents=[0.1, 0.06, 0.04]), trimesh.creation.icosphere(3, 0.05),
+                                  trimesh.creation.cylinder(0.02, 0.15, sections=64)])
+def test_shapes_without_concavity_are_one_part(mesh):
+    assert _segment(object_from_mesh(mesh, "convex.stl")).part_count == 1
+
+
+def test_disconnected_pieces_and_open_surfaces():
+    a = trimesh.creation.icosphere(3, 0.05)
+    b = trimesh.creation.icosphere(3, 0.03)
+    b.apply_translation([0.2, 0, 0])
+    both = trimesh.util.concatenate([a, b])
+    seg = _segment(object_from_mesh(both, "two.stl"))
+    assert seg.part_count == 2
+    opened = trimesh.Trimesh(a.vertices, a.faces[a.triangles_center[:, 2] < 0.03], process=False)
+    assert _segment(object_from_mesh(opened, "open.stl")).part_count == 1
+
+
+def test_degenerate_duplicate_isolated_and_non_manifold_input_does_not_crash():
+    mug = make_example("mug")
+    v = np.vstack([mug.vertices, mug.vertices[:5], [[1.0, 1.0, 1.0]]])  # duplicate and isolated vertices
+    f = np.vstack([mug.faces, [[0, 0, 1]], [[0, 1, len(mug.vertices)]], mug.faces[:3]])  # degenerate, duplicate faces
+    fin = trimesh.Trimesh(mug.vertices[[0, 1]].tolist() + [[0.0, 0.0, 0.2]], [[0, 1, 2]], process=False)  # a fin: non-manifold edge
+    f = np.vstack([f, fin.faces + len(v)])
+    v = np.vstack([v, fin.vertices])
+    obj = object_from_mesh(trimesh.Trimesh(v, f, process=False), "messy.ply")
+    seg = _segment(obj)
+    assert seg.face_labels.shape == (obj.face_count,) and seg.part_count >= 1
+
+
+@pytest.mark.parametrize("params", [{"ring_radius": 0}, {"merge_threshold": -1}, {"min_part_fraction": 0.7}, {"typo": 1}])
+def test_out_of_range_parameters_are_rejected(params, manager):
+    with pytest.raises(ConfigError) as info:
+        build_config({"stages": {"segmenter": {"plugin": "curvature", "params": params}}}, manager)
+    assert f"stages.segmenter.params.{next(iter(params))}" in str(info.value)
+
+
+def test_spectral_segmenter_finds_the_mug_handle_and_is_deterministic():
+    obj = object_from_mesh(make_example("mug"), "mug")
+    a = _segment(obj, SpectralSegmenter).face_labels
+    b = _segment(obj, SpectralSegmenter).face_labels
+    assert np.array_equal(a, b) and len(np.unique(a)) >= 2
+    assert _one_region_per_label(obj, a)
+
+
+def test_curvature_segmenter_meets_the_benchmark_target():
+    """Mean Rand error ≤ 0.18 on the shared benchmark meshes, no category above 0.25."""
+    root = shared_path("data", "psb")
+    ref = json.loads((root / "reference_scores.json").read_text())
+    per_cat: dict[str, list[float]] = {}
+    for mid, entry in ref.items():
+        obj = load_object(root / "off" / f"{mid}.off")
+        labels = _segment(obj).face_labels
+        humans = [read_seg(p) for p in sorted((root / "seg" / mid).glob("*.seg"))]
+        per_cat.setdefault(entry["category"], []).append(score_against_humans(labels, humans, MeshGeometry.of(obj.mesh))["RI"])
+    scores = [s for v in per_cat.values() for s in v]
+    assert np.mean(scores) <= 0.18
+    assert max(np.mean(v) for v in per_cat.values()) <= 0.25
