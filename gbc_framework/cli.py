@@ -65,6 +65,13 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
     _common(sc, top=False)
 
+    ev = sub.add_parser("evaluate-segmentation", help="score a segmentation against reference (human) segmentations")
+    ev.add_argument("mesh", metavar="MESH", help="the mesh the labels refer to")
+    ev.add_argument("labels", metavar="LABELS.seg", help="one label per input face")
+    ev.add_argument("references", nargs="+", metavar="REFERENCE", help="reference .seg files, or folders of them")
+    ev.add_argument("--json", action="store_true", help="machine-readable output")
+    _common(ev, top=False)
+
     e = sub.add_parser("example", help="write a procedurally generated example object")
     e.add_argument("name", nargs="?", metavar="NAME", help="example name (see --list)")
     e.add_argument("-o", "--output", metavar="MESH", help="output mesh file (.ply, .obj, .stl, .off, .glb)")
@@ -220,6 +227,45 @@ def cmd_schema(args: argparse.Namespace) -> int:
     return 0
 
 
+def _read_labels(path: str | Path, faces: int, role: str):
+    from .output import read_seg
+
+    p = Path(path)
+    try:
+        labels = read_seg(p)
+    except FileNotFoundError:
+        raise GBCError(f"{p}: file not found") from None
+    except ValueError as exc:
+        raise GBCError(f"{p}: not a .seg file (one integer label per line): {exc}") from None
+    if labels.shape != (faces,):
+        raise GBCError(f"{p}: {role} has {labels.shape[0]} labels, the mesh has {faces} faces")
+    return labels
+
+
+def cmd_evaluate_segmentation(args: argparse.Namespace) -> int:
+    from .evaluation import METRICS, MeshGeometry, score_against_humans
+    from .meshio import load_object
+
+    obj = load_object(args.mesh)
+    labels = _read_labels(args.labels, obj.face_count, "the segmentation")
+    files: list[Path] = []
+    for ref in args.references:
+        p = Path(ref)
+        files.extend(sorted(p.glob("*.seg")) if p.is_dir() else [p])
+    if not files:
+        raise GBCError("evaluate-segmentation: no reference .seg files found")
+    refs = [_read_labels(f, obj.face_count, "the reference") for f in files]
+    scores = score_against_humans(labels, refs, MeshGeometry.of(obj.mesh))
+    if args.json:
+        print(json.dumps({"mesh": str(obj.source), "references": len(refs), "scores": scores}, indent=1))
+    else:
+        print(f"{obj.source}: {len(set(labels.tolist()))} parts, scored against {len(refs)} reference segmentations")
+        for m in METRICS:
+            v = scores[m]
+            print(f"  {m:<5} {'undefined (no cut)' if v is None else f'{v:.4f}'}")
+    return 0
+
+
 def cmd_example(args: argparse.Namespace) -> int:
     from .examples import EXAMPLES, make_example
 
@@ -245,6 +291,7 @@ COMMANDS = {
     "plugins": cmd_plugins,
     "validate": cmd_validate,
     "schema": cmd_schema,
+    "evaluate-segmentation": cmd_evaluate_segmentation,
     "example": cmd_example,
 }
 
