@@ -76,7 +76,15 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("name", nargs="?", metavar="NAME", help="example name (see --list)")
     e.add_argument("-o", "--output", metavar="MESH", help="output mesh file (.ply, .obj, .stl, .off, .glb)")
     e.add_argument("--list", action="store_true", help="list the examples")
+    e.add_argument("--catalogue", action="store_true", help="print the catalogue of synthetic objects (with the part people grasp) as a markdown table")
+    e.add_argument("--seed", type=int, default=0, metavar="N", help="variant of a catalogue object (sizes are drawn from its ranges)")
     _common(e, top=False)
+    tr = sub.add_parser("train-selector", help="train the MLP grasp-part selector on the synthetic catalogue")
+    tr.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (the shipped weights use 0)")
+    tr.add_argument("-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)")
+    tr.add_argument("--variants", type=int, default=400, metavar="N", help="variants of each catalogue object")
+    tr.add_argument("--epochs", type=int, default=60, metavar="N")
+    _common(tr, top=False)
     return parser
 
 
@@ -267,21 +275,50 @@ def cmd_evaluate_segmentation(args: argparse.Namespace) -> int:
 
 
 def cmd_example(args: argparse.Namespace) -> int:
-    from .examples import EXAMPLES, make_example
+    import numpy as np
 
+    from .examples import EXAMPLES, make_example
+    from gbc_plugins.selectors.catalogue import TEMPLATES, catalogue_table, object_mesh
+
+    if args.catalogue:
+        print(catalogue_table())
+        return 0
     if args.list or not args.name:
+        for t in TEMPLATES.values():
+            print(f"  {t.name:<16} {', '.join(p.name for p in t.parts)} (people grasp the {' or '.join(t.grasp)})")
         for e in EXAMPLES.values():
-            print(f"  {e.name:<12} {e.description}")
+            if e.name not in TEMPLATES:
+                print(f"  {e.name:<16} {e.description}")
         return 0
     if not args.output:
         raise GBCError("example: give an output file with -o MESH")
-    mesh = make_example(args.name)
+    if args.name in TEMPLATES:  # the catalogue's generator, as the selector is trained on
+        mesh = object_mesh(TEMPLATES[args.name], np.random.default_rng(args.seed))[0]
+    elif args.name in EXAMPLES:
+        mesh = make_example(args.name)
+    else:
+        names = list(TEMPLATES) + [e for e in EXAMPLES if e not in TEMPLATES]
+        raise GBCError(f"unknown example {args.name!r}; choose one of: {', '.join(names)}")
     out = Path(args.output)
     if out.suffix.lower() not in (".ply", ".obj", ".stl", ".off", ".glb"):
         raise GBCError(f"example: cannot write {out.suffix or 'a file without extension'}; use .ply, .obj, .stl, .off or .glb")
     out.parent.mkdir(parents=True, exist_ok=True)
     mesh.export(out)
     print(f"wrote {out}: {args.name}, {len(mesh.faces)} faces, {len(mesh.vertices)} vertices")
+    return 0
+
+
+def cmd_train_selector(args: argparse.Namespace) -> int:
+    from gbc_plugins.selectors.mlp_model import default_weights_path, train
+
+    out = Path(args.output) if args.output else default_weights_path()
+    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    weights.save(out)
+    print(f"trained on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")
+    print(f"held-back variants: pair accuracy {figures['pair_accuracy']:.1%} (clean), {figures['pair_accuracy_perturbed']:.1%} (perturbed); "
+          f"object accuracy {figures['object_accuracy']:.1%}")
+    print(f"-> {out}")
     return 0
 
 
@@ -293,6 +330,7 @@ COMMANDS = {
     "schema": cmd_schema,
     "evaluate-segmentation": cmd_evaluate_segmentation,
     "example": cmd_example,
+    "train-selector": cmd_train_selector,
 }
 
 

@@ -12,6 +12,8 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.primitives.obb",
     "gbc_plugins.primitives.superquadric",
     "gbc_plugins.selectors.largest",
+    "gbc_plugins.selectors.baselines",
+    "gbc_plugins.selectors.mlp",
     "gbc_plugins.closure.sampling",
     "gbc_plugins.closure.prop1",
     "gbc_plugins.hands.none",

@@ -160,3 +160,23 @@ def test_shipped_pipeline_files_validate():
 
     run = gbc("validate", str(REPO / "examples" / "pipelines" / "baseline.yaml"))
     assert run.returncode == 0, run.stderr
+
+
+def test_train_selector_writes_weights_a_pipeline_can_use(tmp_path, demo):
+    d, _ = demo
+    weights = tmp_path / "w.npz"
+    run = gbc("train-selector", "--seed", "1", "--variants", "20", "--epochs", "2", "-o", str(weights))
+    assert run.returncode == 0, run.stderr
+    assert "held-back variants" in run.stdout and weights.exists()
+    pipeline = tmp_path / "p.yaml"
+    pipeline.write_text(f"stages:\n  selector: {{plugin: mlp, params: {{weights: {weights}}}}}\n")
+    assert gbc("grasp", str(d / "mug.ply"), "-p", str(pipeline), "-o", str(tmp_path / "o")).returncode == 0
+    pipeline.write_text(f"stages:\n  selector: {{plugin: mlp, params: {{weights: {tmp_path / 'missing.npz'}}}}}\n")
+    line = _one_line_error(gbc("grasp", str(d / "mug.ply"), "-p", str(pipeline), "-o", str(tmp_path / "o2")))
+    assert "missing.npz: selector weights not found" in line
+
+
+def test_catalogue_examples_are_generated(tmp_path):
+    run = gbc("example", "teapot", "--seed", "2", "-o", str(tmp_path / "t.ply"))
+    assert run.returncode == 0 and load_object(tmp_path / "t.ply").watertight
+    assert "| teapot |" in gbc("example", "--catalogue").stdout

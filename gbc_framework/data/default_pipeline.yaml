@@ -7,7 +7,7 @@ stages:
   primitives:
     plugin: superquadric
   selector:
-    plugin: largest
+    plugin: mlp
   closure:
     plugin: prop1
     params:

@@ -1,0 +1,122 @@
+"""The paper's Table I on real objects (issue 6): segment → fit → select through the full chain,
+scored against human grasp labels, for the MLP selector and the baselines.
+
+    .venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json [--write]
+
+Scoring (as in the labels' README): a labelled part is chosen when most of its labelled faces (of at
+least one member, for grouped parts) carry the selected segment's label and no other labelled part
+is covered that way. AO: the agreed part chosen; CO most-people: the part with the most votes;
+CO at-least-one: any part with a vote.
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from collections import Counter  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from gbc_framework.config import build_config  # noqa: E402
+from gbc_framework.manager import PluginManager  # noqa: E402
+from gbc_framework.meshio import load_object  # noqa: E402
+from gbc_framework.parts import parts_from_segmentation  # noqa: E402
+from gbc_framework.pipeline import Pipeline  # noqa: E402
+from gbc_framework.stages import RunContext  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from closure import write_section  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+SELECTORS = ("mlp", "largest", "smallest", "most-elongated", "random")
+
+
+def chosen_parts(entry: dict, face_labels: np.ndarray, selected: int) -> list[str]:
+    """Labelled parts covered by the selected segment (the scoring rule above)."""
+    covered = []
+    for part in entry["parts"]:
+        ids = part.get("face_ids", [])
+        groups = part.get("groups") or [list(range(len(ids)))]
+        for g in groups:
+            member = [ids[i] for i in g if i < len(ids)]
+            if member and 2 * int((face_labels[member] == selected).sum()) > len(member):
+                covered.append(part["part"])
+                break
+    return covered
+
+
+def score(entry: dict, covered: list[str]) -> dict[str, bool]:
+    if len(covered) != 1:
+        return {"AO": False, "MP": False, "ALO": False}
+    name = covered[0]
+    votes = {p["part"]: p["votes"] for p in entry["parts"]}
+    return {"AO": votes[name] == 7, "MP": name == entry["most_people"], "ALO": votes[name] > 0}
+
+
+def evaluate(labels_path: Path) -> list[str]:
+    root = labels_path.parent
+    entries = [e for e in json.loads(labels_path.read_text()) if e.get("usable", True)]
+    pm = PluginManager(autoload=False)
+    pipeline = Pipeline(build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.2}}}}, pm), pm)
+    selectors = {}
+    for name in SELECTORS:
+        choice = build_config({"stages": {"selector": {"plugin": name}}}, pm).stages["selector"]
+        selectors[name] = choice.plugin.spec.factory(choice.params)
+    rows = ["| object | class | parts | " + " | ".join(SELECTORS) + " |", "|---|---|---:|" + "---|" * len(SELECTORS)]
+    tally = {s: Counter() for s in SELECTORS}
+    counts = Counter()
+    for e in entries:
+        obj = load_object(root / e["file"])
+        ctx = RunContext(0, np.random.default_rng(0), "segmenter")
+        seg = pipeline.plugins["segmenter"].segment(obj, ctx)
+        parts = parts_from_segmentation(obj, seg)
+        prims = pipeline.plugins["primitives"].fit(obj, parts, RunContext(0, np.random.default_rng(0), "primitives"))
+        counts[e["class"]] += 1
+        cells = []
+        for name, sel in selectors.items():
+            choice = sel.select(obj, parts, prims, RunContext(0, np.random.default_rng(0), "selector"))
+            covered = chosen_parts(e, seg.face_labels, choice.part_label)
+            s = score(e, covered)
+            if e["class"] == "AO":
+                tally[name]["AO"] += s["AO"]
+            else:
+                tally[name]["MP"] += s["MP"]
+                tally[name]["ALO"] += s["ALO"]
+            mark = "✓" if (s["AO"] if e["class"] == "AO" else s["MP"]) else ("~" if s["ALO"] else "✗")
+            cells.append(f"{mark} {'+'.join(covered) or '(none)'}")
+        rows.append(f"| {e['name']} | {e['class']} | {len(parts)} | " + " | ".join(cells) + " |")
+    ao, co = counts["AO"], counts["CO"]
+    summary = ["| selector | AO success | CO most people | CO at least one |", "|---|---:|---:|---:|"]
+    for name in SELECTORS:
+        t = tally[name]
+        summary.append(f"| `{name}` | {t['AO'] / max(ao, 1):.0%} ({t['AO']}/{ao}) | {t['MP'] / max(co, 1):.0%} ({t['MP']}/{co}) | {t['ALO'] / max(co, 1):.0%} ({t['ALO']}/{co}) |")
+    summary.append("| paper (its own 54 objects) | 81% | 55% | 85% |")
+    return summary + ["", "Per object (✓ success, ~ a part someone grasps, ✗ wrong; the labelled part(s) the chosen segment covers):", ""] + rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("labels", type=Path, nargs="?", default=HERE.parent.parent / "shared" / "data" / "objects" / "labels.json")
+    ap.add_argument("--write", action="store_true")
+    args = ap.parse_args()
+    if not args.labels.exists():
+        print(f"{args.labels}: not found")
+        return 2
+    started = time.perf_counter()
+    body = "\n".join(["Command: `.venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json --write`. "
+                      "Chain: default segmenter (`curvature`) → `superquadric` → selector.", ""] + evaluate(args.labels)
+                     + ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""])
+    print(body)
+    if args.write:
+        write_section(HERE / "RESULTS.md", "selection", "## Selection (the paper's Table I on real objects)\n\n" + body)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,45 @@
+"""Pair features for the grasp-part selector (documented in the README, version FEATURE_VERSION).
+
+A part is described by its class and its semi-axes s1 ≥ s2 ≥ s3 (m). For a pair (A, B), with D the
+larger of the two parts' longest semi-axes:
+
+* per part: one-hot of the 7 classes (all zero for ``unknown``), s1/D, s2/D, s3/D, log(s1/s3)
+  (elongation), log(s2/s3) (flatness);
+* between the parts: log(V_A/V_B) with V = s1·s2·s3 (volume ratio), log(s1_A/s1_B) (length ratio),
+  log(s3_A/s3_B) (thickness ratio).
+
+Only ratios enter, so the features do not depend on the object's scale or pose.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from gbc_framework.records import PRIMITIVE_KINDS
+
+FEATURE_VERSION = 1
+PART_FEATURES = len(PRIMITIVE_KINDS) + 5
+PAIR_FEATURES = 2 * PART_FEATURES + 3
+KIND_INDEX = {k: i for i, k in enumerate(PRIMITIVE_KINDS)}
+
+
+def one_hot(kinds: np.ndarray) -> np.ndarray:
+    """(N, 7) one-hot rows; ``unknown`` (or any other kind) gives a zero row."""
+    out = np.zeros((len(kinds), len(PRIMITIVE_KINDS)))
+    idx = np.array([KIND_INDEX.get(str(k), -1) for k in kinds])
+    ok = idx >= 0
+    out[np.flatnonzero(ok), idx[ok]] = 1.0
+    return out
+
+
+def pair_features(kind_a, sizes_a, kind_b, sizes_b) -> np.ndarray:
+    """(N, PAIR_FEATURES) features of N pairs; sizes are (N, 3) semi-axes in any order."""
+    sa = np.sort(np.maximum(np.asarray(sizes_a, dtype=float).reshape(-1, 3), 1e-6), axis=1)[:, ::-1]
+    sb = np.sort(np.maximum(np.asarray(sizes_b, dtype=float).reshape(-1, 3), 1e-6), axis=1)[:, ::-1]
+    d = np.maximum(sa[:, :1], sb[:, :1])
+
+    def part(kinds, s):
+        return np.hstack([one_hot(np.asarray(kinds).reshape(-1)), s / d, np.log(s[:, :1] / s[:, 2:]), np.log(s[:, 1:2] / s[:, 2:])])
+
+    va, vb = sa.prod(axis=1, keepdims=True), sb.prod(axis=1, keepdims=True)
+    between = np.hstack([np.log(va / vb), np.log(sa[:, :1] / sb[:, :1]), np.log(sa[:, 2:] / sb[:, 2:])])
+    return np.hstack([part(kind_a, sa), part(kind_b, sb), between])

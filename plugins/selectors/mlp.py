@@ -1,0 +1,84 @@
+"""Selector ``mlp``: the part people would grasp, decided by a one-hidden-layer MLP trained on the
+synthetic catalogue, two parts at a time (a tournament for objects of more than two parts).
+
+Parts are considered in order of decreasing area; the first is the provisional winner and meets
+each next part; the pair model's decision is made order-independent by averaging
+P(A over B) and 1 − P(B over A). Parts below ``min_area_fraction`` of the surface (scan debris) do
+not compete. A part whose fit failed (class ``unknown``) competes with a zero class vector and the
+semi-axes of its bounding box (the documented fallback). A one-part object returns that part.
+The score of each part is its mean probability of beating every other competing part.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from pydantic import Field
+
+from gbc_framework import PluginParams, StagePlugin, hookimpl
+from gbc_framework.records import ObjectModel, Part, Primitive, Selection
+from gbc_framework.stages import RunContext
+
+from .features import pair_features
+from .mlp_model import MLPWeights, load_weights
+
+
+class MLPParams(PluginParams):
+    weights: str | None = Field(None, description="weights file (.npz from 'gbc train-selector'); default: the shipped weights")
+    min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete")
+
+
+def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray, w: MLPWeights) -> np.ndarray:
+    """P(part i is grasped rather than part j), symmetrised over the pair order."""
+    k = np.asarray(kinds)
+    ab = w.predict(pair_features(k[i], sizes[i], k[j], sizes[j]))
+    ba = w.predict(pair_features(k[j], sizes[j], k[i], sizes[i]))
+    return 0.5 * (ab + 1.0 - ba)
+
+
+def tournament(kinds: Sequence[str], sizes: np.ndarray, w: MLPWeights, order: Sequence[int] | None = None) -> tuple[int, np.ndarray]:
+    """Winner index and the round-robin score of every part."""
+    n = len(kinds)
+    if n == 1:
+        return 0, np.ones(1)
+    order = list(range(n)) if order is None else list(order)
+    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    off = ii != jj
+    p = np.full((n, n), 0.5)
+    p[off] = beats(kinds, sizes, ii[off], jj[off], w)
+    winner = order[0]
+    for challenger in order[1:]:
+        if p[challenger, winner] > 0.5:
+            winner = challenger
+    return winner, p.sum(axis=1) / (n - 1) - 0.5 / (n - 1)
+
+
+def part_description(part: Part, prim: Primitive | None) -> tuple[str, np.ndarray]:
+    if prim is None or prim.kind == "unknown":
+        return "unknown", np.maximum(part.extents / 2.0, 1e-6)
+    return prim.kind, np.asarray(prim.sizes, dtype=float)
+
+
+class MLPSelector:
+    def __init__(self, params: MLPParams):
+        self.params = params
+        self.weights = load_weights(params.weights)
+
+    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection:
+        by_label = {p.part_label: p for p in primitives}
+        total = sum(p.area for p in parts)
+        competing = [p for p in parts if p.area >= self.params.min_area_fraction * total] or [max(parts, key=lambda p: p.area)]
+        competing.sort(key=lambda p: -p.area)
+        desc = [part_description(p, by_label.get(p.label)) for p in competing]
+        kinds = [d[0] for d in desc]
+        sizes = np.array([d[1] for d in desc])
+        winner, scores = tournament(kinds, sizes, self.weights)
+        table = {p.label: 0.0 for p in parts}
+        table.update({p.label: float(s) for p, s in zip(competing, scores)})
+        info = {"competing": [p.label for p in competing], "kinds": kinds, "order": "decreasing area"}
+        return Selection(competing[winner].label, table, method="mlp", info=info)
+
+
+@hookimpl
+def gbc_selectors():
+    yield StagePlugin("mlp", MLPSelector, MLPParams, "one-hidden-layer MLP trained on synthetic objects, pairwise tournament (the paper's selector)")

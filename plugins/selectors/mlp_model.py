@@ -1,0 +1,166 @@
+"""The one-hidden-layer MLP that decides, for a pair of parts, which one people grasp: training
+(torch, backpropagation) on the synthetic catalogue, and inference (numpy) from a small weights file
+shipped with the package.
+
+Training data: variants of every catalogue template; each pair of parts where exactly one is a
+grasp part gives two samples (both orders). To make the model robust to real segmentations and
+fits, part descriptions are perturbed: sizes jittered, and with some probability the class is
+swapped for one a fit commonly confuses it with, or dropped (``unknown``).
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from gbc_framework.errors import GBCError
+
+from .catalogue import CATALOGUE, Template, sample_object
+from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features
+
+WEIGHTS_NAME = "mlp_selector.npz"
+CONFUSIONS = {
+    "box": ("cylinder", "tapered_box", "bent_box"),
+    "cylinder": ("box", "tapered_cylinder", "bent_cylinder", "sphere"),
+    "sphere": ("cylinder", "box"),
+    "bent_box": ("box", "bent_cylinder", "cylinder"),
+    "bent_cylinder": ("cylinder", "box", "bent_box"),
+    "tapered_box": ("box", "tapered_cylinder"),
+    "tapered_cylinder": ("cylinder", "tapered_box", "sphere"),
+}
+
+
+@dataclass(frozen=True)
+class MLPWeights:
+    """Weights of the pair model and what they were trained with."""
+
+    w1: np.ndarray
+    b1: np.ndarray
+    w2: np.ndarray
+    b2: np.ndarray
+    mean: np.ndarray
+    scale: np.ndarray
+    meta: dict
+
+    def predict(self, features: np.ndarray) -> np.ndarray:
+        """P(first part of each pair is the grasp part), (N,)."""
+        x = (features - self.mean) / self.scale
+        h = np.tanh(x @ self.w1 + self.b1)
+        return 1.0 / (1.0 + np.exp(-(h @ self.w2 + self.b2)))
+
+    def save(self, path: str | Path) -> None:
+        np.savez(path, w1=self.w1, b1=self.b1, w2=self.w2, b2=self.b2, mean=self.mean, scale=self.scale, meta=json.dumps(self.meta))
+
+
+def default_weights_path() -> Path:
+    return Path(str(resources.files("gbc_plugins.selectors").joinpath("data", WEIGHTS_NAME)))
+
+
+def load_weights(path: str | Path | None = None) -> MLPWeights:
+    """Load a weights file; a missing file or another feature version is a clear error."""
+    p = Path(path) if path else default_weights_path()
+    if not p.exists():
+        raise GBCError(f"{p}: selector weights not found (train them with 'gbc train-selector -o {p}')")
+    try:
+        data = np.load(p, allow_pickle=False)
+        meta = json.loads(str(data["meta"]))
+        weights = MLPWeights(data["w1"], data["b1"], data["w2"], data["b2"], data["mean"], data["scale"], meta)
+    except Exception as exc:
+        raise GBCError(f"{p}: not a GBC selector weights file ({type(exc).__name__}: {exc})") from None
+    if meta.get("feature_version") != FEATURE_VERSION or weights.w1.shape[0] != PAIR_FEATURES:
+        raise GBCError(f"{p}: weights for feature version {meta.get('feature_version')} ({weights.w1.shape[0]} inputs); "
+                       f"this GBC expects version {FEATURE_VERSION} ({PAIR_FEATURES} inputs): retrain with 'gbc train-selector'")
+    return weights
+
+
+CONFUSION_RATE = {"bent_box": 0.5, "bent_cylinder": 0.5}
+"""Real handles are often fitted as plain boxes or cylinders (benchmarks/RESULTS.md, primitives on
+real parts): bent classes are swapped more often than the others (0.15)."""
+
+
+def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: float) -> tuple[str, np.ndarray]:
+    sizes = sizes * np.exp(rng.normal(0.0, 0.15 * noise, 3))
+    r = rng.random()
+    if r < 0.03 * noise:
+        return "unknown", sizes
+    if r < (0.03 + CONFUSION_RATE.get(kind, 0.15)) * noise:
+        return str(rng.choice(CONFUSIONS[kind])), sizes
+    return kind, sizes
+
+
+def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Generator, noise: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Features, labels (1: first part is grasped) and template index of training pairs."""
+    ka, sa, kb, sb, y, tid = [], [], [], [], [], []
+    for ti, t in enumerate(templates):
+        for _ in range(variants):
+            parts = sample_object(t, rng)
+            for i, a in enumerate(parts):
+                for j, b in enumerate(parts):
+                    if i == j or (a.name in t.grasp) == (b.name in t.grasp):
+                        continue
+                    k1, s1 = _perturb(a.kind, a.sizes, rng, noise)
+                    k2, s2 = _perturb(b.kind, b.sizes, rng, noise)
+                    ka.append(k1); sa.append(s1); kb.append(k2); sb.append(s2)
+                    y.append(1.0 if a.name in t.grasp else 0.0)
+                    tid.append(ti)
+    x = pair_features(np.array(ka), np.array(sa), np.array(kb), np.array(sb))
+    return x, np.array(y), np.array(tid)
+
+
+def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60, log=print) -> tuple[MLPWeights, dict]:
+    """Train the pair MLP by backpropagation (torch, one CPU thread); returns weights and figures."""
+    import torch
+
+    torch.set_num_threads(1)
+    torch.manual_seed(seed)
+    start = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    x, y, _ = make_pairs(CATALOGUE, variants, rng)
+    mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-6
+    xt = torch.tensor((x - mean) / scale, dtype=torch.float32)
+    yt = torch.tensor(y, dtype=torch.float32)
+    model = torch.nn.Sequential(torch.nn.Linear(x.shape[1], hidden), torch.nn.Tanh(), torch.nn.Linear(hidden, 1))
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3, weight_decay=1e-4)
+    loss_fn = torch.nn.BCEWithLogitsLoss()
+    gen = torch.Generator().manual_seed(seed)
+    for epoch in range(epochs):
+        perm = torch.randperm(len(xt), generator=gen)
+        for s in range(0, len(xt), 256):
+            idx = perm[s : s + 256]
+            opt.zero_grad()
+            loss = loss_fn(model(xt[idx]).squeeze(1), yt[idx])
+            loss.backward()
+            opt.step()
+    w = MLPWeights(
+        model[0].weight.detach().numpy().T.astype(np.float64), model[0].bias.detach().numpy().astype(np.float64),
+        model[2].weight.detach().numpy().T[:, 0].astype(np.float64), float(model[2].bias.detach().numpy()[0]),
+        mean, scale, {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs, "samples": int(len(x))},
+    )
+    figures = validate(w, seed)
+    figures["train_seconds"] = time.perf_counter() - start
+    w.meta.update({k: round(v, 4) for k, v in figures.items()})
+    return w, figures
+
+
+def validate(w: MLPWeights, seed: int) -> dict:
+    """Held-back variants of every template (new draws, another seed): pair accuracy with and
+    without perturbation, and object accuracy of the tournament on clean descriptions."""
+    rng = np.random.default_rng(seed + 10_000)
+    x, y, _ = make_pairs(CATALOGUE, 100, rng, noise=0.0)
+    clean = float(((w.predict(x) > 0.5) == (y > 0.5)).mean())
+    xn, yn, _ = make_pairs(CATALOGUE, 100, rng, noise=1.0)
+    noisy = float(((w.predict(xn) > 0.5) == (yn > 0.5)).mean())
+    hits = total = 0
+    from .mlp import tournament
+
+    for t in CATALOGUE:
+        for _ in range(40):
+            parts = sample_object(t, rng)
+            winner, _ = tournament([p.kind for p in parts], np.array([p.sizes for p in parts]), w)
+            hits += parts[winner].name in t.grasp
+            total += 1
+    return {"pair_accuracy": clean, "pair_accuracy_perturbed": noisy, "object_accuracy": hits / total}

@@ -1,0 +1,123 @@
+"""Selectors: the MLP (features, weights, tournament, training) and the baselines."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gbc_framework.config import build_config
+from gbc_framework.errors import GBCError
+from gbc_framework.manager import PluginManager
+from gbc_framework.meshio import object_from_mesh
+from gbc_framework.pipeline import Pipeline
+from gbc_framework.records import Part, Primitive
+from gbc_framework.stages import RunContext
+from gbc_plugins.selectors.catalogue import CATALOGUE, TEMPLATES, catalogue_table, object_mesh, sample_object
+from gbc_plugins.selectors.features import PAIR_FEATURES, pair_features
+from gbc_plugins.selectors.mlp import MLPParams, MLPSelector, tournament
+from gbc_plugins.selectors.mlp_model import load_weights, train, validate
+
+
+def _ctx():
+    return RunContext(0, np.random.default_rng(0), "selector")
+
+
+def test_catalogue_spans_the_seven_classes_and_is_documented():
+    from pathlib import Path
+
+    from gbc_framework.records import PRIMITIVE_KINDS
+
+    assert len(CATALOGUE) >= 24
+    assert {p.kind for t in CATALOGUE for p in t.parts} == set(PRIMITIVE_KINDS)
+    assert all(set(t.grasp) <= {p.name for p in t.parts} for t in CATALOGUE)
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "catalogue.md").read_text()
+    assert docs.strip() == catalogue_table().strip()  # regenerate with: gbc example --catalogue > docs/catalogue.md
+
+
+def test_features_do_not_depend_on_scale_or_axis_order():
+    a, b = np.array([[0.04, 0.04, 0.05]]), np.array([[0.005, 0.005, 0.04]])
+    f = pair_features(["cylinder"], a, ["bent_cylinder"], b)
+    assert f.shape == (1, PAIR_FEATURES)
+    np.testing.assert_allclose(pair_features(["cylinder"], 3 * a[:, ::-1], ["bent_cylinder"], 3 * b), f)
+    unknown = pair_features(["unknown"], a, ["box"], b)
+    assert unknown[0, :7].sum() == 0
+
+
+def test_shipped_weights_pick_the_human_choice_on_held_back_variants():
+    w = load_weights()
+    figures = validate(w, seed=123)
+    assert figures["pair_accuracy"] >= 0.97 and figures["object_accuracy"] >= 0.97
+
+
+def test_shipped_weights_are_reproducible_from_the_seed():
+    shipped = load_weights()
+    again, _ = train(seed=shipped.meta["seed"], variants=shipped.meta["variants"], epochs=shipped.meta["epochs"])
+    np.testing.assert_allclose(again.w1, shipped.w1, atol=1e-6)
+    np.testing.assert_allclose(again.w2, shipped.w2, atol=1e-6)
+
+
+def test_missing_or_mismatched_weights_are_clear_errors(tmp_path):
+    with pytest.raises(GBCError, match="selector weights not found"):
+        load_weights(tmp_path / "none.npz")
+    bad = tmp_path / "old.npz"
+    w = load_weights()
+    np.savez(bad, w1=w.w1[:5], b1=w.b1, w2=w.w2, b2=w.b2, mean=w.mean, scale=w.scale, meta='{"feature_version": 0}')
+    with pytest.raises(GBCError, match="feature version 0.*expects version 1"):
+        load_weights(bad)
+    junk = tmp_path / "junk.npz"
+    junk.write_text("not numpy")
+    with pytest.raises(GBCError, match="not a GBC selector weights file"):
+        load_weights(junk)
+
+
+def test_tournament_one_part_and_multi_part():
+    w = load_weights()
+    assert tournament(["box"], np.array([[0.1, 0.05, 0.02]]), w)[0] == 0
+    wine = TEMPLATES["wine_glass"]
+    parts = sample_object(wine, np.random.default_rng(3))
+    winner, scores = tournament([p.kind for p in parts], np.array([p.sizes for p in parts]), w)
+    assert parts[winner].name == "stem" and scores.shape == (3,)
+
+
+def _part(label, area, extents):
+    return Part(label, np.arange(3) + 3 * label, area, np.zeros(3), np.array(extents))
+
+
+def test_unknown_parts_compete_with_their_bounding_box_and_tiny_parts_are_ignored(mug):
+    parts = [_part(0, 0.02, [0.1, 0.08, 0.08]), _part(1, 0.004, [0.09, 0.012, 0.01]), _part(2, 1e-6, [0.001, 0.001, 0.001])]
+    prims = [Primitive(0, "cylinder", [0.04, 0.04, 0.05], np.eye(4)), Primitive(1, "unknown", np.zeros(3), np.eye(4)),
+             Primitive(2, "sphere", [0.0005] * 3, np.eye(4))]
+    sel = MLPSelector(MLPParams()).select(mug, parts, prims, _ctx())
+    assert sel.info["competing"] == [0, 1] and sel.scores[2] == 0.0
+    assert sel.part_label in (0, 1)
+
+
+@pytest.mark.parametrize("name,grasp", [("mug", "handle"), ("hammer", "handle"), ("pan", "handle")])
+def test_full_chain_on_catalogue_objects_picks_the_human_choice(name, grasp):
+    mesh, parts = object_mesh(TEMPLATES[name], np.random.default_rng(1))
+    obj = object_from_mesh(mesh, name)
+    pm = PluginManager(autoload=False)
+    result = Pipeline(build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 1}}}}, pm), pm).run(obj)
+    chosen = result.selected_part
+    # the chosen segment lies where the grasp part was placed: compare with the main part's axis
+    main = parts[0].sizes
+    centre = chosen.centroid
+    if grasp == "handle" and name in ("mug", "pan"):
+        assert centre[0] > main[0] * 0.9  # the handle sits on the +x side of the body
+    else:
+        assert abs(centre[2]) < main[2]  # the hammer's handle is the main part, around the origin
+    assert result.selection.method == "mlp"
+
+
+@pytest.mark.parametrize("name", ["smallest", "most-elongated", "random", "largest"])
+def test_baseline_selectors(name, manager, two_boxes_path):
+    from gbc_framework.meshio import load_object
+
+    obj = load_object(two_boxes_path)
+    result = Pipeline(build_config({"stages": {"segmenter": {"plugin": "components"}, "selector": {"plugin": name},
+                                               "closure": {"plugin": "prop1", "params": {"max_seconds": 1}}}}, manager), manager).run(obj)
+    areas = {p.label: p.area for p in result.parts}
+    if name == "smallest":
+        assert result.selection.part_label == min(areas, key=areas.get)
+    if name in ("largest", "most-elongated"):  # the 0.1 × 0.05 box is both larger and more elongated
+        assert result.selection.part_label == max(areas, key=areas.get)
+    assert result.selection.method == name
