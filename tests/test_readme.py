@@ -16,7 +16,7 @@ README = (REPO / "README.md").read_text()
 
 
 def readme_commands() -> list[str]:
-    blocks = re.findall(r"```\n(.*?)```", README, re.S)
+    blocks = re.findall(r"```[a-z]*\n(.*?)```", README, re.S)
     return [line.strip() for b in blocks for line in b.splitlines() if line.strip().startswith(".venv/bin/")]
 
 
