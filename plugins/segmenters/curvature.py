@@ -21,13 +21,14 @@ import numpy as np
 import trimesh
 from pydantic import Field
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.sparse.csgraph import dijkstra
 
 from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ObjectModel, Segmentation
 from gbc_framework.stages import RunContext
 
 from .curvature_fields import curvature_fields, object_radius
+from .regions import connected_labels, mask_components, merge_regions
 
 
 class CurvatureParams(PluginParams):
@@ -74,7 +75,7 @@ def segment_resampled(mesh, prm: "CurvatureParams") -> tuple[np.ndarray, dict]:
     fine_labels, info = segment_mesh(fine, prm)
     k = int(fine_labels.max()) + 1
     votes = np.bincount(origin * k + fine_labels, weights=fine.area_faces, minlength=len(mesh.faces) * k).reshape(len(mesh.faces), k)
-    labels = _connected(mesh, votes.argmax(axis=1))
+    labels = connected_labels(mesh, votes.argmax(axis=1))
     info.update(resampled_faces=int(len(faces)), parts=int(labels.max()) + 1)
     return labels, info
 
@@ -98,9 +99,7 @@ def segment_mesh(mesh, prm: CurvatureParams) -> tuple[np.ndarray, dict]:
 
     # seeds: connected low-score regions of a minimum size
     low = score_f < prm.seed_threshold
-    keep = low[adj[:, 0]] & low[adj[:, 1]]
-    graph = coo_matrix((np.ones(int(keep.sum())), (adj[keep, 0], adj[keep, 1])), shape=(n_faces, n_faces))
-    _, comp = connected_components(graph, directed=False)
+    comp = mask_components(mesh, low)
     comp_area = np.bincount(comp, areas)
     seed_ok = low & (comp_area[comp] >= prm.min_seed_fraction * total_area)
     if not seed_ok.any():
@@ -119,68 +118,11 @@ def segment_mesh(mesh, prm: CurvatureParams) -> tuple[np.ndarray, dict]:
     reached = source >= 0
     labels[reached] = labels[source[reached]]
     if (~reached).any():  # pieces without a seed of their own: their own components
-        labels[~reached] = labels.max() + 1 + _components(mesh, ~reached)[~reached]
-    labels = _connected(mesh, labels)
-    labels = merge_regions(mesh, labels, edge_score, areas, prm, score_f)
+        labels[~reached] = labels.max() + 1 + mask_components(mesh, ~reached)[~reached]
+    labels = connected_labels(mesh, labels)
+    labels = merge_regions(mesh, labels, edge_score, prm.min_part_fraction, prm.merge_threshold, score_f, prm.level_weight)
     info.update(seeds=int(seed_label.max() + 1), parts=int(labels.max() + 1))
     return labels, info
-
-
-def _components(mesh, mask: np.ndarray) -> np.ndarray:
-    adj = mesh.face_adjacency
-    keep = mask[adj[:, 0]] & mask[adj[:, 1]]
-    n = len(mesh.faces)
-    graph = coo_matrix((np.ones(int(keep.sum())), (adj[keep, 0], adj[keep, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
-
-
-def _connected(mesh, labels: np.ndarray) -> np.ndarray:
-    """Split every label into connected components (relabelled 0..k−1)."""
-    adj = mesh.face_adjacency
-    same = labels[adj[:, 0]] == labels[adj[:, 1]]
-    n = len(mesh.faces)
-    graph = coo_matrix((np.ones(int(same.sum())), (adj[same, 0], adj[same, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1].astype(np.int64)
-
-
-def merge_regions(mesh, labels: np.ndarray, edge_score: np.ndarray, areas: np.ndarray, prm: CurvatureParams, face_score: np.ndarray | None = None) -> np.ndarray:
-    """Merge across weak boundaries, then absorb small regions; labels stay connected.
-
-    A boundary's strength is its mean score minus the larger mean score of the two regions it
-    separates: a cut through a uniformly concave wall (the inside of a cup) is weak, a crease
-    between two smooth parts is strong."""
-    adj = mesh.face_adjacency
-    ev = mesh.face_adjacency_edges
-    length = np.linalg.norm(mesh.vertices[ev[:, 0]] - mesh.vertices[ev[:, 1]], axis=1)
-    total = float(areas.sum())
-    labels = labels.copy()
-    while True:
-        k = int(labels.max()) + 1
-        if k <= 1:
-            break
-        la, lb = labels[adj[:, 0]], labels[adj[:, 1]]
-        cut = la != lb
-        if not cut.any():
-            break
-        lo, hi = np.minimum(la[cut], lb[cut]), np.maximum(la[cut], lb[cut])
-        key = lo * k + hi
-        uniq, inv = np.unique(key, return_inverse=True)
-        blen = np.bincount(inv, length[cut])
-        strength = np.bincount(inv, length[cut] * edge_score[cut]) / np.maximum(blen, 1e-300)
-        region_area = np.bincount(labels, areas, k)
-        a, b = uniq // k, uniq % k
-        if face_score is not None:
-            level = np.bincount(labels, areas * face_score, k) / np.maximum(region_area, 1e-300)
-            strength = strength - prm.level_weight * np.maximum(level[a], level[b])
-        small = np.minimum(region_area[a], region_area[b]) < prm.min_part_fraction * total
-        # weakest boundary first; a small region merges whatever its boundary
-        priority = np.where(small, -1.0 - blen / blen.max(), strength)
-        i = int(np.argmin(priority))
-        if not (small[i] or strength[i] < prm.merge_threshold):
-            break
-        labels[labels == b[i]] = a[i]
-        labels = np.unique(labels, return_inverse=True)[1].astype(np.int64)
-    return labels
 
 
 @hookimpl

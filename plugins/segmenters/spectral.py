@@ -18,7 +18,7 @@ from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ObjectModel, Segmentation
 from gbc_framework.stages import RunContext
 
-from .curvature import _connected
+from .regions import connected_labels, merge_regions
 
 
 class SpectralParams(PluginParams):
@@ -67,8 +67,8 @@ def spectral_labels(mesh, prm: SpectralParams, rng: np.random.Generator) -> tupl
     embed = embed / np.maximum(np.linalg.norm(embed, axis=1, keepdims=True), 1e-12)
     _, patch_labels = kmeans2(embed, parts, minit="++", seed=int(rng.integers(2**31)))
     labels = patch_labels[patch]
-    labels = _connected(mesh, labels.astype(np.int64))
-    labels = _absorb_small(mesh, labels, prm.min_part_fraction)
+    labels = connected_labels(mesh, labels.astype(np.int64))
+    labels = merge_regions(mesh, labels, np.zeros(len(mesh.face_adjacency)), prm.min_part_fraction)
     return labels, {"parts": int(labels.max()) + 1, "eigenvalues": [float(x) for x in values]}
 
 
@@ -80,34 +80,6 @@ def _patches(mesh, target: int) -> np.ndarray:
     octant = (mesh.face_normals > 0).astype(np.int64) @ np.array([1, 2, 4])
     key = np.column_stack([cell, octant])
     return np.unique(key, axis=0, return_inverse=True)[1].ravel()
-
-
-def _absorb_small(mesh, labels: np.ndarray, fraction: float) -> np.ndarray:
-    """Regions below ``fraction`` of the area join the neighbour they share the longest boundary with."""
-    areas = mesh.area_faces
-    adj = mesh.face_adjacency
-    ev = mesh.face_adjacency_edges
-    length = np.linalg.norm(mesh.vertices[ev[:, 0]] - mesh.vertices[ev[:, 1]], axis=1)
-    total = float(areas.sum())
-    labels = labels.copy()
-    while True:
-        k = int(labels.max()) + 1
-        region_area = np.bincount(labels, areas, k)
-        small = region_area < fraction * total
-        if k <= 1 or not small.any():
-            return labels
-        la, lb = labels[adj[:, 0]], labels[adj[:, 1]]
-        cut = (la != lb) & (small[la] | small[lb])
-        if not cut.any():
-            return labels
-        s = np.where(small[la[cut]], la[cut], lb[cut])
-        other = np.where(small[la[cut]], lb[cut], la[cut])
-        key = s * k + other
-        uniq, inv = np.unique(key, return_inverse=True)
-        blen = np.bincount(inv, length[cut])
-        best = int(np.argmax(blen))
-        labels[labels == uniq[best] // k] = uniq[best] % k
-        labels = np.unique(labels, return_inverse=True)[1].astype(np.int64)
 
 
 @hookimpl

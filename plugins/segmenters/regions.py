@@ -1,0 +1,76 @@
+"""Face-region helpers shared by the segmenters: connected labels, and merging of regions across
+weak boundaries or below a size."""
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+
+def mask_components(mesh, mask: np.ndarray) -> np.ndarray:
+    """Connected-component index of every face, counting adjacency only between faces in ``mask``."""
+    adj = mesh.face_adjacency
+    keep = mask[adj[:, 0]] & mask[adj[:, 1]]
+    n = len(mesh.faces)
+    graph = coo_matrix((np.ones(int(keep.sum())), (adj[keep, 0], adj[keep, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+def connected_labels(mesh, labels: np.ndarray) -> np.ndarray:
+    """Split every label into connected components (relabelled 0..k−1)."""
+    adj = mesh.face_adjacency
+    same = labels[adj[:, 0]] == labels[adj[:, 1]]
+    n = len(mesh.faces)
+    graph = coo_matrix((np.ones(int(same.sum())), (adj[same, 0], adj[same, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1].astype(np.int64)
+
+
+def merge_regions(
+    mesh,
+    labels: np.ndarray,
+    edge_score: np.ndarray,
+    min_part_fraction: float,
+    merge_threshold: float = -np.inf,
+    face_score: np.ndarray | None = None,
+    level_weight: float = 1.0,
+) -> np.ndarray:
+    """Merge adjacent regions across weak boundaries, then absorb small regions; labels stay connected.
+
+    A boundary's strength is the length-weighted mean of ``edge_score`` along it, minus
+    ``level_weight`` × the larger mean ``face_score`` of the two regions it separates: a cut through
+    a uniformly concave wall (the inside of a cup) is weak, a crease between two smooth parts is
+    strong. The weakest boundary below ``merge_threshold`` goes first; a region below
+    ``min_part_fraction`` of the area joins the neighbour it shares the longest boundary with.
+    """
+    adj = mesh.face_adjacency
+    ev = mesh.face_adjacency_edges
+    length = np.linalg.norm(mesh.vertices[ev[:, 0]] - mesh.vertices[ev[:, 1]], axis=1)
+    areas = mesh.area_faces
+    total = float(areas.sum())
+    labels = labels.copy()
+    while True:
+        k = int(labels.max()) + 1
+        if k <= 1:
+            break
+        la, lb = labels[adj[:, 0]], labels[adj[:, 1]]
+        cut = la != lb
+        if not cut.any():
+            break
+        lo, hi = np.minimum(la[cut], lb[cut]), np.maximum(la[cut], lb[cut])
+        uniq, inv = np.unique(lo * k + hi, return_inverse=True)
+        blen = np.bincount(inv, length[cut])
+        strength = np.bincount(inv, length[cut] * edge_score[cut]) / np.maximum(blen, 1e-300)
+        region_area = np.bincount(labels, areas, k)
+        a, b = uniq // k, uniq % k
+        if face_score is not None:
+            level = np.bincount(labels, areas * face_score, k) / np.maximum(region_area, 1e-300)
+            strength = strength - level_weight * np.maximum(level[a], level[b])
+        small = np.minimum(region_area[a], region_area[b]) < min_part_fraction * total
+        # a small region first (longest shared boundary), then the weakest boundary
+        priority = np.where(small, -1.0 - blen / blen.max(), strength)
+        i = int(np.argmin(priority))
+        if not (small[i] or strength[i] < merge_threshold):
+            break
+        labels[labels == b[i]] = a[i]
+        labels = np.unique(labels, return_inverse=True)[1].astype(np.int64)
+    return labels
