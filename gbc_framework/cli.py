@@ -79,6 +79,15 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--catalogue", action="store_true", help="print the catalogue of synthetic objects (with the part people grasp) as a markdown table")
     e.add_argument("--seed", type=int, default=0, metavar="N", help="variant of a catalogue object (sizes are drawn from its ranges)")
     _common(e, top=False)
+    ab = sub.add_parser("ablate", help="run a comparative ablation (variants × dataset × seeds)")
+    ab.add_argument("ablation", metavar="ABLATION.yaml")
+    ab.add_argument("-o", "--outdir", required=True, metavar="RUNDIR", help="results.jsonl, results.csv, manifest.json, summary.md, plots")
+    ab.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")
+    ab.add_argument("--executor", choices=("local", "dask"), default="local", help="local processes, or a Dask cluster")
+    ab.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster)")
+    ab.add_argument("--resume", action="store_true", help="continue a run: skip the jobs already in results.jsonl")
+    _common(ab, top=False)
+
     tr = sub.add_parser("train-selector", help="train the MLP grasp-part selector on the synthetic catalogue")
     tr.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (the shipped weights use 0)")
     tr.add_argument("-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)")
@@ -308,6 +317,24 @@ def cmd_example(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ablate(args: argparse.Namespace) -> int:
+    from .ablation.report import write_report
+    from .ablation.runner import make_jobs, run_ablation
+    from .ablation.spec import load_ablation
+
+    if args.workers < 1:
+        raise GBCError("ablate: --workers must be at least 1")
+    ab = load_ablation(args.ablation, _manager(args))
+    total = len(make_jobs(ab))
+    print(f"{args.ablation}: {len(ab.variants)} variants × {total // max(len(ab.variants) * len(ab.seeds), 1)} objects × {len(ab.seeds)} seeds = {total} jobs")
+    rows = run_ablation(ab, args.outdir, workers=args.workers, executor=args.executor, scheduler=args.scheduler, resume=args.resume)
+    summary = write_report(rows, args.outdir)
+    failed = sum(1 for r in rows if not r.get("ok"))
+    print(summary.read_text())
+    print(f"{len(rows)} rows ({failed} failed) -> {Path(args.outdir) / 'results.jsonl'}, results.csv, summary.md")
+    return 0
+
+
 def cmd_train_selector(args: argparse.Namespace) -> int:
     from gbc_plugins.selectors.mlp_model import default_weights_path, train
 
@@ -331,6 +358,7 @@ COMMANDS = {
     "evaluate-segmentation": cmd_evaluate_segmentation,
     "example": cmd_example,
     "train-selector": cmd_train_selector,
+    "ablate": cmd_ablate,
 }
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 import re
 import shlex
+import shutil
 import subprocess
 
 import pytest
@@ -36,7 +37,7 @@ def test_readme_commands_run_as_written(tmp_path):
     """Runs every `.venv/bin/...` command of the README in order, in a scratch copy of the layout
     `make demo` leaves (examples/ and build/demo/mug.ply); `pip install` of the example plugin is
     replaced by exposing it through real package metadata."""
-    (tmp_path / "examples").symlink_to(REPO / "examples")
+    shutil.copytree(REPO / "examples", tmp_path / "examples")
     env = dict(os.environ, GBC_DISABLE_PLUGIN_AUTOLOAD="1")
     assert subprocess.run([GBC, "example", "mug", "-o", "build/demo/mug.ply"], cwd=tmp_path, env=env).returncode == 0
     ran = 0

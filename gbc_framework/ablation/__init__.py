@@ -1,0 +1,1 @@
+"""Comparative ablation runs: variants × dataset × seeds, resumable, local processes or Dask."""
