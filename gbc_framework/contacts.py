@@ -25,6 +25,14 @@ class ClosureParams(PluginParams):
     max_seconds: float = Field(10.0, gt=0.0, description="budget: wall time (s)")
 
 
+def unusable_part(obj: ObjectModel, part: Part) -> str | None:
+    """Why no contact can be placed on a part (no area, degenerate), or None when it is usable."""
+    area = float(obj.mesh.area_faces[part.face_ids].sum())
+    if not area > 0:
+        return f"part {part.label} has zero surface area ({len(part.face_ids)} degenerate faces)"
+    return None
+
+
 def sample_surface(obj: ObjectModel, part: Part, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``count`` area-uniform points on the part's faces: (points, outward normals, face ids)."""
     faces = part.face_ids

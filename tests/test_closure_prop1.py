@@ -168,3 +168,16 @@ def test_prop1_is_the_default_closure_and_runs_in_the_pipeline(mug):
     pm = PluginManager(autoload=False)
     result = Pipeline(build_config({}, pm), pm).run(mug)
     assert result.closure.method == "prop1/extended" and result.success
+
+
+@pytest.mark.parametrize("plugin", ["prop1", "sampling"])
+def test_a_zero_area_part_is_a_recorded_reason(plugin, mug):
+    from gbc_framework.records import Part
+
+    tri = trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0.2, 0, 0], [0, 0, 0.1], [0, 0.1, 0.1], [0, 0.2, 0.1]], [[0, 1, 2], [3, 4, 5]], process=False)
+    obj = object_from_mesh(trimesh.util.concatenate([trimesh.creation.box(extents=[0.05, 0.05, 0.05]), tri]), "debris.ply")
+    part = Part(1, np.array([12, 13]), 0.0, np.zeros(3), np.zeros(3))
+    pm = PluginManager(autoload=False)
+    choice = build_config({"stages": {"closure": {"plugin": plugin}}}, pm).stages["closure"]
+    result = choice.plugin.spec.factory(choice.params).plan(obj, part, None, _ctx())
+    assert not result.found and "zero surface area" in result.reason

@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import Field
 
 from gbc_framework import StagePlugin, hookimpl
-from gbc_framework.contacts import ClosureParams, draw_index_sets, evaluate_contacts, sample_surface, well_separated
+from gbc_framework.contacts import ClosureParams, draw_index_sets, evaluate_contacts, sample_surface, unusable_part, well_separated
 from gbc_framework.records import ClosureResult, ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import contact_wrenches, friction_cone_edges
@@ -54,6 +54,9 @@ class Prop1Closure:
 
     def plan(self, obj: ObjectModel, part: Part, primitive: Primitive | None, ctx: RunContext) -> ClosureResult:
         prm = self.params
+        problem = unusable_part(obj, part)
+        if problem:
+            return ClosureResult((), method=f"prop1/{prm.variant}", reason=f"no force-closure grasp: {problem}")
         if prm.fingers < 4:
             result = self._fallback.plan(obj, part, primitive, ctx)
             note = f"Prop-1 does not apply to {prm.fingers} fingers (it needs n-1 >= 3 non-aligned contacts); used exact-test sampling"

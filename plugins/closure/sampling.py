@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 from gbc_framework import StagePlugin, hookimpl
-from gbc_framework.contacts import ClosureParams, draw_index_sets, evaluate_contacts, sample_surface, well_separated
+from gbc_framework.contacts import ClosureParams, draw_index_sets, evaluate_contacts, sample_surface, unusable_part, well_separated
 from gbc_framework.records import ClosureResult, ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import contact_wrenches, friction_cone_edges, may_be_force_closure, separated_from_origin
@@ -27,6 +27,9 @@ class SamplingClosure:
 
     def plan(self, obj: ObjectModel, part: Part, primitive: Primitive | None, ctx: RunContext) -> ClosureResult:
         prm = self.params
+        problem = unusable_part(obj, part)
+        if problem:
+            return ClosureResult((), method="sampling", reason=f"no force-closure grasp: {problem}")
         n, m = prm.fingers, prm.cone_edges
         start = time.perf_counter()
         points, normals, _ = sample_surface(obj, part, prm.candidates, ctx.rng)
