@@ -33,6 +33,7 @@ from .regions import connected_labels, mask_components, merge_regions
 
 class CurvatureParams(PluginParams):
     ring_radius: float = Field(0.1, gt=0.0, le=0.5, description="neighbourhood radius for curvature, as a fraction of the object's radius")
+    rings: int = Field(0, ge=0, le=64, description="k of the k-ring; 0 chooses it from ring_radius (scale-aware)")
     max_rings: int = Field(12, ge=1, le=64, description="upper bound on k of the k-ring")
     seed_threshold: float = Field(1.0, gt=0.0, le=100.0, description="faces scoring below this (concaveness × radius) can seed a part")
     background: float = Field(0.0, ge=0.0, le=1.0, description="fraction of the wide-ring concaveness subtracted (smooth concave walls are not creases)")
@@ -81,7 +82,7 @@ def segment_resampled(mesh, prm: "CurvatureParams") -> tuple[np.ndarray, dict]:
 
 
 def boundary_score(mesh, prm: CurvatureParams) -> tuple[np.ndarray, dict]:
-    fields = curvature_fields(mesh, prm.ring_radius, prm.max_rings)
+    fields = curvature_fields(mesh, prm.ring_radius, prm.max_rings, rings=prm.rings)
     weight = np.where(fields.gaussian < -prm.saddle_gaussian, 1.0, prm.saddle_weight)
     crease = np.maximum(fields.concave - prm.background * fields.concave_wide, 0.0)
     return crease * weight, {"rings": fields.rings}

@@ -59,11 +59,12 @@ def ring_integrate(adjacency: csr_matrix, values: np.ndarray, rings: int) -> np.
     return out
 
 
-def curvature_fields(mesh: trimesh.Trimesh, ring_radius: float = 0.05, max_rings: int = 12, wide: int = 3) -> CurvatureFields:
-    """Concaveness and Gaussian curvature densities over multi-ring neighbourhoods."""
+def curvature_fields(mesh: trimesh.Trimesh, ring_radius: float = 0.05, max_rings: int = 12, wide: int = 3, rings: int = 0) -> CurvatureFields:
+    """Concaveness and Gaussian curvature densities over k-ring neighbourhoods; k = ``rings``, or
+    (0) the k whose ring reaches ``ring_radius`` × the object's radius, at most ``max_rings``."""
     n = len(mesh.vertices)
     radius = object_radius(mesh)
-    rings = ring_count(mesh, ring_radius, max_rings)
+    rings = rings or ring_count(mesh, ring_radius, max_rings)
     adjacency = vertex_adjacency(mesh)
 
     angles = mesh.face_adjacency_angles
