@@ -11,8 +11,8 @@ from gbc_framework.meshio import object_from_mesh
 from gbc_framework.pipeline import Pipeline
 from gbc_framework.records import Part, Primitive
 from gbc_framework.stages import RunContext
-from gbc_plugins.selectors.catalogue import CATALOGUE, TEMPLATES, catalogue_table, object_mesh, sample_object
-from gbc_plugins.selectors.features import PAIR_FEATURES, pair_features
+from gbc_plugins.selectors.catalogue import CATALOGUE, TEMPLATES, catalogue_table, object_mesh, place_parts, sample_object
+from gbc_plugins.selectors.features import FEATURE_VERSION, PAIR_FEATURES, pair_features, radial_position
 from gbc_plugins.selectors.mlp import MLPParams, MLPSelector, tournament
 from gbc_plugins.selectors.mlp_model import load_weights, train, validate
 
@@ -61,7 +61,7 @@ def test_missing_or_mismatched_weights_are_clear_errors(tmp_path):
     bad = tmp_path / "old.npz"
     w = load_weights()
     np.savez(bad, w1=w.w1[:5], b1=w.b1, w2=w.w2, b2=w.b2, mean=w.mean, scale=w.scale, meta='{"feature_version": 0}')
-    with pytest.raises(GBCError, match="feature version 0.*expects version 1"):
+    with pytest.raises(GBCError, match=f"feature version 0.*expects version {FEATURE_VERSION}"):
         load_weights(bad)
     junk = tmp_path / "junk.npz"
     junk.write_text("not numpy")
@@ -121,3 +121,12 @@ def test_baseline_selectors(name, manager, two_boxes_path):
     if name in ("largest", "most-elongated"):  # the 0.1 × 0.05 box is both larger and more elongated
         assert result.selection.part_label == max(areas, key=areas.get)
     assert result.selection.method == name
+
+
+def test_position_features_tell_a_handle_from_a_rim():
+    mug = place_parts(TEMPLATES["mug"], np.random.default_rng(0))
+    can = place_parts(TEMPLATES["tin_can"], np.random.default_rng(0))
+    handle_in_body = radial_position(mug[1].centroid[None], mug[0].params[None])[0]
+    rim_in_body = radial_position(can[1].centroid[None], can[0].params[None])[0]
+    assert handle_in_body > 0 > rim_in_body
+    assert radial_position(np.zeros((1, 3)), np.full((1, 15), np.nan))[0] == 0.0

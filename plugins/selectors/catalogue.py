@@ -80,6 +80,10 @@ CATALOGUE: tuple[Template, ...] = (
     Template("jar", (_p("body", "cylinder", (0.03, 0.06), (0.05, 0.09)), _p("lid", "cylinder", (0.032, 0.065), (0.006, 0.012), attach="top")), ("body",)),
     Template("bowl", (_p("body", "sphere", (0.06, 0.09), (0.025, 0.04)), _p("foot", "cylinder", (0.025, 0.04), (0.003, 0.006), attach="bottom")), ("body",)),
     Template("tumbler", (_p("body", "tapered_cylinder", (0.03, 0.045), (0.045, 0.07)), _p("base", "cylinder", (0.025, 0.04), (0.003, 0.008), attach="bottom")), ("body",)),
+    Template("tin_can", (_p("body", "cylinder", (0.03, 0.05), (0.05, 0.08)), _p("rim", "bent_box", (0.002, 0.004), (0.1, 0.2), a2=(0.001, 0.003), attach="rim")),
+             ("body",), "a rolled rim is a ring around the body, not a handle"),
+    Template("rimmed_cup", (_p("body", "tapered_cylinder", (0.03, 0.045), (0.035, 0.05)), _p("rim", "bent_cylinder", (0.002, 0.004), (0.1, 0.2), attach="rim")),
+             ("body",)),
     Template("chisel", (_p("handle", "cylinder", (0.012, 0.016), (0.05, 0.07)), _p("blade", "tapered_box", (0.01, 0.015), (0.04, 0.06), a2=(0.003, 0.005), attach="top")), ("handle",)),
     Template("paint_brush", (_p("handle", "cylinder", (0.006, 0.01), (0.08, 0.11)), _p("bristles", "tapered_box", (0.015, 0.03), (0.02, 0.03), a2=(0.004, 0.008), attach="top")), ("handle",)),
     Template("watering_can", (_p("body", "cylinder", (0.08, 0.11), (0.1, 0.14)), _p("handle", "bent_cylinder", (0.008, 0.012), (0.08, 0.12), attach="top"),
@@ -126,18 +130,41 @@ def _pose(rot: np.ndarray, at) -> np.ndarray:
     return m
 
 
-def object_mesh(template: Template, rng: np.random.Generator) -> tuple[trimesh.Trimesh, list[PartInstance]]:
-    """A mesh of one variant: the main part at the origin (z up), the others attached."""
+@dataclass(frozen=True)
+class PlacedPart:
+    """A sampled part posed in the object: its 15 superquadric parameters and surface centroid."""
+
+    part: PartInstance
+    params: np.ndarray
+    centroid: np.ndarray
+
+
+def _centroid(params: np.ndarray) -> np.ndarray:
+    """Surface centroid of a posed model: its origin, moved toward the centre of curvature for a
+    bent part (a circular arc of half-angle γ has its centroid at (1/k)(1 − sin γ / γ) from the arc)."""
+    from gbc_framework.superquadric import rotation_matrices
+
+    k, alpha, a3 = params[7], params[8], params[2]
+    offset = np.zeros(3)
+    if k > 1e-9:
+        gamma = k * a3
+        offset = np.array([np.cos(alpha), np.sin(alpha), 0.0]) * (1.0 - np.sin(gamma) / gamma) / k
+    return params[9:12] + rotation_matrices(params[12:15]) @ offset
+
+
+def place_parts(template: Template, rng: np.random.Generator) -> list[PlacedPart]:
+    """One variant with every part posed: the main part at the origin (z up), the others attached."""
     parts = sample_object(template, rng)
-    main = parts[0]
-    a = main.sizes
+    a = parts[0].sizes
     top, bottom = a[2], -a[2]
-    meshes = []
     flip = np.diag([1.0, -1.0, -1.0])  # z down
     about_y = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # z along x
+    ring = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # canonical z → x, bend direction → y
+    placed = []
     for part in parts:
         s = part.sizes
         reach = s[2] * (2.0 / np.pi if part.kind.startswith("bent") else 1.0)  # a bent part's chord is shorter
+        alpha = None
         if part.attach == "main":
             pose = np.eye(4)
         elif part.attach == "top":
@@ -148,23 +175,37 @@ def object_mesh(template: Template, rng: np.random.Generator) -> tuple[trimesh.T
             bottom -= 1.8 * reach
         elif part.attach in ("side", "opposite"):
             sign = 1.0 if part.attach == "side" else -1.0
-            if part.kind.startswith("bent"):  # a handle: a C whose ends touch the body's side
-                # the arc's middle is the farthest point; its ends bend back toward the body
-                # (bending direction α = π on the +x side, 0 on the −x side)
-                params = _model(part, _pose(np.eye(3), [sign * (a[0] + 0.9 * reach), 0.0, 0.0]))
-                params[8] = np.pi if sign > 0 else 0.0
-                meshes.append(superquadric_mesh(params))
-                continue
-            rot = about_y if sign > 0 else about_y @ np.diag([-1.0, 1.0, -1.0])
-            pose = _pose(rot, [sign * (a[0] + reach * 0.9), 0.0, 0.3 * a[2]])
+            if part.kind.startswith("bent"):
+                # a handle: the arc's middle is the farthest point, its ends bend back to the body
+                pose = _pose(np.eye(3), [sign * (a[0] + 0.9 * reach), 0.0, 0.0])
+                alpha = np.pi if sign > 0 else 0.0
+            else:
+                rot = about_y if sign > 0 else about_y @ np.diag([-1.0, 1.0, -1.0])
+                pose = _pose(rot, [sign * (a[0] + reach * 0.9), 0.0, 0.3 * a[2]])
         elif part.attach == "across":
             pose = _pose(about_y, [0.0, 0.0, top + s[0] * 0.8])
             top += 1.6 * s[0]
+        elif part.attach == "rim":  # a ring around the top edge of the main part
+            radius = float(a[0])
+            part = PartInstance(part.name, part.kind, np.array([s[0], s[1], 0.97 * np.pi * radius]), part.attach)
+            pose = _pose(ring, [0.0, -radius, top - s[0]])
         else:
             raise ValueError(f"unknown attachment {part.attach!r}")
-        meshes.append(superquadric_mesh(_model(part, pose)))
+        params = _model(part, pose)
+        if part.attach == "rim":
+            params[7] = 1.0 / float(a[0])
+        if alpha is not None:
+            params[8] = alpha
+        placed.append(PlacedPart(part, params, _centroid(params)))
+    return placed
+
+
+def object_mesh(template: Template, rng: np.random.Generator) -> tuple[trimesh.Trimesh, list[PartInstance]]:
+    """A mesh of one variant (the parts' union)."""
+    placed = place_parts(template, rng)
+    meshes = [superquadric_mesh(p.params) for p in placed]
     mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
-    return mesh, parts
+    return mesh, [p.part for p in placed]
 
 
 def catalogue_table() -> str:

@@ -6,7 +6,11 @@ larger of the two parts' longest semi-axes:
 * per part: one-hot of the 7 classes (all zero for ``unknown``), s1/D, s2/D, s3/D, log(s1/s3)
   (elongation), log(s2/s3) (flatness);
 * between the parts: log(V_A/V_B) with V = s1·s2·s3 (volume ratio), log(s1_A/s1_B) (length ratio),
-  log(s3_A/s3_B) (thickness ratio).
+  log(s3_A/s3_B) (thickness ratio);
+* where each part sits (version 2): for the centroid c_A of A's surface, the log radial ratio of
+  c_A in B's fitted superquadric, ½·ε1·log F_B(c_A) (negative inside, positive outside; clipped to
+  ±3), and the same for B in A. A handle's centroid lies outside the body; a rim's, like a lid's
+  ring, lies inside it, although both are thin bent parts.
 
 Only ratios enter, so the features do not depend on the object's scale or pose.
 """
@@ -16,9 +20,9 @@ import numpy as np
 
 from gbc_framework.records import PRIMITIVE_KINDS
 
-FEATURE_VERSION = 1
+FEATURE_VERSION = 2
 PART_FEATURES = len(PRIMITIVE_KINDS) + 5
-PAIR_FEATURES = 2 * PART_FEATURES + 3
+PAIR_FEATURES = 2 * PART_FEATURES + 5
 KIND_INDEX = {k: i for i, k in enumerate(PRIMITIVE_KINDS)}
 
 
@@ -31,8 +35,27 @@ def one_hot(kinds: np.ndarray) -> np.ndarray:
     return out
 
 
-def pair_features(kind_a, sizes_a, kind_b, sizes_b) -> np.ndarray:
-    """(N, PAIR_FEATURES) features of N pairs; sizes are (N, 3) semi-axes in any order."""
+def radial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """½·ε1·log F of each centroid (N, 3) in the matching model (N, 15), clipped to ±3; NaN rows
+    of ``params`` (no fitted model) give 0."""
+    from gbc_framework.superquadric import log_inside_outside, to_canonical
+
+    c = np.asarray(centroids, dtype=float).reshape(-1, 1, 3)
+    p = np.asarray(params, dtype=float).reshape(-1, 15)
+    ok = np.isfinite(p).all(axis=1) & (p[:, :3] > 0).all(axis=1)
+    out = np.zeros(len(p))
+    if ok.any():
+        q = p[ok]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            log_f = log_inside_outside(to_canonical(c[ok], q), q)[:, 0]
+        v = 0.5 * q[:, 3] * log_f
+        out[ok] = np.where(np.isfinite(v), np.clip(v, -3.0, 3.0), 0.0)  # beyond a bend's fold: no answer
+    return out
+
+
+def pair_features(kind_a, sizes_a, kind_b, sizes_b, rel_ab=None, rel_ba=None) -> np.ndarray:
+    """(N, PAIR_FEATURES) features of N pairs; sizes are (N, 3) semi-axes in any order; ``rel_ab``
+    is A's centroid position in B (:func:`radial_position`), 0 when unknown."""
     sa = np.sort(np.maximum(np.asarray(sizes_a, dtype=float).reshape(-1, 3), 1e-6), axis=1)[:, ::-1]
     sb = np.sort(np.maximum(np.asarray(sizes_b, dtype=float).reshape(-1, 3), 1e-6), axis=1)[:, ::-1]
     d = np.maximum(sa[:, :1], sb[:, :1])
@@ -42,4 +65,7 @@ def pair_features(kind_a, sizes_a, kind_b, sizes_b) -> np.ndarray:
 
     va, vb = sa.prod(axis=1, keepdims=True), sb.prod(axis=1, keepdims=True)
     between = np.hstack([np.log(va / vb), np.log(sa[:, :1] / sb[:, :1]), np.log(sa[:, 2:] / sb[:, 2:])])
-    return np.hstack([part(kind_a, sa), part(kind_b, sb), between])
+    n = len(sa)
+    rab = np.zeros(n) if rel_ab is None else np.asarray(rel_ab, dtype=float).reshape(n)
+    rba = np.zeros(n) if rel_ba is None else np.asarray(rel_ba, dtype=float).reshape(n)
+    return np.hstack([part(kind_a, sa), part(kind_b, sb), between, rab[:, None], rba[:, None]])

@@ -19,7 +19,7 @@ from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ObjectModel, Part, Primitive, Selection
 from gbc_framework.stages import RunContext
 
-from .features import pair_features
+from .features import pair_features, radial_position
 from .mlp_model import MLPWeights, load_weights
 
 
@@ -28,15 +28,21 @@ class MLPParams(PluginParams):
     min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete")
 
 
-def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray, w: MLPWeights) -> np.ndarray:
-    """P(part i is grasped rather than part j), symmetrised over the pair order."""
+def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray, w: MLPWeights,
+          centroids: np.ndarray | None = None, params: np.ndarray | None = None) -> np.ndarray:
+    """P(part i is grasped rather than part j), symmetrised over the pair order. ``centroids``
+    (n, 3) and ``params`` (n, 15; NaN rows for parts without a model) give the position features."""
     k = np.asarray(kinds)
-    ab = w.predict(pair_features(k[i], sizes[i], k[j], sizes[j]))
-    ba = w.predict(pair_features(k[j], sizes[j], k[i], sizes[i]))
+    rij = rji = None
+    if centroids is not None and params is not None:
+        rij, rji = radial_position(centroids[i], params[j]), radial_position(centroids[j], params[i])
+    ab = w.predict(pair_features(k[i], sizes[i], k[j], sizes[j], rij, rji))
+    ba = w.predict(pair_features(k[j], sizes[j], k[i], sizes[i], rji, rij))
     return 0.5 * (ab + 1.0 - ba)
 
 
-def tournament(kinds: Sequence[str], sizes: np.ndarray, w: MLPWeights, order: Sequence[int] | None = None) -> tuple[int, np.ndarray]:
+def tournament(kinds: Sequence[str], sizes: np.ndarray, w: MLPWeights, order: Sequence[int] | None = None,
+               centroids: np.ndarray | None = None, params: np.ndarray | None = None) -> tuple[int, np.ndarray]:
     """Winner index and the round-robin score of every part."""
     n = len(kinds)
     if n == 1:
@@ -45,7 +51,7 @@ def tournament(kinds: Sequence[str], sizes: np.ndarray, w: MLPWeights, order: Se
     ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     off = ii != jj
     p = np.full((n, n), 0.5)
-    p[off] = beats(kinds, sizes, ii[off], jj[off], w)
+    p[off] = beats(kinds, sizes, ii[off], jj[off], w, centroids, params)
     winner = order[0]
     for challenger in order[1:]:
         if p[challenger, winner] > 0.5:
@@ -57,6 +63,12 @@ def part_description(part: Part, prim: Primitive | None) -> tuple[str, np.ndarra
     if prim is None or prim.kind == "unknown":
         return "unknown", np.maximum(part.extents / 2.0, 1e-6)
     return prim.kind, np.asarray(prim.sizes, dtype=float)
+
+
+def _model_or_nan(prim: Primitive | None) -> np.ndarray:
+    if prim is None or prim.kind == "unknown":
+        return np.full(15, np.nan)
+    return prim.parameters()
 
 
 class MLPSelector:
@@ -72,7 +84,9 @@ class MLPSelector:
         desc = [part_description(p, by_label.get(p.label)) for p in competing]
         kinds = [d[0] for d in desc]
         sizes = np.array([d[1] for d in desc])
-        winner, scores = tournament(kinds, sizes, self.weights)
+        centroids = np.array([p.centroid for p in competing])
+        params = np.array([_model_or_nan(by_label.get(p.label)) for p in competing])
+        winner, scores = tournament(kinds, sizes, self.weights, centroids=centroids, params=params)
         table = {p.label: 0.0 for p in parts}
         table.update({p.label: float(s) for p, s in zip(competing, scores)})
         info = {"competing": [p.label for p in competing], "kinds": kinds, "order": "decreasing area"}

@@ -19,8 +19,8 @@ import numpy as np
 
 from gbc_framework.errors import GBCError
 
-from .catalogue import CATALOGUE, Template, sample_object
-from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features
+from .catalogue import CATALOGUE, Template, place_parts
+from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, radial_position
 
 WEIGHTS_NAME = "mlp_selector.npz"
 CONFUSIONS = {
@@ -94,20 +94,26 @@ def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: floa
 
 def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Generator, noise: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features, labels (1: first part is grasped) and template index of training pairs."""
-    ka, sa, kb, sb, y, tid = [], [], [], [], [], []
+    ka, sa, kb, sb, y, tid, ca, cb, pa, pb = [], [], [], [], [], [], [], [], [], []
     for ti, t in enumerate(templates):
         for _ in range(variants):
-            parts = sample_object(t, rng)
-            for i, a in enumerate(parts):
-                for j, b in enumerate(parts):
-                    if i == j or (a.name in t.grasp) == (b.name in t.grasp):
+            placed = place_parts(t, rng)
+            for i, a in enumerate(placed):
+                for j, b in enumerate(placed):
+                    if i == j or (a.part.name in t.grasp) == (b.part.name in t.grasp):
                         continue
-                    k1, s1 = _perturb(a.kind, a.sizes, rng, noise)
-                    k2, s2 = _perturb(b.kind, b.sizes, rng, noise)
+                    k1, s1 = _perturb(a.part.kind, a.part.sizes, rng, noise)
+                    k2, s2 = _perturb(b.part.kind, b.part.sizes, rng, noise)
                     ka.append(k1); sa.append(s1); kb.append(k2); sb.append(s2)
-                    y.append(1.0 if a.name in t.grasp else 0.0)
+                    ca.append(a.centroid); cb.append(b.centroid); pa.append(a.params); pb.append(b.params)
+                    y.append(1.0 if a.part.name in t.grasp else 0.0)
                     tid.append(ti)
-    x = pair_features(np.array(ka), np.array(sa), np.array(kb), np.array(sb))
+    rel_ab = radial_position(np.array(ca), np.array(pb))
+    rel_ba = radial_position(np.array(cb), np.array(pa))
+    if noise > 0:  # fitted models and segment centroids are not exact
+        rel_ab = rel_ab + rng.normal(0.0, 0.15 * noise, len(rel_ab))
+        rel_ba = rel_ba + rng.normal(0.0, 0.15 * noise, len(rel_ba))
+    x = pair_features(np.array(ka), np.array(sa), np.array(kb), np.array(sb), rel_ab, rel_ba)
     return x, np.array(y), np.array(tid)
 
 
@@ -159,8 +165,9 @@ def validate(w: MLPWeights, seed: int) -> dict:
 
     for t in CATALOGUE:
         for _ in range(40):
-            parts = sample_object(t, rng)
-            winner, _ = tournament([p.kind for p in parts], np.array([p.sizes for p in parts]), w)
-            hits += parts[winner].name in t.grasp
+            placed = place_parts(t, rng)
+            winner, _ = tournament([p.part.kind for p in placed], np.array([p.part.sizes for p in placed]), w,
+                                   centroids=np.array([p.centroid for p in placed]), params=np.array([p.params for p in placed]))
+            hits += placed[winner].part.name in t.grasp
             total += 1
     return {"pair_accuracy": clean, "pair_accuracy_perturbed": noisy, "object_accuracy": hits / total}
