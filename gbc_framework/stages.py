@@ -6,7 +6,7 @@ own for that stage (so swapping one stage never changes another stage's random d
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol, Sequence, runtime_checkable
+from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
@@ -30,7 +30,6 @@ class RunContext:
     rng: np.random.Generator
     stage: str
     warnings: list[str] = field(default_factory=list)
-    options: dict[str, Any] = field(default_factory=dict)
 
     def warn(self, message: str) -> None:
         """Record a warning that ends up in the result (and on the console)."""

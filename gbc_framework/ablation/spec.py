@@ -29,7 +29,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from ..config import StageEntry, _format_errors, build_config, read_yaml
 from ..errors import ConfigError
 from ..manager import PluginManager
-from ..records import STAGES
 
 
 class AxisEntry(BaseModel):
@@ -113,5 +112,3 @@ def load_ablation(path: str | Path, manager: PluginManager) -> Ablation:
         dataset = dataset.model_copy(update={"path": str((p.parent / dataset.path))})
     return Ablation(str(p), tuple(variants), dataset, tuple(spec.seeds), spec.timeout, data)
 
-
-__all__ = ["Ablation", "Variant", "load_ablation", "STAGES"]

@@ -2,7 +2,7 @@
 n-th contacts against them.
 
 If B is a 6×6 basis of primitive wrenches of the first n−1 contacts and γ is a primitive wrench of
-an n-th contact with β = B⁻¹γ < 0 (every component strictly), then γ − Bβ·… gives a strictly
+an n-th contact with β = B⁻¹γ < 0 (every component strictly), then γ + Σ (−βᵢ) bᵢ = 0 is a strictly
 positive combination of 7 vectors spanning R⁶ that sums to zero, so the grasp is force closure. The
 test is sufficient, not necessary. Soundness only needs *some* non-negative combination g of the
 n-th contact's cone edges with B⁻¹g < 0, and any basis of the n−1 contacts' wrenches, so this
