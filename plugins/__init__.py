@@ -17,4 +17,5 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.closure.sampling",
     "gbc_plugins.closure.prop1",
     "gbc_plugins.hands.none",
+    "gbc_plugins.hands.models",
 )

@@ -172,7 +172,7 @@ def test_hook_gbc_hands():
     pm = PluginManager(autoload=False, plugins=[Hands()])
     hand = pm.hand("toy-gripper")
     assert hand.spec.load() == {"fingers": 2}
-    assert pm.describe()["hands"][0]["name"] == "toy-gripper"
+    assert "toy-gripper" in {h["name"] for h in pm.describe()["hands"]}
 
 
 # ---------------------------------------------------------------- observers

@@ -1,0 +1,226 @@
+"""Hand models written by us from published kinematic figures (Denavit–Hartenberg tables): the DLR
+hand (4 fingers, 12 DOF, coupled DIP) and the Rutgers hand (5 fingers, 19 DOF).
+
+A :class:`HandSpec` is turned into URDF text (:func:`hand_urdf`) that pytorch-kinematics loads;
+joint k of a finger has ``origin = Post_{k-1} · Rz(offset_k)``, axis z, where
+``Post_k = Tz(d_k) · Tx(a_k) · Rx(alpha_k)`` and ``Post_{-1}`` is the finger's base transform. A URDF
+joint's value is ``ratio · q[dof]``: couplings (the DLR DIP joint) are driven by :func:`joint_values`,
+since pytorch-kinematics ignores ``<mimic>``. Units: metres and radians.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+MM = 1e-3
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    dof: int
+    ratio: float
+    offset: float  # rad
+    d: float  # m
+    a: float  # m
+    alpha: float  # rad
+    lower: float  # rad, of theta − offset
+    upper: float
+
+
+@dataclass(frozen=True)
+class FingerSpec:
+    name: str
+    base: np.ndarray  # 4×4 in the palm frame
+    joints: tuple[JointSpec, ...]
+    tip: np.ndarray  # fingertip point in the last joint's frame (m)
+    pad: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    pad_normal: np.ndarray = field(default_factory=lambda: np.array([1.0, 0.0, 0.0]))
+    boxes: tuple[tuple[int, np.ndarray, np.ndarray], ...] = ()  # (after joint k, lo, hi) in m
+
+
+@dataclass(frozen=True)
+class HandSpec:
+    name: str
+    dofs: int
+    fingers: tuple[FingerSpec, ...]
+    palm_box: tuple[np.ndarray, np.ndarray]
+    approach_point: np.ndarray
+    approach_direction: np.ndarray
+    description: str = ""
+
+
+def _rot(axis: str, deg: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = Rotation.from_euler(axis, deg, degrees=True).as_matrix()
+    return m
+
+
+def _trans(x: float, y: float, z: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = [x, y, z]
+    return m
+
+
+def _post(j: JointSpec) -> np.ndarray:
+    return _trans(0, 0, j.d) @ _trans(j.a, 0, 0) @ _rot("x", np.degrees(j.alpha))
+
+
+def _joint(dof, ratio, offset_deg, d_mm, a_mm, alpha_deg, lo_deg, hi_deg) -> JointSpec:
+    return JointSpec(dof, ratio, np.radians(offset_deg), d_mm * MM, a_mm * MM, np.radians(alpha_deg), np.radians(lo_deg), np.radians(hi_deg))
+
+
+def _box(k, lo, hi):
+    return (k, np.array(lo) * MM, np.array(hi) * MM)
+
+
+def dlr_hand() -> HandSpec:
+    bases = {
+        "thumb": _trans(-44.5493 * MM, 26.5 * MM, 19.85 * MM) @ _rot("x", 180) @ _rot("z", 90),
+        "index": _trans(-1.92188 * MM, 134.5 * MM, 39.0717 * MM) @ _rot("x", 6),
+        "middle": _trans(0, 134.5 * MM, 0),
+        "ring": _trans(-2.17275 * MM, 134.5 * MM, -39.0717 * MM) @ _rot("x", -6),
+    }
+    abduction = {"thumb": (-30, 30), "index": (-30, 10), "middle": (-30, 30), "ring": (-10, 30)}
+    boxes = (_box(1, (-88.0, -13.5, -13.5), (10.3, 13.5, 13.5)), _box(2, (-51.5, -11.5, -11.6), (10.0, 11.5, 11.6)),
+             _box(3, (-11.0, -11.0, -10.0), (11.0, 11.0, 46.6)))
+    fingers = []
+    for c, (name, base) in enumerate(bases.items()):
+        lo, hi = abduction[name]
+        joints = (
+            _joint(3 * c, 1.0, 90, 0, 0, -90, -20, 70),
+            _joint(3 * c + 1, 1.0, 0, 0, 100.35, 90, lo, hi),
+            _joint(3 * c + 2, 1.0, 0, 0, 40, 0, 0, 100),
+            _joint(3 * c + 2, 1.047619, 90, 0, 0, 90, 0, 104.7619),
+        )
+        fingers.append(FingerSpec(name, base, joints, np.array([0, 0, 46.56]) * MM, np.array([10.07, 0, 39.35]) * MM,
+                                  np.array([0.94, 0.13, 0.31]) / np.linalg.norm([0.94, 0.13, 0.31]), boxes))
+    return HandSpec("dlr", 12, tuple(fingers), (np.array([-56.6, -1.5, -66.4]) * MM, np.array([42.3, 146.5, 68.8]) * MM),
+                    np.array([-30, 90, 0]) * MM, np.array([-1.0, 0.0, 0.0]), "DLR hand: 4 fingers, 12 DOF, coupled DIP joints")
+
+
+def rutgers_hand() -> HandSpec:
+    thumb_base = _trans(59.055 * MM, 8.763 * MM, 49.53 * MM) @ _rot("z", 35) @ _rot("y", -40) @ _rot("x", -40)
+    t = 7.94
+    fingers = [FingerSpec("thumb", thumb_base, (
+        _joint(0, 1.0, 0, 0, 0, 90, 0, 30),
+        _joint(1, 1.0, 0, 0, 39.4335, -90, -30, 30),
+        _joint(2, 1.0, 0, 0, 0, 0, 0, 90),
+    ), np.array([38.1, 0, 0]) * MM, np.array([38.1, 0, 0]) * MM, np.array([1.0, 0.0, 0.0]),
+        (_box(1, (-42.6, -t, -t), (5.6, t, t)), _box(2, (-2.7, -t, -t), (38.1, t, t))))]
+    for i, (name, z) in enumerate((("index", 33.02), ("middle", 11.43), ("ring", -10.16), ("little", -29.21))):
+        d0 = 3 + 4 * i
+        joints = (
+            _joint(d0, 1.0, 0, 0, 0, 90, 0, 90),
+            _joint(d0 + 1, 1.0, 0, 0, 39.4335, -90, -10, 10),
+            _joint(d0 + 2, 1.0, 0, 0, 38.862, 0, 0, 100),
+            _joint(d0 + 3, 1.0, 0, 0, 0, 0, 0, 100),
+        )
+        fingers.append(FingerSpec(name, _trans(91.059 * MM, 0, z * MM), joints, np.array([31.75, 0, 0]) * MM,
+                                  np.array([31.75, 0, 0]) * MM, np.array([1.0, 0.0, 0.0]),
+                                  (_box(1, (-46.3, -t, -t), (5.0, t, t)), _box(2, (-41.5, -t, -t), (5.6, t, t)), _box(3, (-2.7, -t, -t), (31.75, t, t)))))
+    return HandSpec("rutgers", 19, tuple(fingers), (np.array([-9.0, -9.7, -38.8]) * MM, np.array([95.9, 17.4, 54.3]) * MM),
+                    np.array([40.0, 60.0, 0.0]) * MM, np.array([0.0, -1.0, 0.0]), "Rutgers hand: 5 fingers, 19 DOF")
+
+
+HANDS = {"dlr": dlr_hand, "rutgers": rutgers_hand}
+
+
+def _origin(m: np.ndarray) -> str:
+    xyz = " ".join(f"{v:.9g}" for v in m[:3, 3])
+    rpy = " ".join(f"{v:.12g}" for v in Rotation.from_matrix(m[:3, :3]).as_euler("xyz"))
+    return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
+
+
+def _box_visual(lo: np.ndarray, hi: np.ndarray) -> str:
+    centre = (lo + hi) / 2.0
+    size = " ".join(f"{v:.6g}" for v in (hi - lo))
+    geo = f'<geometry><box size="{size}"/></geometry>'
+    origin = f'<origin xyz="{" ".join(f"{v:.6g}" for v in centre)}" rpy="0 0 0"/>'
+    return f"<visual>{origin}{geo}</visual><collision>{origin}{geo}</collision>"
+
+
+def joint_name(finger: str, k: int) -> str:
+    return f"{finger}_joint{k}"
+
+
+def hand_urdf(spec: HandSpec) -> str:
+    """URDF text of the hand: palm, one chain per finger, a fixed ``<finger>_tip`` frame at each tip."""
+    lo, hi = spec.palm_box
+    parts = [f'<robot name="{spec.name}_hand">', f'<link name="palm">{_box_visual(lo, hi)}</link>']
+    for f in spec.fingers:
+        parent, prev = "palm", f.base
+        boxes = {k: (blo, bhi) for k, blo, bhi in f.boxes}
+        first = f.joints[0]
+        for k, j in enumerate(f.joints):
+            child = f"{f.name}_link{k}"
+            visual = _box_visual(*boxes[k]) if k in boxes else ""
+            parts.append(f'<link name="{child}">{visual}</link>')
+            mimic = ""
+            if j.dof != first.dof + k and k > 0 and j.dof == f.joints[k - 1].dof:
+                mimic = f'<mimic joint="{joint_name(f.name, k - 1)}" multiplier="{j.ratio / f.joints[k - 1].ratio:.9g}" offset="0"/>'
+            lower, upper = j.lower, j.upper
+            parts.append(
+                f'<joint name="{joint_name(f.name, k)}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+                f"{_origin(prev @ _rot('z', np.degrees(j.offset)))}<axis xyz=\"0 0 1\"/>"
+                f'<limit lower="{lower:.9g}" upper="{upper:.9g}" effort="10" velocity="1"/>{mimic}</joint>'
+            )
+            parent, prev = child, _post(j)
+        tip = np.eye(4)
+        tip[:3, 3] = f.tip
+        parts.append(f'<link name="{f.name}_tip"/>')
+        parts.append(f'<joint name="{f.name}_tip_fixed" type="fixed"><parent link="{parent}"/><child link="{f.name}_tip"/>{_origin(prev @ tip)}</joint>')
+    parts.append("</robot>")
+    return "\n".join(parts)
+
+
+def joint_values(spec: HandSpec, q: np.ndarray) -> dict[str, float]:
+    """Every URDF joint's value (rad) from the hand's DOF vector: ratio · q[dof] (couplings included)."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (spec.dofs,):
+        raise ValueError(f"{spec.name} hand has {spec.dofs} DOF, got {q.shape}")
+    return {joint_name(f.name, k): j.ratio * q[j.dof] for f in spec.fingers for k, j in enumerate(f.joints)}
+
+
+class HandKinematics:
+    """Batched forward kinematics of a hand with pytorch-kinematics (one thread, float64)."""
+
+    def __init__(self, spec: HandSpec):
+        import pytorch_kinematics as pk
+        import torch
+
+        torch.set_num_threads(1)
+        self.spec = spec
+        self.urdf = hand_urdf(spec)
+        self.chain = pk.build_chain_from_urdf(self.urdf).to(dtype=torch.float64)
+        self.joint_names = self.chain.get_joint_parameter_names()
+        self._ratio = np.zeros((len(self.joint_names), spec.dofs))
+        index = {n: i for i, n in enumerate(self.joint_names)}
+        for f in spec.fingers:
+            for k, j in enumerate(f.joints):
+                self._ratio[index[joint_name(f.name, k)], j.dof] = j.ratio
+
+    def fingertips(self, q: np.ndarray) -> np.ndarray:
+        """Fingertip points (B, n_fingers, 3) in the palm frame for DOF vectors q (B, dofs)."""
+        import torch
+
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        th = torch.tensor(q @ self._ratio.T, dtype=torch.float64)
+        frames = self.chain.forward_kinematics(th)
+        return np.stack([frames[f"{f.name}_tip"].get_matrix()[:, :3, 3].numpy() for f in self.spec.fingers], axis=1)
+
+
+def _register():
+    from gbc_framework import HandModel, hookimpl
+
+    @hookimpl
+    def gbc_hands():
+        for name, factory in HANDS.items():
+            spec = factory()
+            yield HandModel(name, factory, spec.description, fingers=len(spec.fingers))
+
+    return gbc_hands
+
+
+gbc_hands = _register()

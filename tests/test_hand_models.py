@@ -1,0 +1,60 @@
+"""Hand models written from the published kinematic figures: fingertips against GraspIt's values.
+
+The published fingertip positions are given in mm to two decimals; every coordinate must match them
+to their rounding (0.005 mm) plus 1e-6 m.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gbc_framework.manager import PluginManager
+from gbc_plugins.hands.models import HandKinematics, dlr_hand, hand_urdf, joint_values, rutgers_hand
+
+TOL = 0.005e-3 + 1e-6
+
+DLR_ZERO = [(-231.46, 26.5, 19.85), (-1.92, 320.39, 58.61), (0, 321.41, 0), (-2.17, 320.39, -58.61)]
+DLR_FLEX30 = [(-150.29, 157.86, 19.85), (-133.28, 239.67, 50.13), (-131.36, 240.24, 0), (-133.53, 239.67, -50.13)]
+RUTGERS_ZERO = [(107.71, 42.83, 99.37), (201.1, 0, 33.02), (201.1, 0, 11.43), (201.1, 0, -10.16), (201.1, 0, -29.21)]
+RUTGERS_30 = [(87.12, 77.71, 57.77), (144.64, 85.12, 33.02), (144.64, 85.12, 11.43), (144.64, 85.12, -10.16), (144.64, 85.12, -29.21)]
+
+
+def test_dlr_fingertips_match_the_published_figures():
+    kin = HandKinematics(dlr_hand())
+    flex = np.zeros(12)
+    flex[[3 * c for c in range(4)] + [3 * c + 2 for c in range(4)]] = np.radians(30)
+    tips = kin.fingertips(np.stack([np.zeros(12), flex]))
+    np.testing.assert_allclose(tips[0], np.array(DLR_ZERO) * 1e-3, atol=TOL)
+    np.testing.assert_allclose(tips[1], np.array(DLR_FLEX30) * 1e-3, atol=TOL)
+
+
+def test_rutgers_fingertips_match_the_published_figures():
+    kin = HandKinematics(rutgers_hand())
+    q = np.full(19, np.radians(30))
+    q[[1, 4, 8, 12, 16]] = 0.0  # abduction DOFs
+    tips = kin.fingertips(np.stack([np.zeros(19), q]))
+    np.testing.assert_allclose(tips[0], np.array(RUTGERS_ZERO) * 1e-3, atol=TOL)
+    np.testing.assert_allclose(tips[1], np.array(RUTGERS_30) * 1e-3, atol=TOL)
+
+
+def test_dlr_dip_coupling_is_driven_by_our_code():
+    spec = dlr_hand()
+    q = np.zeros(12)
+    q[2] = 0.5
+    values = joint_values(spec, q)
+    assert values["thumb_joint3"] == pytest.approx(1.047619 * 0.5)
+    assert 'mimic joint="thumb_joint2"' in hand_urdf(spec)
+    with pytest.raises(ValueError, match="12 DOF"):
+        joint_values(spec, np.zeros(5))
+
+
+def test_urdf_has_collision_boxes_and_limits():
+    text = hand_urdf(rutgers_hand())
+    assert text.count("<collision>") == 1 + 2 + 4 * 3  # palm, thumb phalanges, finger phalanges
+    assert text.count('type="revolute"') == 19
+
+
+def test_hand_models_are_registered_through_the_hook():
+    hands = PluginManager(autoload=False).hands()
+    assert {"dlr", "rutgers"} <= set(hands)
+    assert hands["dlr"].spec.fingers == 4 and hands["rutgers"].spec.load().dofs == 19
