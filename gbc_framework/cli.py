@@ -57,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--json", action="store_true", help="machine-readable output")
     _common(pl, top=False)
 
-    v = sub.add_parser("validate", help="check a pipeline file against the installed plugins")
+    v = sub.add_parser("validate", help="check a pipeline (or ablation) file against the installed plugins")
     v.add_argument("pipeline", metavar="PIPELINE.yaml")
     _common(v, top=False)
 
@@ -224,8 +224,17 @@ def cmd_plugins(args: argparse.Namespace) -> int:
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from .config import load_config
+    from .config import load_config, read_yaml
 
+    data = read_yaml(args.pipeline)
+    if isinstance(data, dict) and ("axes" in data or "dataset" in data):  # an ablation file
+        from .ablation.runner import make_jobs
+        from .ablation.spec import load_ablation
+
+        ab = load_ablation(args.pipeline, _manager(args))
+        print(f"{args.pipeline}: valid ablation ({len(ab.variants)} variants: {', '.join(v.name for v in ab.variants)}; "
+              f"{len(make_jobs(ab))} jobs)")
+        return 0
     config = load_config(args.pipeline, _manager(args))
     choices = ", ".join(f"{s}={c.plugin.name}" for s, c in config.stages.items())
     print(f"{args.pipeline}: valid ({choices}; seed {config.seed})")

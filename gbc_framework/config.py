@@ -139,6 +139,8 @@ def build_config(
     fingers: int | None = None,
 ) -> PipelineConfig:
     """Validate pipeline data (parsed YAML) against the registry; fill omitted stages from the default."""
+    if seed is not None and seed < 0:
+        raise ConfigError(source, [f"--seed: must be a non-negative integer, got {seed}"])
     user = _outer(data, source)
     default = _outer(parse_yaml(default_pipeline_text(), "default pipeline"), "default pipeline")
     problems: list[str] = []

@@ -180,3 +180,12 @@ def test_catalogue_examples_are_generated(tmp_path):
     run = gbc("example", "teapot", "--seed", "2", "-o", str(tmp_path / "t.ply"))
     assert run.returncode == 0 and load_object(tmp_path / "t.ply").watertight
     assert "| teapot |" in gbc("example", "--catalogue").stdout
+
+
+def test_negative_seed_and_ablation_validation(tmp_path, demo):
+    d, _ = demo
+    assert "--seed: must be a non-negative integer" in _one_line_error(gbc("grasp", str(d / "mug.ply"), "--seed", "-1", "-o", str(tmp_path)))
+    ablation = tmp_path / "a.yaml"
+    ablation.write_text(f"axes: {{seg: {{stage: segmenter, variants: {{w: {{plugin: whole}}}}}}}}\ndataset: {{kind: meshes, path: {d}}}\n")
+    run = gbc("validate", str(ablation))
+    assert run.returncode == 0 and "valid ablation (1 variants" in run.stdout
