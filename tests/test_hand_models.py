@@ -58,3 +58,18 @@ def test_hand_models_are_registered_through_the_hook():
     hands = PluginManager(autoload=False).hands()
     assert {"dlr", "rutgers"} <= set(hands)
     assert hands["dlr"].spec.fingers == 4 and hands["rutgers"].spec.load().dofs == 19
+
+
+def test_barrett_like_hand_shares_its_spread_and_couples_its_distal_joints():
+    from gbc_plugins.hands.models import barrett_hand
+
+    spec = barrett_hand()
+    assert spec.dofs == 4 and len(spec.fingers) == 3
+    values = joint_values(spec, np.radians([20, 90, 90, 90]))
+    assert values["finger1_joint0"] == pytest.approx(-values["finger2_joint0"]) == pytest.approx(np.radians(20))
+    assert values["thumb_joint1"] == pytest.approx(np.radians(30))  # distal = proximal / 3 (+40° in the URDF origin)
+    kin = HandKinematics(spec)
+    open_tips, closed_tips = kin.fingertips(np.stack([np.zeros(4), np.radians([0, 90, 90, 90])]))
+    # closing brings every fingertip toward the palm axis and above the palm
+    assert (np.linalg.norm(closed_tips[:, :2], axis=1) < np.linalg.norm(open_tips[:, :2], axis=1)).all()
+    assert (closed_tips[:, 2] > 0).all()

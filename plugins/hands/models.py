@@ -124,7 +124,30 @@ def rutgers_hand() -> HandSpec:
                     np.array([40.0, 60.0, 0.0]) * MM, np.array([0.0, -1.0, 0.0]), "Rutgers hand: 5 fingers, 19 DOF")
 
 
-HANDS = {"dlr": dlr_hand, "rutgers": rutgers_hand}
+def barrett_hand() -> HandSpec:
+    """A Barrett-like 3-finger hand (BH-280 figures): one spread DOF shared by fingers 1 and 2
+    (0..180°), each finger a proximal joint (70 mm link) and a distal joint coupled at 1/3 with
+    +40° offset (55 mm link), limits 0..144°; spread link 50 mm. Palm normal +z; fingers start
+    along +x (spread fingers) and −x (the fixed thumb) at 25 mm from the palm centre."""
+    r = 25.0
+    fingers = []
+    for c, (name, side, spread_sign) in enumerate((("finger1", 1.0, 1.0), ("finger2", 1.0, -1.0), ("thumb", -1.0, 0.0))):
+        y = {0: 25.0, 1: -25.0, 2: 0.0}[c]
+        base = _trans(side * r * MM, y * MM, 0) @ (_rot("z", 0) if side > 0 else _rot("z", 180))
+        joints = []
+        if spread_sign:
+            joints.append(_joint(0, spread_sign, 0, 0, 50.0, 90, 0, 180))  # spread about the palm normal
+        else:
+            base = base @ _trans(50.0 * MM, 0, 0) @ _rot("x", 90)
+        joints += [_joint(1 + c, 1.0, 0, 0, 70.0, 0, 0, 144), _joint(1 + c, 1.0 / 3.0, 40, 0, 55.0, 0, 0, 48)]
+        t = 10.0
+        boxes = tuple(_box(k, (-(50 if k == 0 else (70 if k == len(joints) - 2 else 55)), -t, -t), (0.0, t, t)) for k in range(len(joints)))
+        fingers.append(FingerSpec(name, base, tuple(joints), np.zeros(3), np.array([-10.0, 10.0, 0.0]) * MM, np.array([0.0, 1.0, 0.0]), boxes))
+    return HandSpec("barrett", 4, tuple(fingers), (np.array([-45.0, -45.0, -80.0]) * MM, np.array([45.0, 45.0, 0.0]) * MM),
+                    np.array([0.0, 0.0, 100.0]) * MM, np.array([0.0, 0.0, -1.0]), "Barrett-like hand: 3 fingers, 4 DOF (shared spread, coupled distal joints)")
+
+
+HANDS = {"dlr": dlr_hand, "rutgers": rutgers_hand, "barrett": barrett_hand}
 
 
 def _origin(m: np.ndarray) -> str:
