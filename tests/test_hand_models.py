@@ -73,3 +73,14 @@ def test_barrett_like_hand_shares_its_spread_and_couples_its_distal_joints():
     # closing brings every fingertip toward the palm axis and above the palm
     assert (np.linalg.norm(closed_tips[:, :2], axis=1) < np.linalg.norm(open_tips[:, :2], axis=1)).all()
     assert (closed_tips[:, 2] > 0).all()
+
+
+def test_parallel_jaw_closes_symmetrically():
+    from gbc_plugins.hands.models import parallel_jaw
+
+    kin = HandKinematics(parallel_jaw())
+    tips = kin.fingertips(np.array([[0.0], [0.04]]))
+    np.testing.assert_allclose(tips[0], [[-0.045, 0, 0.05], [0.045, 0, 0.05]], atol=1e-9)
+    np.testing.assert_allclose(tips[1], [[-0.005, 0, 0.05], [0.005, 0, 0.05]], atol=1e-9)
+    assert 'type="prismatic"' in kin.urdf
+    assert {"dlr", "rutgers", "barrett", "parallel_jaw"} <= set(PluginManager(autoload=False).hands())

@@ -25,8 +25,9 @@ class JointSpec:
     d: float  # m
     a: float  # m
     alpha: float  # rad
-    lower: float  # rad, of theta − offset
+    lower: float  # rad, of theta − offset (m for a prismatic joint)
     upper: float
+    kind: str = "revolute"  # or "prismatic": translation along the joint's z axis
 
 
 @dataclass(frozen=True)
@@ -147,12 +148,32 @@ def barrett_hand() -> HandSpec:
                     np.array([0.0, 0.0, 100.0]) * MM, np.array([0.0, 0.0, -1.0]), "Barrett-like hand: 3 fingers, 4 DOF (shared spread, coupled distal joints)")
 
 
-HANDS = {"dlr": dlr_hand, "rutgers": rutgers_hand, "barrett": barrett_hand}
+def parallel_jaw() -> HandSpec:
+    """A parallel-jaw gripper: two 20 × 10 × 50 mm fingers, each sliding 0..42.5 mm toward the
+    centre along ±x (one DOF drives both), palm normal +z."""
+    fingers = []
+    for name, sign in (("left", -1.0), ("right", 1.0)):
+        base = _trans(sign * 45.0 * MM, 0, 0) @ _rot("y", -90 * sign)  # joint z axis points to the centre
+        slide = JointSpec(0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0425, kind="prismatic")
+        back = np.linalg.inv(_rot("y", -90 * sign))  # finger frame aligned with the palm again
+        tip = (back @ np.array([0.0, 0.0, 50.0 * MM, 1.0]))[:3]
+        corners = np.array([[-5.0, -10.0, 0.0], [5.0, 10.0, 50.0]]) * MM @ back[:3, :3].T  # the finger, in the joint frame
+        normal = back[:3, :3] @ np.array([-sign, 0.0, 0.0])  # the pad faces the other jaw
+        fingers.append(FingerSpec(name, base, (slide,), tip, tip, normal, ((0, corners.min(axis=0), corners.max(axis=0)),)))
+    return HandSpec("parallel_jaw", 1, tuple(fingers), (np.array([-60.0, -15.0, -30.0]) * MM, np.array([60.0, 15.0, 0.0]) * MM),
+                    np.array([0.0, 0.0, 100.0]) * MM, np.array([0.0, 0.0, -1.0]), "parallel-jaw gripper: 2 fingers, 1 DOF, 85 mm opening")
+
+
+HANDS = {"dlr": dlr_hand, "rutgers": rutgers_hand, "barrett": barrett_hand, "parallel_jaw": parallel_jaw}
 
 
 def _origin(m: np.ndarray) -> str:
+    import warnings
+
     xyz = " ".join(f"{v:.9g}" for v in m[:3, 3])
-    rpy = " ".join(f"{v:.12g}" for v in Rotation.from_matrix(m[:3, :3]).as_euler("xyz"))
+    with warnings.catch_warnings():  # at ±90° pitch the angles are not unique, but they still give m
+        warnings.simplefilter("ignore", UserWarning)
+        rpy = " ".join(f"{v:.12g}" for v in Rotation.from_matrix(m[:3, :3]).as_euler("xyz"))
     return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
 
@@ -185,7 +206,7 @@ def hand_urdf(spec: HandSpec) -> str:
                 mimic = f'<mimic joint="{joint_name(f.name, k - 1)}" multiplier="{j.ratio / f.joints[k - 1].ratio:.9g}" offset="0"/>'
             lower, upper = j.lower, j.upper
             parts.append(
-                f'<joint name="{joint_name(f.name, k)}" type="revolute"><parent link="{parent}"/><child link="{child}"/>'
+                f'<joint name="{joint_name(f.name, k)}" type="{j.kind}"><parent link="{parent}"/><child link="{child}"/>'
                 f"{_origin(prev @ _rot('z', np.degrees(j.offset)))}<axis xyz=\"0 0 1\"/>"
                 f'<limit lower="{lower:.9g}" upper="{upper:.9g}" effort="10" velocity="1"/>{mimic}</joint>'
             )
