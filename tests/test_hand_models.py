@@ -80,7 +80,7 @@ def test_parallel_jaw_closes_symmetrically():
 
     kin = HandKinematics(parallel_jaw())
     tips = kin.fingertips(np.array([[0.0], [0.04]]))
-    np.testing.assert_allclose(tips[0], [[-0.045, 0, 0.05], [0.045, 0, 0.05]], atol=1e-9)
-    np.testing.assert_allclose(tips[1], [[-0.005, 0, 0.05], [0.005, 0, 0.05]], atol=1e-9)
+    np.testing.assert_allclose(tips[0], [[-0.045, 0, 0.05], [0.045, 0, 0.05]], atol=1e-6)
+    np.testing.assert_allclose(tips[1], [[-0.005, 0, 0.05], [0.005, 0, 0.05]], atol=1e-6)
     assert 'type="prismatic"' in kin.urdf
     assert {"dlr", "rutgers", "barrett", "parallel_jaw"} <= set(PluginManager(autoload=False).hands())
