@@ -25,7 +25,6 @@ from gbc_framework.evaluation import MeshGeometry, score_against_humans  # noqa:
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.meshio import load_object, object_from_mesh  # noqa: E402
 from gbc_framework.output import read_seg  # noqa: E402
-from gbc_framework.pipeline import Pipeline  # noqa: E402
 from gbc_framework.stages import RunContext  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

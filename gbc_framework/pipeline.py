@@ -202,7 +202,7 @@ def _verified_closure(obj: ObjectModel, result: Any, ctx: RunContext) -> Closure
         if g.force_closure:
             again = evaluate_contacts(obj, np.asarray(g.points), np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3), g.method, g.quality)
             if not again.force_closure:
-                ctx.warn(f"plugin claimed force closure for a grasp that fails the exact test; verdict corrected")
+                ctx.warn("plugin claimed force closure for a grasp that fails the exact test; verdict corrected")
                 g = again
         checked.append(g)
     checked.sort(key=lambda g: (not g.force_closure, -g.epsilon))

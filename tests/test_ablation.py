@@ -5,12 +5,10 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
-import trimesh
 
 from gbc_framework.ablation.report import write_report
 from gbc_framework.ablation.runner import read_results, run_ablation

@@ -11,7 +11,7 @@ from gbc_framework.manager import PluginManager
 from gbc_framework.meshio import object_from_mesh
 from gbc_framework.parts import parts_from_segmentation
 from gbc_framework.pipeline import Pipeline
-from gbc_framework.records import PRIMITIVE_KINDS, Part, Segmentation
+from gbc_framework.records import PRIMITIVE_KINDS, Segmentation
 from gbc_framework.stages import RunContext
 from gbc_framework.superquadric import (
     bend,
