@@ -177,12 +177,21 @@ def _origin(m: np.ndarray) -> str:
     return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
 
-def _box_visual(lo: np.ndarray, hi: np.ndarray) -> str:
-    centre = (lo + hi) / 2.0
+def _box_visual(lo: np.ndarray, hi: np.ndarray, frame: np.ndarray | None = None) -> str:
+    """A box (lo..hi in ``frame``, itself given in the link's frame) as visual and collision."""
+    place = (np.eye(4) if frame is None else frame) @ _trans(*((lo + hi) / 2.0))
     size = " ".join(f"{v:.6g}" for v in (hi - lo))
     geo = f'<geometry><box size="{size}"/></geometry>'
-    origin = f'<origin xyz="{" ".join(f"{v:.6g}" for v in centre)}" rpy="0 0 0"/>'
-    return f"<visual>{origin}{geo}</visual><collision>{origin}{geo}</collision>"
+    return f"<visual>{_origin(place)}{geo}</visual><collision>{_origin(place)}{geo}</collision>"
+
+
+def link_boxes(spec: HandSpec) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(link name, half extents, 4×4 placement in that link's frame) of every collision box."""
+    out = [("palm", (spec.palm_box[1] - spec.palm_box[0]) / 2.0, _trans(*((spec.palm_box[0] + spec.palm_box[1]) / 2.0)))]
+    for f in spec.fingers:
+        for k, lo, hi in f.boxes:
+            out.append((f"{f.name}_link{k}", (hi - lo) / 2.0, _post(f.joints[k]) @ _trans(*((lo + hi) / 2.0))))
+    return out
 
 
 def joint_name(finger: str, k: int) -> str:
@@ -199,7 +208,7 @@ def hand_urdf(spec: HandSpec) -> str:
         first = f.joints[0]
         for k, j in enumerate(f.joints):
             child = f"{f.name}_link{k}"
-            visual = _box_visual(*boxes[k]) if k in boxes else ""
+            visual = _box_visual(*boxes[k], frame=_post(j)) if k in boxes else ""  # geometry sits after the joint's DH transform
             parts.append(f'<link name="{child}">{visual}</link>')
             mimic = ""
             if j.dof != first.dof + k and k > 0 and j.dof == f.joints[k - 1].dof:
