@@ -48,8 +48,8 @@ def test_unknown_names_list_the_choices(manager):
         manager.get("segmenter", "x")
     with pytest.raises(PluginError, match="unknown stage"):
         manager.stage_plugins("grasper")
-    with pytest.raises(PluginError, match="unknown hand 'dlr'"):
-        manager.hand("dlr")
+    with pytest.raises(PluginError, match="unknown hand 'shadow'; choose one of: barrett, dlr, parallel_jaw, rutgers"):
+        manager.hand("shadow")
 
 
 def test_autoload_env_variable(monkeypatch):
