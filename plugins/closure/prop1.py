@@ -112,28 +112,34 @@ class Prop1Closure:
             aligned_only = False
             order = np.flatnonzero(usable)
             order = order[np.argsort(-best[order])] if prm.placement == "basis_volume" else ctx.rng.permutation(order)
-            for s in order[: prm.sets_tried]:
-                stats["sets_tested"] += 1
-                near = np.linalg.norm(points[:, None, :] - points[sets[s]][None, :, :], axis=2).min(axis=1) < min_gap
-                scan = ctx.rng.permutation(np.flatnonzero(~near))
-                need = max(prm.keep, 1)
-                hits, margins, tested = scan_candidates(inverses[s][volumes[s] > 0], unit, pairs, scan, need)
-                stats["candidate_tests"] += tested
-                stats["certified"] += len(hits)
-                if len(hits) and stats["first_certified_seconds"] is None:
-                    stats["first_certified_seconds"] = time.perf_counter() - start
-                for h in hits[np.argsort(-margins)][:need]:
-                    idx = np.append(sets[s], h)
-                    grasp = evaluate_contacts(obj, points[idx], normals[idx], prm.mu, m, f"prop1/{prm.variant}",
-                                              {"basis_volume": float(volumes[s, 0])})
-                    if grasp.force_closure:
-                        found.append(grasp)
-                        if stats["first_grasp_seconds"] is None:
-                            stats["first_grasp_seconds"] = time.perf_counter() - start
-                    else:  # impossible for a sound certificate: report loudly
-                        stats["exact_rejections"] += 1
-                        ctx.warn("a Prop-1 certified grasp failed the exact test (numerical edge case); it was dropped")
-                if (prm.stop_after and len(found) >= prm.stop_after) or time.perf_counter() >= deadline:
+            # every set's cheap single-edge scan first; the edge-pair scan only when none succeeded
+            scans: dict[int, np.ndarray] = {}
+            for use_pairs in ((False, True) if pairs else (False,)):
+                for s in order[: prm.sets_tried]:
+                    if s not in scans:
+                        stats["sets_tested"] += 1
+                        near = np.linalg.norm(points[:, None, :] - points[sets[s]][None, :, :], axis=2).min(axis=1) < min_gap
+                        scans[s] = ctx.rng.permutation(np.flatnonzero(~near))
+                    need = max(prm.keep, 1)
+                    hits, margins, tested = scan_candidates(inverses[s][volumes[s] > 0], unit, use_pairs, scans[s], need, single=not use_pairs)
+                    stats["candidate_tests"] += tested
+                    stats["certified"] += len(hits)
+                    if len(hits) and stats["first_certified_seconds"] is None:
+                        stats["first_certified_seconds"] = time.perf_counter() - start
+                    for h in hits[np.argsort(-margins)][:need]:
+                        idx = np.append(sets[s], h)
+                        grasp = evaluate_contacts(obj, points[idx], normals[idx], prm.mu, m, f"prop1/{prm.variant}",
+                                                  {"basis_volume": float(volumes[s, 0])})
+                        if grasp.force_closure:
+                            found.append(grasp)
+                            if stats["first_grasp_seconds"] is None:
+                                stats["first_grasp_seconds"] = time.perf_counter() - start
+                        else:  # impossible for a sound certificate: report loudly
+                            stats["exact_rejections"] += 1
+                            ctx.warn("a Prop-1 certified grasp failed the exact test (numerical edge case); it was dropped")
+                    if (prm.stop_after and len(found) >= prm.stop_after) or time.perf_counter() >= deadline:
+                        break
+                if found or time.perf_counter() >= deadline:
                     break
             if prm.stop_after and len(found) >= prm.stop_after:
                 break

@@ -129,20 +129,21 @@ def scan_candidates(
     need: int,
     first_chunk: int = 256,
     chunk: int = 4096,
+    single: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """Test candidates as the n-th contact against the bases of one (n−1)-set, stopping early.
 
     ``inverses`` (Kb, 6, 6); ``unit_edges`` (N, m, 6) unit-normalised edge wrenches; candidates are
     visited in ``order``. Phase 1 applies the single-edge test (the paper's) to growing chunks until
     ``need`` candidates are certified; phase 2 (``pairs``) tests edge pairs on the candidates phase
-    1 did not certify, again until ``need``. Returns certified indices, their margins and the number
-    of candidate tests made.
+    1 did not certify, again until ``need``; ``single=False`` skips phase 1 (a caller that already
+    ran it). Returns certified indices, their margins and the number of candidate tests made.
     """
     hits: list[np.ndarray] = []
     margins: list[np.ndarray] = []
     found = tested = 0
-    rejected: list[np.ndarray] = []
-    for sl in _chunks(len(order), first_chunk, chunk):
+    rejected: list[np.ndarray] = [] if single else [order]
+    for sl in _chunks(len(order), first_chunk, chunk) if single else ():
         idx = order[sl]
         tested += len(idx)
         beta = np.einsum("bij,nmj->bnmi", inverses, unit_edges[idx])  # (Kb, c, m, 6)
@@ -167,6 +168,8 @@ def scan_candidates(
             found += int(ok.sum())
             if found >= need:
                 break
+    if not hits:
+        return np.zeros(0, dtype=np.int64), np.zeros(0), tested
     return np.concatenate(hits), np.concatenate(margins), tested
 
 
