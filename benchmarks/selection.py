@@ -23,6 +23,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from gbc_framework.ablation.jobs import chosen_parts, selection_verdict  # noqa: E402
 from gbc_framework.config import build_config  # noqa: E402
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.meshio import load_object  # noqa: E402
@@ -37,26 +38,10 @@ HERE = Path(__file__).resolve().parent
 SELECTORS = ("mlp", "largest", "smallest", "most-elongated", "random")
 
 
-def chosen_parts(entry: dict, face_labels: np.ndarray, selected: int) -> list[str]:
-    """Labelled parts covered by the selected segment (the scoring rule above)."""
-    covered = []
-    for part in entry["parts"]:
-        ids = part.get("face_ids", [])
-        groups = part.get("groups") or [list(range(len(ids)))]
-        for g in groups:
-            member = [ids[i] for i in g if i < len(ids)]
-            if member and 2 * int((face_labels[member] == selected).sum()) > len(member):
-                covered.append(part["part"])
-                break
-    return covered
-
-
 def score(entry: dict, covered: list[str]) -> dict[str, bool]:
-    if len(covered) != 1:
-        return {"AO": False, "MP": False, "ALO": False}
-    name = covered[0]
-    votes = {p["part"]: p["votes"] for p in entry["parts"]}
-    return {"AO": votes[name] == 7, "MP": name == entry["most_people"], "ALO": votes[name] > 0}
+    """The package's Table I verdict (gbc_framework.ablation.jobs), as booleans."""
+    v = selection_verdict(entry, covered)
+    return {"AO": bool(v["selection_ao"]), "MP": bool(v["selection_mp"]), "ALO": bool(v["selection_alo"])}
 
 
 def evaluate(labels_path: Path) -> list[str]:

@@ -13,8 +13,10 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 import trimesh
+
+from .parts import connected_labels
 from scipy.sparse import coo_matrix, csr_matrix
-from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.sparse.csgraph import dijkstra
 
 METRICS = ("CD", "RI", "GCEf", "LCEf", "GCE", "LCE", "HD", "Rm", "Rf")
 
@@ -45,12 +47,7 @@ class MeshGeometry:
 
 def split_components(labels: np.ndarray, geom: MeshGeometry) -> np.ndarray:
     """Relabel so every label is one connected set of faces (0..k−1)."""
-    labels = np.asarray(labels, dtype=np.int64)
-    a, b = geom.face_adjacency[:, 0], geom.face_adjacency[:, 1]
-    same = labels[a] == labels[b]
-    n = geom.face_count
-    graph = coo_matrix((np.ones(int(same.sum())), (a[same], b[same])), shape=(n, n))
-    return connected_components(graph, directed=False)[1].astype(np.int64)
+    return connected_labels(geom.face_adjacency, geom.face_count, labels)
 
 
 def _contingency(s1: np.ndarray, s2: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .records import ObjectModel, Part, Segmentation
 
@@ -19,6 +21,15 @@ def check_segmentation(obj: ObjectModel, seg: Segmentation) -> Segmentation:
     if np.array_equal(relabelled, labels):
         return seg
     return Segmentation(relabelled, seg.method, dict(seg.info))
+
+
+def connected_labels(face_adjacency: np.ndarray, face_count: int, labels: np.ndarray) -> np.ndarray:
+    """Split every label into its connected sets of faces (adjacent = sharing an edge), relabelled 0..k−1."""
+    labels = np.asarray(labels, dtype=np.int64)
+    a, b = face_adjacency[:, 0], face_adjacency[:, 1]
+    same = labels[a] == labels[b]
+    graph = coo_matrix((np.ones(int(same.sum())), (a[same], b[same])), shape=(face_count, face_count))
+    return connected_components(graph, directed=False)[1].astype(np.int64)
 
 
 def principal_extents(points: np.ndarray) -> np.ndarray:

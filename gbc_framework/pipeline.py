@@ -16,6 +16,7 @@ import numpy as np
 from . import __version__
 from .config import PipelineConfig
 from .contacts import evaluate_contacts
+from .wrench import contact_wrenches, force_closure, friction_cone_edges
 from .errors import GBCError, PluginError, StageError
 from .manager import PluginManager
 from .parts import check_segmentation, parts_from_segmentation
@@ -199,11 +200,12 @@ def _verified_closure(obj: ObjectModel, result: Any, ctx: RunContext) -> Closure
         raise TypeError(f"closure stage returned {type(result).__name__}, expected ClosureResult")
     checked: list[ContactGrasp] = []
     for g in result.grasps:
-        if g.force_closure:
-            again = evaluate_contacts(obj, np.asarray(g.points), np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3), g.method, g.quality)
-            if not again.force_closure:
+        if g.force_closure:  # the LP verdict only; ε is recomputed just when the claim is wrong
+            cones = friction_cone_edges(np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3))
+            wrenches = contact_wrenches(np.asarray(g.points), cones, obj.center_of_mass, obj.torque_scale).reshape(-1, 6)
+            if not force_closure(wrenches):
                 ctx.warn("plugin claimed force closure for a grasp that fails the exact test; verdict corrected")
-                g = again
+                g = evaluate_contacts(obj, np.asarray(g.points), np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3), g.method, g.quality)
         checked.append(g)
     checked.sort(key=lambda g: (not g.force_closure, -g.epsilon))
     from dataclasses import replace

@@ -6,6 +6,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from gbc_framework import parts
+
 
 def mask_components(mesh, mask: np.ndarray) -> np.ndarray:
     """Connected-component index of every face, counting adjacency only between faces in ``mask``."""
@@ -18,11 +20,7 @@ def mask_components(mesh, mask: np.ndarray) -> np.ndarray:
 
 def connected_labels(mesh, labels: np.ndarray) -> np.ndarray:
     """Split every label into connected components (relabelled 0..k−1)."""
-    adj = mesh.face_adjacency
-    same = labels[adj[:, 0]] == labels[adj[:, 1]]
-    n = len(mesh.faces)
-    graph = coo_matrix((np.ones(int(same.sum())), (adj[same, 0], adj[same, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1].astype(np.int64)
+    return parts.connected_labels(mesh.face_adjacency, len(mesh.faces), labels)
 
 
 def merge_regions(
