@@ -54,6 +54,14 @@ class Pipeline:
                 raise
             except Exception as exc:
                 raise PluginError(f"{stage} plugin {choice.plugin.name!r} could not be created: {type(exc).__name__}: {exc}") from exc
+            bind = getattr(instance, "bind", None)
+            if callable(bind):  # optional: resolve what the plugin needs from the manager (hand models) once
+                try:
+                    bind(manager)
+                except GBCError:
+                    raise
+                except Exception as exc:
+                    raise PluginError(f"{stage} plugin {choice.plugin.name!r} could not be set up: {type(exc).__name__}: {exc}") from exc
             if not isinstance(instance, STAGE_INTERFACES[stage]):
                 raise PluginError(
                     f"{stage} plugin {choice.plugin.name!r} ({choice.plugin.provider}) does not implement "

@@ -257,6 +257,9 @@ class HandGrasp:
     clearance: float = float("nan")
     reason: str = ""
     method: str = ""
+    dofs: tuple[float, ...] = ()  # the hand's DOF vector (couplings expand it into ``joints``)
+    pad_angles: Mapping[str, float] = field(default_factory=dict)  # degrees between pad normal and −surface normal
+    stats: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wrist_pose", frozen_array(self.wrist_pose, shape_tail=(4, 4), name="wrist_pose"))
@@ -271,6 +274,8 @@ class ApproachPath:
     planner: str
     reason: str = ""
     length: float = 0.0
+    hand_joints: Mapping[str, float] = field(default_factory=dict)  # finger posture during the approach (URDF names)
+    stats: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "waypoints", frozen_array(self.waypoints, shape_tail=(4, 4), name="waypoints"))

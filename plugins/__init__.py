@@ -18,4 +18,6 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.closure.prop1",
     "gbc_plugins.hands.none",
     "gbc_plugins.hands.models",
+    "gbc_plugins.hands.rlg",
+    "gbc_plugins.hands.approach",
 )

@@ -57,7 +57,9 @@ def test_urdf_has_collision_boxes_and_limits():
 def test_hand_models_are_registered_through_the_hook():
     hands = PluginManager(autoload=False).hands()
     assert {"dlr", "rutgers"} <= set(hands)
-    assert hands["dlr"].spec.fingers == 4 and hands["rutgers"].spec.load().dofs == 19
+    from gbc_plugins.hands.urdf_model import UrdfHand
+
+    assert hands["dlr"].spec.fingers == 4 and UrdfHand(hands["rutgers"].spec.load()).dofs == 19
 
 
 def test_barrett_like_hand_shares_its_spread_and_couples_its_distal_joints():

@@ -60,3 +60,162 @@ class ObjectCollider:
             colliding |= inside
             distance[inside] = 0.0
         return LinkCheck(tuple(names), colliding, distance)
+
+
+@dataclass(frozen=True)
+class HandCheck:
+    """A whole-hand check at one configuration: which shapes hit the object (or the support plane),
+    which pairs of links of different fingers hit each other, and the clearance of the free links."""
+
+    object_hits: tuple[str, ...]
+    self_hits: tuple[tuple[str, str], ...]
+    clearance: float
+
+    @property
+    def free(self) -> bool:
+        return not self.object_hits and not self.self_hits
+
+    def reason(self) -> str:
+        if self.object_hits:
+            return f"links hit the object: {', '.join(sorted(set(self.object_hits)))}"
+        if self.self_hits:
+            return f"links hit each other: {', '.join(f'{a}/{b}' for a, b in self.self_hits)}"
+        return ""
+
+
+class HandCollider:
+    """coal checks of one hand's collision shapes against one object (BVH built once), an optional
+    support plane (z ≥ height in the object frame), and between links of different fingers.
+
+    A fingertip in contact touches the object by design: its distal shapes may touch the object only
+    within ``allowance`` of the finger's contact point (coal's contact points are checked), and its
+    pad sphere must not sink in by more than 20 % of its radius. Every shape's centre must lie outside
+    a watertight object (BVH checks see surfaces only)."""
+
+    def __init__(self, hand, mesh: trimesh.Trimesh, support_height: float | None = None):
+        import coal
+
+        self._coal = coal
+        self.hand = hand
+        self.object = ObjectCollider(mesh)
+        self.plane = None if support_height is None else coal.Halfspace(np.array([0.0, 0.0, 1.0]), float(support_height))
+        self._identity = coal.Transform3s()
+        self._quick = coal.CollisionRequest()
+        self._detailed = coal.CollisionRequest()
+        self._detailed.num_max_contacts = 64
+        self._dreq = coal.DistanceRequest()
+        owner = {}
+        depth = {}
+        for f, links in hand.finger_links.items():
+            for k, link in enumerate(reversed(links)):  # palm side first
+                owner[link], depth[link] = f, k
+        self.owner = [owner.get(s.link, "palm") for s in hand.shapes]
+        distal: dict[str, str] = {}
+        for f in hand.fingers:  # the link nearest the tip that carries geometry
+            with_shapes = {s.link for s in hand.shapes}
+            distal[f.name] = next((link for link in hand.finger_links[f.name] if link in with_shapes), "")
+        self.distal = distal
+        shapes = hand.shapes
+        pairs = []
+        for a in range(len(shapes)):
+            for b in range(a + 1, len(shapes)):
+                oa, ob = self.owner[a], self.owner[b]
+                if oa == ob:
+                    continue
+                if "palm" in (oa, ob):  # a finger's first two links sit on the palm
+                    link = shapes[b].link if oa == "palm" else shapes[a].link
+                    if depth.get(link, 0) < 2:
+                        continue
+                pairs.append((a, b))
+        self.pairs = pairs
+        self.centres_local = np.stack([s.local[:3, :3] @ s.centre + s.local[:3, 3] for s in shapes]) if shapes else np.zeros((0, 3))
+
+    def _transform(self, pose: np.ndarray):
+        return self._coal.Transform3s(np.ascontiguousarray(pose[:3, :3], dtype=float), np.ascontiguousarray(pose[:3, 3], dtype=float))
+
+    def _inside(self, poses: np.ndarray, q: np.ndarray, wrist: np.ndarray) -> np.ndarray:
+        if not self.object.watertight:
+            return np.zeros(len(poses), dtype=bool)
+        centres = np.einsum("sij,sj->si", poses[:, :3, :3], np.array([s.centre for s in self.hand.shapes])) + poses[:, :3, 3]
+        return self.object.mesh.contains(centres)
+
+    def valid(self, q: np.ndarray, wrist: np.ndarray) -> bool:
+        """Quick verdict for motion planning: no shape touches the object, the plane or another finger."""
+        coal = self._coal
+        poses = self.hand.shape_poses(q, wrist)
+        res = coal.CollisionResult()
+        for s, pose in zip(self.hand.shapes, poses):
+            t = self._transform(pose)
+            res.clear()
+            if coal.collide(s.geometry, t, self.object.bvh, self._identity, self._quick, res):
+                return False
+            if self.plane is not None:
+                res.clear()
+                if coal.collide(s.geometry, t, self.plane, self._identity, self._quick, res):
+                    return False
+        if self._inside(poses, q, wrist).any():
+            return False
+        return not self._self_hits(poses, first_only=True)
+
+    def _self_hits(self, poses: np.ndarray, first_only: bool = False) -> list[tuple[str, str]]:
+        coal = self._coal
+        shapes = self.hand.shapes
+        res = coal.CollisionResult()
+        hits = []
+        ts = [None] * len(shapes)
+        for a, b in self.pairs:
+            sa, sb = shapes[a], shapes[b]
+            if np.linalg.norm(poses[a][:3, 3] - poses[b][:3, 3]) > sa.radius + sb.radius:
+                continue
+            ts[a] = ts[a] or self._transform(poses[a])
+            ts[b] = ts[b] or self._transform(poses[b])
+            res.clear()
+            if coal.collide(sa.geometry, ts[a], sb.geometry, ts[b], self._quick, res):
+                hits.append((sa.link, sb.link))
+                if first_only:
+                    break
+        return hits
+
+    def check(self, q: np.ndarray, wrist: np.ndarray, contacts: dict[str, np.ndarray] | None = None,
+              allowance: float = 0.02) -> HandCheck:
+        """Full check of one configuration; ``contacts`` maps a finger in contact to its contact point."""
+        coal = self._coal
+        contacts = contacts or {}
+        poses = self.hand.shape_poses(q, wrist)
+        inside = self._inside(poses, q, wrist)
+        hits: list[str] = []
+        clearance = np.inf
+        res, dres = coal.CollisionResult(), coal.DistanceResult()
+        for i, (s, pose) in enumerate(zip(self.hand.shapes, poses)):
+            t = self._transform(pose)
+            finger = self.owner[i]
+            touching = finger in contacts and s.link == self.distal.get(finger)
+            res.clear()
+            if coal.collide(s.geometry, t, self.object.bvh, self._identity, self._detailed if touching else self._quick, res):
+                if not touching:
+                    hits.append(s.link)
+                else:
+                    far = [np.linalg.norm(res.getContact(k).pos - contacts[finger]) for k in range(res.numContacts())]
+                    if max(far, default=0.0) > allowance:
+                        hits.append(s.link)
+            elif not touching:
+                dres.clear()
+                coal.distance(s.geometry, t, self.object.bvh, self._identity, self._dreq, dres)
+                clearance = min(clearance, max(dres.min_distance, 0.0))
+            if inside[i]:
+                hits.append(s.link)
+            if self.plane is not None:
+                res.clear()
+                if coal.collide(s.geometry, t, self.plane, self._identity, self._quick, res):
+                    hits.append(s.link)
+        if contacts:
+            centres, _ = self.hand.pad_frames(q[None] if np.ndim(q) == 1 else q)
+            for f, c in zip(self.hand.fingers, centres[0]):
+                if f.name not in contacts:
+                    continue
+                sphere = coal.Sphere(0.8 * f.pad_radius)
+                world = wrist[:3, :3] @ c + wrist[:3, 3]
+                res.clear()
+                if coal.collide(sphere, coal.Transform3s(np.eye(3), world), self.object.bvh, self._identity, self._quick, res):
+                    hits.append(f"{f.name} pad")
+        return HandCheck(tuple(hits), tuple(self._self_hits(poses)), float(clearance))

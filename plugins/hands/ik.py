@@ -8,8 +8,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .models import HandSpec, joint_name
-
 
 @dataclass(frozen=True)
 class IKResult:
@@ -19,40 +17,40 @@ class IKResult:
 
 
 class FingerIK:
-    """IK of one finger of a hand: DOFs in, fingertip (palm frame) out."""
+    """IK of one finger of a hand: the finger's DOFs in, a point of its tip link (palm frame) out.
 
-    def __init__(self, spec: HandSpec, finger: str):
+    ``point`` is ``"pad"`` (the centre of the pad sphere, what the placer puts at a contact) or
+    ``"tip"`` (the tip link's origin, the published fingertip)."""
+
+    def __init__(self, hand, finger: str, point: str = "tip"):
         import pytorch_kinematics as pk
         import torch
 
-        from .models import hand_urdf
+        from .models import HandSpec, describe
+        from .urdf_model import UrdfHand
 
         torch.set_num_threads(1)
-        self.spec = spec
-        self.finger = next(f for f in spec.fingers if f.name == finger)
-        chain = pk.build_chain_from_urdf(hand_urdf(spec))
-        self.chain = pk.SerialChain(chain, f"{finger}_tip", "palm").to(dtype=torch.float64)
+        if isinstance(hand, HandSpec):
+            hand = UrdfHand(describe(hand))
+        self.hand = hand
+        self.finger = next(f for f in hand.fingers if f.name == finger)
+        self.chain = pk.SerialChain(pk.build_chain_from_urdf(hand.desc.urdf), self.finger.tip_link, hand.desc.palm_link).to(dtype=torch.float64)
         names = self.chain.get_joint_parameter_names()
-        self.dofs = sorted({j.dof for j in self.finger.joints})
-        self.ratio = np.zeros((len(names), len(self.dofs)))
-        for k, j in enumerate(self.finger.joints):
-            self.ratio[names.index(joint_name(self.finger.name, k)), self.dofs.index(j.dof)] = j.ratio
-        lower = np.full(len(self.dofs), -np.inf)
-        upper = np.full(len(self.dofs), np.inf)
-        for j in self.finger.joints:  # a DOF's range: the tightest range over the joints it drives
-            i = self.dofs.index(j.dof)
-            lo, hi = sorted((j.lower / j.ratio, j.upper / j.ratio))
-            lower[i], upper[i] = max(lower[i], lo), min(upper[i], hi)
-        self.lower, self.upper = lower, upper
+        rows = [hand.joint_names.index(n) for n in names]
+        self.dofs = hand.finger_dofs(finger)
+        self.ratio = hand.ratio[rows][:, self.dofs]
+        self.offset = hand.offset[rows]
+        self.lower, self.upper = hand.lower[self.dofs], hand.upper[self.dofs]
+        local = self.finger.pad_center if point == "pad" else np.zeros(3)
+        self._local = torch.tensor(local, dtype=torch.float64)
 
     def tip(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fingertip points (B, 3) and their Jacobians w.r.t. the finger's DOFs (B, 3, n)."""
         import torch
 
-        th = torch.tensor(np.atleast_2d(q) @ self.ratio.T, dtype=torch.float64)
-        m = self.chain.forward_kinematics(th).get_matrix().numpy()
-        jac = self.chain.jacobian(th).numpy()[:, :3, :]  # linear part, at the end frame
-        return m[:, :3, 3], jac @ self.ratio
+        th = torch.tensor(np.atleast_2d(q) @ self.ratio.T + self.offset, dtype=torch.float64)
+        jac, m = self.chain.jacobian(th, locations=self._local.expand(th.shape[0], 3), ret_eef_pose=True)
+        return m.numpy()[:, :3, 3], jac.numpy()[:, :3, :] @ self.ratio  # the pose returned is the tool point's
 
     def solve(self, targets: np.ndarray, q0: np.ndarray | None = None, iterations: int = 150, damping: float = 1e-4,
               tolerance: float = 1e-4, restarts: int = 4, rng: np.random.Generator | None = None) -> IKResult:
@@ -88,3 +86,100 @@ class FingerIK:
         tip, _ = self.tip(q)
         error = np.linalg.norm(targets - tip, axis=1)
         return IKResult(q, error, error < tolerance)
+
+
+@dataclass(frozen=True)
+class HandIKResult:
+    wrist: np.ndarray  # (B, 4, 4) adjusted wrist poses
+    q: np.ndarray  # (B, dofs) every DOF of the hand
+    error: np.ndarray  # (B, n) pad-centre distance to its target (m)
+    angle: np.ndarray  # (B, n) angle between each pad normal and its desired direction (rad)
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    out[..., 1, 0], out[..., 2, 0], out[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return out
+
+
+def _exp_so3(w: np.ndarray) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(w.reshape(-1, 3)).as_matrix().reshape(w.shape[:-1] + (3, 3))
+
+
+class HandIK:
+    """Closes the loop of several fingers on their contacts at once (the RLG step): damped least
+    squares over every DOF of the hand plus a small wrist correction (translation and rotation),
+    batched over candidate grasps. Each finger's pad centre goes to its target; its pad normal is
+    pulled (weight ``normal_weight`` metres per radian) toward the desired direction (the opposite of
+    the surface normal). Couplings and DOFs shared between fingers are handled by construction."""
+
+    def __init__(self, hand, fingers: list[str]):
+        import pytorch_kinematics as pk
+        import torch
+
+        torch.set_num_threads(1)
+        self.hand = hand
+        self.fingers = [next(f for f in hand.fingers if f.name == name) for name in fingers]
+        base = hand.desc.urdf
+        self.chains, self.rows, self.locals = [], [], []
+        for f in self.fingers:
+            chain = pk.SerialChain(pk.build_chain_from_urdf(base), f.tip_link, hand.desc.palm_link).to(dtype=torch.float64)
+            self.chains.append(chain)
+            self.rows.append([hand.joint_names.index(n) for n in chain.get_joint_parameter_names()])
+            self.locals.append(torch.tensor(f.pad_center, dtype=torch.float64))
+
+    def _fingers(self, q: np.ndarray):
+        """Per finger: pad centres (B, 3), pad normals (B, 3), Jacobians (B, 6, dofs) in the palm frame."""
+        import torch
+
+        out = []
+        for chain, rows, local, f in zip(self.chains, self.rows, self.locals, self.fingers):
+            ratio = self.hand.ratio[rows]
+            th = torch.tensor(q @ ratio.T + self.hand.offset[rows], dtype=torch.float64)
+            jac, m = chain.jacobian(th, locations=local.expand(th.shape[0], 3), ret_eef_pose=True)
+            m = m.numpy()
+            out.append((m[:, :3, 3], m[:, :3, :3] @ f.pad_normal, jac.numpy() @ ratio))
+        return out
+
+    def solve(self, wrist: np.ndarray, q0: np.ndarray, targets: np.ndarray, directions: np.ndarray, iterations: int = 40,
+              damping: float = 1e-4, wrist_damping: float = 3e-3, normal_weight: float = 0.02) -> HandIKResult:
+        b, n = targets.shape[:2]
+        d = self.hand.dofs
+        q = np.array(q0, dtype=float).reshape(b, d)
+        rot = np.array(wrist[:, :3, :3])
+        trans = np.array(wrist[:, :3, 3])
+        reg = np.concatenate([np.full(d, damping), np.full(6, wrist_damping)])
+        for it in range(iterations):
+            w_n = normal_weight * max(0.0, 1.0 - it / max(1.0, 0.7 * iterations))  # orientation first, position last
+            rows_j, rows_e = [], []
+            for k, (pc, pn, jac) in enumerate(self._fingers(q)):
+                pw = np.einsum("bij,bj->bi", rot, pc) + trans
+                nw = np.einsum("bij,bj->bi", rot, pn)
+                jl = rot @ jac[:, :3]  # (B, 3, d)
+                ja = rot @ jac[:, 3:]
+                jn = -_skew(nw) @ ja  # d(normal)/dq = ω × n
+                eye = np.broadcast_to(np.eye(3), (b, 3, 3))
+                pos = np.concatenate([jl, eye, -_skew(pw - trans)], axis=2)  # rotation about the wrist origin
+                nor = np.concatenate([jn, np.zeros((b, 3, 3)), -_skew(nw)], axis=2) * w_n
+                rows_j += [pos, nor]
+                rows_e += [targets[:, k] - pw, (directions[:, k] - nw) * w_n]
+            jmat = np.concatenate(rows_j, axis=1)
+            err = np.concatenate(rows_e, axis=1)
+            jt = jmat.transpose(0, 2, 1)
+            step = np.linalg.solve(jt @ jmat + np.diag(reg), jt @ err[:, :, None])[..., 0]
+            q = np.clip(q + step[:, :d], self.hand.lower, self.hand.upper)
+            trans = trans + step[:, d:d + 3]
+            w = np.clip(step[:, d + 3:], -0.2, 0.2)
+            rot = _exp_so3(w) @ rot
+        error, angle = np.zeros((b, n)), np.zeros((b, n))
+        for k, (pc, pn, _) in enumerate(self._fingers(q)):
+            pw = np.einsum("bij,bj->bi", rot, pc) + trans
+            nw = np.einsum("bij,bj->bi", rot, pn)
+            error[:, k] = np.linalg.norm(targets[:, k] - pw, axis=1)
+            angle[:, k] = np.arccos(np.clip(np.einsum("bi,bi->b", nw, directions[:, k]), -1.0, 1.0))
+        out = np.tile(np.eye(4), (b, 1, 1))
+        out[:, :3, :3], out[:, :3, 3] = rot, trans
+        return HandIKResult(out, q, error, angle)

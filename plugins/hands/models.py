@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .description import FingerDescription, HandDescription
+
 MM = 1e-3
 
 
@@ -137,7 +139,7 @@ def barrett_hand() -> HandSpec:
         base = _trans(side * r * MM, y * MM, 0) @ (_rot("z", 0) if side > 0 else _rot("z", 180))
         joints = []
         if spread_sign:
-            joints.append(_joint(0, spread_sign, 0, 0, 50.0, 90, 0, 180))  # spread about the palm normal
+            joints.append(_joint(0, spread_sign, 0, 0, 50.0, 90, *((0, 180) if spread_sign > 0 else (-180, 0))))  # spread about the palm normal; limits of the joint value
         else:
             base = base @ _trans(50.0 * MM, 0, 0) @ _rot("x", 90)
         joints += [_joint(1 + c, 1.0, 0, 0, 70.0, 0, 0, 144), _joint(1 + c, 1.0 / 3.0, 40, 0, 55.0, 0, 0, 48)]
@@ -202,17 +204,20 @@ def hand_urdf(spec: HandSpec) -> str:
     """URDF text of the hand: palm, one chain per finger, a fixed ``<finger>_tip`` frame at each tip."""
     lo, hi = spec.palm_box
     parts = [f'<robot name="{spec.name}_hand">', f'<link name="palm">{_box_visual(lo, hi)}</link>']
+    leader: dict[int, tuple[str, float]] = {}  # DOF -> (first joint driving it, its ratio)
     for f in spec.fingers:
         parent, prev = "palm", f.base
         boxes = {k: (blo, bhi) for k, blo, bhi in f.boxes}
-        first = f.joints[0]
         for k, j in enumerate(f.joints):
             child = f"{f.name}_link{k}"
             visual = _box_visual(*boxes[k], frame=_post(j)) if k in boxes else ""  # geometry sits after the joint's DH transform
             parts.append(f'<link name="{child}">{visual}</link>')
             mimic = ""
-            if j.dof != first.dof + k and k > 0 and j.dof == f.joints[k - 1].dof:
-                mimic = f'<mimic joint="{joint_name(f.name, k - 1)}" multiplier="{j.ratio / f.joints[k - 1].ratio:.9g}" offset="0"/>'
+            if j.dof in leader:  # a coupled joint: the URDF says so, our code drives it
+                lead, lead_ratio = leader[j.dof]
+                mimic = f'<mimic joint="{lead}" multiplier="{j.ratio / lead_ratio:.9g}" offset="0"/>'
+            else:
+                leader[j.dof] = (joint_name(f.name, k), j.ratio)
             lower, upper = j.lower, j.upper
             parts.append(
                 f'<joint name="{joint_name(f.name, k)}" type="{j.kind}"><parent link="{parent}"/><child link="{child}"/>'
@@ -264,6 +269,25 @@ class HandKinematics:
         return np.stack([frames[f"{f.name}_tip"].get_matrix()[:, :3, 3].numpy() for f in self.spec.fingers], axis=1)
 
 
+PADS = {"dlr": (0.010, 60.0), "rutgers": (0.00794, 75.0), "barrett": (0.010, 60.0), "parallel_jaw": (0.005, 30.0)}
+"""Pad-sphere radius (m) and pad half-angle (degrees) of each built-in hand."""
+
+
+def describe(spec: HandSpec) -> HandDescription:
+    """The placer's view of a built-in hand: its URDF, palm link, pads and approach (one code path
+    with user hands). Pad points and normals are given in each finger's ``<finger>_tip`` frame."""
+    radius, angle = PADS.get(spec.name, (0.008, 60.0))
+    fingers = tuple(FingerDescription(f.name, f"{f.name}_tip", np.asarray(f.pad, float) - np.asarray(f.tip, float),
+                                      np.asarray(f.pad_normal, float) / np.linalg.norm(f.pad_normal), radius, angle)
+                    for f in spec.fingers)
+    return HandDescription(spec.name, hand_urdf(spec), "palm", fingers, np.asarray(spec.approach_point, float),
+                           np.asarray(spec.approach_direction, float), "built-in", spec.description)
+
+
+def _loader(factory):
+    return lambda: describe(factory())
+
+
 def _register():
     from gbc_framework import HandModel, hookimpl
 
@@ -271,7 +295,7 @@ def _register():
     def gbc_hands():
         for name, factory in HANDS.items():
             spec = factory()
-            yield HandModel(name, factory, spec.description, fingers=len(spec.fingers))
+            yield HandModel(name, _loader(factory), spec.description, fingers=len(spec.fingers))
 
     return gbc_hands
 

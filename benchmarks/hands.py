@@ -1,0 +1,127 @@
+"""Hands on objects (issue 7): the full pipeline with the ``rlg`` placer and the ``ompl`` approach for
+each hand, on generated example objects and on the real objects of ../shared (when present).
+
+    .venv/bin/python benchmarks/hands.py [--shared ../shared/data/objects] [--hands dlr rutgers] [--write]
+
+Writes the paper's Tables III/IV without pictures (object, hand, fingers, ε, collision-free, times)
+and a success summary to benchmarks/RESULTS.md with --write. Success: a collision-free force-closure
+hand grasp and an exact approach path. Objects whose chosen part does not fit the hand (the placer
+says "not graspable by ...") are counted apart.
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import multiprocessing as mp  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from closure import write_section  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+HANDS = ("dlr", "rutgers", "barrett", "parallel_jaw")
+GENERATED = ("mug", "wine_glass", "hammer", "bottle", "spoon", "box", "screwdriver", "pan", "can", "flashlight", "knife", "dumbbell")
+
+_PIPELINES: dict = {}
+
+
+def _pipeline(hand: str):
+    if hand not in _PIPELINES:
+        from gbc_framework.config import build_config
+        from gbc_framework.manager import PluginManager
+        from gbc_framework.pipeline import Pipeline
+
+        pm = PluginManager(autoload=False)
+        cfg = {"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.5}},
+                          "hand": {"plugin": "rlg", "params": {"hand": hand}}, "approach": {"plugin": "ompl"}}}
+        _PIPELINES[hand] = Pipeline(build_config(cfg, pm), pm)
+    return _PIPELINES[hand]
+
+
+def run_one(job: tuple[str, str, str]) -> dict:
+    hand, name, path = job
+    from gbc_framework.meshio import load_object
+
+    row = {"object": name, "hand": hand}
+    try:
+        pipeline = _pipeline(hand)
+        start = time.perf_counter()
+        result = pipeline.run(load_object(path))
+        row["total_s"] = time.perf_counter() - start
+    except Exception as exc:  # one object's failure must not lose the others
+        row.update(error=f"{type(exc).__name__}: {exc}")
+        return row
+    g, a = result.hand, result.approach
+    row.update(fingers=len(g.contacts) if g else 0, success_hand=bool(g and g.success), epsilon=g.epsilon if g else 0.0,
+               collision_free=bool(g and g.success), clearance=g.clearance if g else float("nan"),
+               hand_s=result.timings.get("hand", 0.0), approach_s=result.timings.get("approach", 0.0),
+               approach=bool(a and a.found), reason=(g.reason if g and not g.success else (a.reason if a and not a.found else "")),
+               fits=not (g and g.reason.startswith("not graspable")))
+    return row
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--shared", default=str(HERE.parent.parent / "shared" / "data" / "objects"))
+    ap.add_argument("--hands", nargs="+", default=list(HANDS))
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--write", action="store_true")
+    args = ap.parse_args(argv)
+    from gbc_framework.examples import EXAMPLES, make_example
+    from gbc_plugins.selectors.catalogue import TEMPLATES, object_mesh
+
+    tmp = Path(tempfile.mkdtemp(prefix="gbc-hands-"))
+    objects = []
+    for name in GENERATED:
+        path = tmp / f"{name}.ply"
+        mesh = make_example(name) if name in EXAMPLES else object_mesh(TEMPLATES[name], np.random.default_rng(0))[0]
+        mesh.export(path)
+        objects.append((f"{name} (generated)", str(path)))
+    shared = Path(args.shared)
+    if shared.is_dir():
+        objects += [(p.stem, str(p)) for p in sorted(shared.glob("*.ply"))]
+    jobs = [(h, n, p) for h in args.hands for n, p in objects]
+    start = time.perf_counter()
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        rows = pool.map(run_one, jobs, chunksize=1)
+    wall = time.perf_counter() - start
+    lines = ["| object | hand | fingers | ε | collision-free | approach | hand s | approach s | total s | note |", "|---|---|---:|---:|---|---|---:|---:|---:|---|"]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['object']} | {r['hand']} | | | | | | | | error: {r['error'][:80]} |")
+            continue
+        lines.append(f"| {r['object']} | {r['hand']} | {r['fingers']} | {r['epsilon']:.4f} | {'yes' if r['collision_free'] else 'no'} | "
+                     f"{'yes' if r['approach'] else 'no'} | {r['hand_s']:.2f} | {r['approach_s']:.2f} | {r['total_s']:.2f} | {r['reason'][:90]} |")
+    summary = ["| hand | objects | part fits | grasp found (of fitting) | with approach | median s per grasp (hand + approach) | p90 s |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for h in args.hands:
+        hr = [r for r in rows if r["hand"] == h and "error" not in r]
+        fit = [r for r in hr if r["fits"]]
+        ok = [r for r in fit if r["success_hand"]]
+        both = [r for r in ok if r["approach"]]
+        t = np.array([r["hand_s"] + r["approach_s"] for r in both]) if both else np.zeros(1)
+        errors = sum(1 for r in rows if r["hand"] == h and "error" in r)
+        summary.append(f"| {h} | {len(hr) + errors} | {len(fit)} | {len(ok)}/{len(fit)} ({100 * len(ok) / max(len(fit), 1):.0f} %) | "
+                       f"{len(both)}/{len(fit)} ({100 * len(both) / max(len(fit), 1):.0f} %) | {np.median(t):.2f} | {np.percentile(t, 90):.2f} |")
+    body = "\n".join(["## Hands on objects (issue 7)", "",
+                      f"`.venv/bin/python benchmarks/hands.py --write` — {len(objects)} objects ({len(GENERATED)} generated + "
+                      f"{len(objects) - len(GENERATED)} from ../shared), full pipeline (curvature → superquadric → mlp → prop1 → rlg → ompl), "
+                      f"{args.workers} worker processes, one BLAS/torch thread each; wall {wall:.0f} s.", "",
+                      "Success = collision-free force-closure hand grasp (exact LP with the real contacts) and an exact OMPL path.", "",
+                      *summary, "", *lines])
+    print(body)
+    if args.write:
+        write_section(HERE / "RESULTS.md", "hands", body)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

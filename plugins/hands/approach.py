@@ -1,0 +1,160 @@
+"""Approach planner ``ompl``: the wrist's motion in SE(3) from a pre-grasp pose, backed off along the
+hand's approach direction with the fingers opened, to the grasp pose, collision-checked with coal
+against the object (and an optional support plane). Only an exact solution counts; the path is
+simplified, interpolated and every waypoint is checked again before it is returned.
+
+The fingers keep one pre-shape during the motion: the grasp posture opened toward the hand's open
+posture as far as it stays collision-free at the grasp pose; closing from it is the last step.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pydantic import Field, field_validator
+from scipy.spatial.transform import Rotation
+
+from gbc_framework import PluginParams, StagePlugin, hookimpl
+from gbc_framework.records import ApproachPath, HandGrasp, ObjectModel
+from gbc_framework.stages import RunContext
+
+from .collision import HandCollider
+from .hand_cache import resolve_hand
+
+PLANNERS = ("RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BKPIECE1", "LBKPIECE1", "BITstar", "InformedRRTstar")
+
+
+class OmplParams(PluginParams):
+    planner: str = Field("RRTConnect", description=f"OMPL geometric planner: one of {', '.join(PLANNERS)}")
+    backoff: float = Field(0.12, gt=0.0, le=2.0, description="pre-grasp distance behind the grasp pose along the approach direction (m)")
+    max_seconds: float = Field(1.0, gt=0.0, description="planning time limit (s)")
+    resolution: float = Field(0.004, gt=0.0, description="collision-checking step along motions (m)")
+    margin: float = Field(0.15, gt=0.0, description="the workspace box extends this far beyond the object and both poses (m)")
+    waypoints: int = Field(25, ge=2, le=10_000, description="states of the interpolated path")
+    support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
+
+    @field_validator("planner")
+    @classmethod
+    def _known(cls, v: str) -> str:
+        if v not in PLANNERS:
+            raise ValueError(f"unknown planner {v!r}; choose one of {', '.join(PLANNERS)}")
+        return v
+
+
+def _pose(state) -> np.ndarray:
+    r = state.rotation()
+    m = np.eye(4)
+    m[:3, :3] = Rotation.from_quat([r.x, r.y, r.z, r.w]).as_matrix()
+    m[:3, 3] = [state.getX(), state.getY(), state.getZ()]
+    return m
+
+
+def _set(state, pose: np.ndarray) -> None:
+    state.setXYZ(*map(float, pose[:3, 3]))
+    x, y, z, w = Rotation.from_matrix(pose[:3, :3]).as_quat()
+    r = state.rotation()
+    r.x, r.y, r.z, r.w = float(x), float(y), float(z), float(w)
+
+
+class OmplApproach:
+    """SE(3) wrist planning with OMPL (see the module docstring)."""
+
+    def __init__(self, params: OmplParams):
+        self.params = params
+        self.manager = None
+
+    def bind(self, manager) -> None:
+        self.manager = manager
+
+    def _fail(self, reason: str, **stats) -> ApproachPath:
+        return ApproachPath(found=False, waypoints=np.zeros((0, 4, 4)), planner=self.params.planner, reason=reason, stats=stats)
+
+    def plan(self, obj: ObjectModel, grasp: HandGrasp | None, ctx: RunContext) -> ApproachPath:
+        p = self.params
+        if grasp is None or not grasp.success:
+            return self._fail("no hand grasp to approach")
+        if self.manager is None:
+            raise RuntimeError("ompl planner used before bind(manager): build it through gbc_framework.Pipeline")
+        start_time = time.perf_counter()
+        hand = resolve_hand(grasp.hand, self.manager)
+        collider = HandCollider(hand, obj.mesh, p.support_height)
+        goal = np.asarray(grasp.wrist_pose)
+        q_grasp = np.asarray(grasp.dofs, dtype=float)
+        if q_grasp.shape != (hand.dofs,):
+            return self._fail(f"the grasp carries no DOF vector of the {hand.name} hand")
+        q_pre = None
+        for t in (1.0, 0.75, 0.5, 0.3, 0.15, 0.05):
+            q = q_grasp + t * (hand.open_q - q_grasp)
+            if collider.valid(q, goal):
+                q_pre = q
+                break
+        if q_pre is None:
+            return self._fail("the fingers cannot open at the grasp pose without touching the object")
+        direction = goal[:3, :3] @ hand.desc.approach_direction
+        start = None
+        for scale in (1.0, 1.5, 2.5, 4.0):
+            cand = goal.copy()
+            cand[:3, 3] = goal[:3, 3] - scale * p.backoff * direction
+            if collider.valid(q_pre, cand):
+                start = cand
+                break
+        if start is None:
+            return self._fail(f"every pre-grasp pose up to {4 * p.backoff:.2f} m behind the grasp collides")
+        path, stats = self._solve(collider, q_pre, start, goal, obj, ctx)
+        stats["seconds"] = time.perf_counter() - start_time
+        if path is None:
+            return self._fail(stats.pop("reason"), **stats)
+        bad = [i for i, m in enumerate(path) if not collider.valid(q_pre, m)]
+        if bad:
+            return self._fail(f"{len(bad)} interpolated waypoints collide (first: {bad[0]})", **stats)
+        length = float(np.linalg.norm(np.diff(path[:, :3, 3], axis=0), axis=1).sum())
+        return ApproachPath(found=True, waypoints=path, planner=p.planner, length=length,
+                            hand_joints=hand.joint_values(q_pre), stats=stats)
+
+    def _solve(self, collider: HandCollider, q_pre: np.ndarray, start: np.ndarray, goal: np.ndarray, obj: ObjectModel, ctx: RunContext):
+        from ompl import base as ob
+        from ompl import geometric as og
+        from ompl import util as ou
+
+        p = self.params
+        ou.setLogLevel(ou.LogLevel.LOG_WARN)
+        ou.RNG.setSeed(int(ctx.seed) + 1)
+        lo = np.minimum(obj.mesh.bounds[0], np.minimum(start[:3, 3], goal[:3, 3])) - p.margin
+        hi = np.maximum(obj.mesh.bounds[1], np.maximum(start[:3, 3], goal[:3, 3])) + p.margin
+        space = ob.SE3StateSpace()
+        bounds = ob.RealVectorBounds(3)
+        for i in range(3):
+            bounds.setLow(i, float(lo[i]))
+            bounds.setHigh(i, float(hi[i]))
+        space.setBounds(bounds)
+        setup = og.SimpleSetup(space)
+        checks = [0]
+
+        def valid(state) -> bool:
+            checks[0] += 1
+            return collider.valid(q_pre, _pose(state))
+
+        setup.setStateValidityChecker(valid)
+        s, g = space.allocState(), space.allocState()
+        _set(s, start)
+        _set(g, goal)
+        setup.setStartAndGoalStates(s, g)
+        si = setup.getSpaceInformation()
+        si.setStateValidityCheckingResolution(min(1.0, p.resolution / max(space.getMaximumExtent(), 1e-9)))
+        setup.setPlanner(getattr(og, p.planner)(si))
+        setup.solve(p.max_seconds)
+        stats = {"states_checked": checks[0]}
+        if not setup.haveExactSolutionPath():  # an approximate solution is not success
+            stats["reason"] = f"{p.planner} found no exact collision-free path in {p.max_seconds:g} s"
+            return None, stats
+        setup.simplifySolution(min(0.2, p.max_seconds))
+        path = setup.getSolutionPath()
+        path.interpolate(p.waypoints)
+        poses = np.array([_pose(path.getState(i)) for i in range(path.getStateCount())])
+        stats["states_checked"] = checks[0]
+        return poses, stats
+
+
+@hookimpl
+def gbc_approach_planners():
+    yield StagePlugin("ompl", OmplApproach, OmplParams, "OMPL SE(3) approach of the wrist (RRTConnect by default), coal collision checks")

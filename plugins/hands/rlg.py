@@ -1,0 +1,303 @@
+"""Hand placer ``rlg``: put a real hand on the chosen part with the paper's Random-Loop-Generator scheme.
+
+1. Palm poses around the part: the hand's approach direction turned toward the part's centre from
+   many directions and rolls, each moved in along its approach direction until the palm is about to
+   touch the object (conservative advancement with coal distances).
+2. Per pose, every finger's reachable workspace is a sphere (from batched FK); fingers 1..n−1 get
+   random contacts in sphere ∩ part, kept apart from one another; their wrench bases are ranked by
+   basis volume and the n-th finger is placed by Proposition 1 among the part points in its own
+   sphere (the exact LP takes over only if ``exact_fallback`` and Prop. 1 certifies none).
+3. The loops are closed by one batched IK over every DOF plus a small wrist correction (pads on the
+   contacts, pad normals against the surface normals); then pad angles, coal collisions (object,
+   support plane, finger against finger) and the exact force-closure test with ε decide.
+
+The budget is ``max_seconds`` / ``max_poses``; a failed placement says why (counts per cause).
+"""
+from __future__ import annotations
+
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field
+from scipy.spatial.transform import Rotation
+
+from gbc_framework import PluginParams, StagePlugin, hookimpl
+from gbc_framework.contacts import sample_surface, unusable_part
+from gbc_framework.parts import principal_extents
+from gbc_framework.records import ClosureResult, FingerContact, HandGrasp, ObjectModel, Part
+from gbc_framework.stages import RunContext
+from gbc_framework.wrench import contact_wrenches, force_closure, friction_cone_edges, hull_quality
+from gbc_plugins.closure.wrench_basis import basis_inverses, scan_candidates
+
+from .collision import HandCollider
+from .hand_cache import resolve_hand
+from .ik import HandIK
+from .workspace import finger_workspaces, meeting_point, reach_maps
+
+
+class RlgParams(PluginParams):
+    hand: str = Field("dlr", description="a registered hand (see `gbc plugins`) or the path of a hand description YAML")
+    fingers: int = Field(0, ge=0, le=10, description="fingers in contact (0: every finger of the hand)")
+    mu: float = Field(0.5, gt=0.0, le=5.0, description="Coulomb friction coefficient")
+    cone_edges: int = Field(8, ge=3, le=64, description="edges of each linearized friction cone")
+    samples: int = Field(3000, ge=100, le=200_000, description="surface points sampled on the part")
+    directions: int = Field(24, ge=1, le=500, description="approach directions tried around the part")
+    rolls: int = Field(8, ge=1, le=72, description="rolls of the hand about each approach direction")
+    sets: int = Field(96, ge=1, le=10_000, description="random contact sets of fingers 1..n-1 per palm pose")
+    closures: int = Field(12, ge=1, le=1000, description="certified grasps per palm pose passed to IK")
+    max_poses: int = Field(40, ge=1, description="budget: palm poses tried")
+    max_seconds: float = Field(4.0, gt=0.0, description="budget: wall time (s)")
+    ik_iterations: int = Field(40, ge=1, le=1000, description="IK iterations per batch")
+    reach_tolerance: float = Field(0.006, gt=0.0, description="a contact's pad centre must lie this close to a sampled reachable one (m)")
+    ik_tolerance: float = Field(1e-3, gt=0.0, description="pad centre to target distance accepted (m)")
+    contact_allowance: float = Field(0.015, gt=0.0, description="a pad's link may touch the object this close to its contact (m)")
+    palm_margin: float = Field(0.005, ge=0.0, description="palm stops this far from the object while moving in (m)")
+    support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
+    exact_fallback: bool = Field(True, description="test the n-th finger with the exact LP when Prop. 1 certifies no candidate")
+
+
+def fibonacci_directions(count: int) -> np.ndarray:
+    """``count`` nearly uniform unit directions."""
+    i = np.arange(count) + 0.5
+    phi = np.arccos(1.0 - 2.0 * i / count)
+    theta = np.pi * (1.0 + 5.0 ** 0.5) * i
+    return np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)], axis=1)
+
+
+def _align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation matrices (K, 3, 3) taking unit vector ``a`` to each of the unit vectors ``b`` (K, 3)."""
+    out = []
+    for v in b:
+        rot, _ = Rotation.align_vectors(v[None], a[None])
+        out.append(rot.as_matrix())
+    return np.array(out)
+
+
+class RlgPlacer:
+    """RLG hand placement (see the module docstring)."""
+
+    def __init__(self, params: RlgParams):
+        self.params = params
+        self.hand = None
+
+    def bind(self, manager) -> None:
+        """Resolve the hand once, when the pipeline is built (an unknown hand fails here)."""
+        self.hand = resolve_hand(self.params.hand, manager)
+        n = self.params.fingers or len(self.hand.fingers)
+        if n > len(self.hand.fingers):
+            from gbc_framework.errors import ConfigError
+
+            raise ConfigError(f"hand {self.hand.name!r} has {len(self.hand.fingers)} fingers; fingers: {n} asked")
+        names = [f.name for f in self.hand.fingers]
+        last = "thumb" if "thumb" in names[:n] else names[n - 1]  # the opposing finger closes the grasp
+        self.order = [x for x in names[:n] if x != last] + [last]
+        self.ik = HandIK(self.hand, self.order)
+        self.workspaces = finger_workspaces(self.hand)
+        self.maps = reach_maps(self.hand)
+        self.centres = [np.asarray(self.hand.desc.approach_point, float), meeting_point(self.maps, self.order)]
+
+    # ------------------------------------------------------------------ helpers
+
+    def _failure(self, reason: str, stats: dict | None = None) -> HandGrasp:
+        return HandGrasp(hand=self.params.hand, success=False, wrist_pose=np.eye(4), joints={}, reason=reason, method="rlg", stats=stats or {})
+
+    def _palm_poses(self, collider: HandCollider, centre: np.ndarray, size: float, rng: np.random.Generator) -> np.ndarray:
+        """Wrist poses (K, 4, 4) facing ``centre`` from many directions, moved in until the palm nearly touches."""
+        import coal
+
+        p = self.params
+        hand = self.hand
+        toward = -fibonacci_directions(p.directions)  # the hand moves along these
+        base = _align(hand.desc.approach_direction, toward)
+        rolls = np.linspace(0.0, 2 * np.pi, p.rolls, endpoint=False) + rng.uniform(0, 2 * np.pi / p.rolls)
+        poses = []
+        palm_shapes = [s for s in hand.shapes if s.link == hand.desc.palm_link]
+        start = size + 0.3  # well outside the object
+        res, dres = coal.CollisionResult(), coal.DistanceResult()
+        req, dreq = coal.CollisionRequest(), coal.DistanceRequest()
+        identity = coal.Transform3s()
+        for d, r0, roll, point in ((d, r0, roll, point) for d, r0 in zip(toward, base) for roll in rolls for point in self.centres):
+            rot = Rotation.from_rotvec(roll * d).as_matrix() @ r0
+            s = start
+            for _ in range(30):  # conservative advancement along d
+                t = centre - s * d - rot @ point
+                gap = np.inf
+                for shape in palm_shapes:
+                    pose = np.eye(4)
+                    pose[:3, :3], pose[:3, 3] = rot, t
+                    world = pose @ shape.local
+                    dres.clear()
+                    coal.distance(shape.geometry, coal.Transform3s(world[:3, :3], world[:3, 3]), collider.object.bvh, identity, dreq, dres)
+                    gap = min(gap, dres.min_distance)
+                if gap <= p.palm_margin + 1e-4 or s <= 0.0:
+                    break
+                s = max(0.0, s - (gap - p.palm_margin))
+            if gap < 0.0:
+                continue
+            pose = np.eye(4)
+            pose[:3, :3], pose[:3, 3] = rot, centre - s * d - rot @ point
+            poses.append(pose)
+        return np.array(poses).reshape(-1, 4, 4)
+
+    # ------------------------------------------------------------------ the stage
+
+    def place(self, obj: ObjectModel, part: Part, closure: ClosureResult, ctx: RunContext) -> HandGrasp:
+        if self.hand is None:
+            raise RuntimeError("rlg placer used before bind(manager): build it through gbc_framework.Pipeline")
+        p = self.params
+        start = time.perf_counter()
+        why = unusable_part(obj, part)
+        if why:
+            return self._failure(f"not graspable by {self.hand.name}: {why}")
+        points, normals, _ = sample_surface(obj, part, p.samples, ctx.rng)
+        extents = np.sort(principal_extents(points))
+        ws = self.workspaces
+        if extents[0] > ws.aperture:
+            return self._failure(f"not graspable by {self.hand.name}: part {extents[0]:.3f} m > max aperture {ws.aperture:.3f} m")
+        if extents[-1] < 2.0 * ws.pad_radius:
+            return self._failure(f"not graspable by {self.hand.name}: part {extents[-1]:.4f} m < pad size {2 * ws.pad_radius:.4f} m")
+        collider = HandCollider(self.hand, obj.mesh, p.support_height)
+        centre = points.mean(axis=0)
+        poses = self._palm_poses(collider, centre, float(extents[-1]), ctx.rng)
+        if len(poses) == 0:
+            return self._failure(f"no palm pose of {self.hand.name} clears the object", {"seconds": time.perf_counter() - start})
+        n = len(self.order)
+        index = [ws.fingers.index(f) for f in self.order]
+        radius = np.array([next(f for f in self.hand.fingers if f.name == name).pad_radius for name in self.order])
+        targets_all = points[None, :, :] + radius[:, None, None] * normals[None]  # pad centre per finger and point (n, N, 3)
+        # rank poses by how well every finger's sphere covers the part (min over fingers of the count)
+        c_world = np.einsum("kij,fj->kfi", poses[:, :3, :3], ws.centres[index]) + poses[:, None, :3, 3]  # (K, n, 3)
+        inside = np.linalg.norm(targets_all[None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]  # (K, n, N)
+        score = inside.sum(axis=2).min(axis=1)
+        order = np.argsort(-score + ctx.rng.random(len(score)) * 0.5)
+        order = order[score[order] > 0]
+        cones = friction_cone_edges(normals, p.mu, p.cone_edges)
+        edge_w = contact_wrenches(points, cones, obj.center_of_mass, obj.torque_scale)  # (N, m, 6)
+        unit_w = edge_w / np.linalg.norm(edge_w, axis=2, keepdims=True)
+        gap = 2.0 * radius.max() + 0.001  # two pads side by side
+        causes: Counter = Counter()
+        tried = 0
+        for k in order[: p.max_poses]:
+            if time.perf_counter() - start > p.max_seconds:
+                causes["time budget"] += 1
+                break
+            tried += 1
+            grasp = self._try_pose(obj, poses[k], inside[k], points, normals, targets_all, unit_w, cones, gap, collider, causes, ctx)
+            if grasp is not None:
+                stats = {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start, **{f"rejected: {c}": v for c, v in causes.items()}}
+                return HandGrasp(**{**grasp, "stats": stats})
+        summary = ", ".join(f"{v}× {c}" for c, v in causes.most_common()) or "no palm pose puts every finger's workspace on the part"
+        return self._failure(f"no collision-free force-closure placement of {self.hand.name} in {tried} palm poses ({summary})",
+                             {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start, **{f"rejected: {c}": v for c, v in causes.items()}})
+
+    def _try_pose(self, obj, wrist, inside, points, normals, targets_all, unit_w, cones, gap, collider, causes, ctx):
+        p = self.params
+        rng = ctx.rng
+        n = len(self.order)
+        reach = [np.flatnonzero(inside[i]) for i in range(n)]
+        if any(len(r) == 0 for r in reach):
+            causes["a finger's workspace misses the part"] += 1
+            return None
+        # sphere ∩ part, refined by the sampled reachable set (position and pad direction)
+        rot, trans = wrist[:3, :3], wrist[:3, 3]
+        seeds = np.full((n, len(points)), -1)
+        for i, name in enumerate(self.order):
+            r = reach[i]
+            local_t = (targets_all[i, r] - trans) @ rot
+            local_d = -normals[r] @ rot
+            finger = next(f for f in self.hand.fingers if f.name == name)
+            ok, best = self.maps[name].feasible(local_t, local_d, p.reach_tolerance, np.radians(finger.pad_angle) + 0.2)
+            reach[i] = r[ok]
+            seeds[i, r[ok]] = best[ok]
+        if any(len(r) == 0 for r in reach):
+            causes["no part point in a finger's sampled reach"] += 1
+            return None
+        # fingers 1..n-1: random contacts in sphere ∩ part, each apart from the fingers already placed
+        sets = _draw_sets(reach[: n - 1], points, gap, p.sets, rng)
+        if len(sets) == 0:
+            causes["contacts of fingers 1..n-1 too close"] += 1
+            return None
+        inverses, volumes = basis_inverses(unit_w[sets].reshape(len(sets), -1, 6), 2)
+        rank = np.argsort(-volumes.max(axis=1))  # the paper's basis-volume quality
+        last = reach[n - 1]
+        chosen: list[tuple[np.ndarray, int, float]] = []
+        for g in rank:
+            if volumes[g].max() <= 0 or len(chosen) >= p.closures:
+                break
+            far = np.linalg.norm(points[last][:, None] - points[sets[g]][None], axis=2).min(axis=1) > gap
+            cand = last[far]
+            if len(cand) == 0:
+                continue
+            hits, margins, _ = scan_candidates(inverses[g], unit_w[cand], True, rng.permutation(len(cand)), 1)
+            if len(hits):
+                chosen.append((sets[g], int(cand[hits[np.argmax(margins)]]), "prop1"))
+        if not chosen and p.exact_fallback:
+            for g in rank[:4]:
+                far = np.linalg.norm(points[last][:, None] - points[sets[g]][None], axis=2).min(axis=1) > gap
+                for c in rng.permutation(last[far])[:16]:
+                    idx = np.append(sets[g], c)
+                    if force_closure(contact_wrenches(points[idx], cones[idx], obj.center_of_mass, obj.torque_scale).reshape(-1, 6)):
+                        chosen.append((sets[g], int(c), "lp"))
+                        break
+                if chosen:
+                    break
+        if not chosen:
+            causes["no force-closure contact for the last finger"] += 1
+            return None
+        contacts = np.array([np.append(s, c) for s, c, _ in chosen])  # (B, n)
+        b = len(contacts)
+        targets = targets_all[np.arange(n)[None, :], contacts]  # (B, n, 3)
+        directions = -normals[contacts]
+        q0 = np.tile(0.5 * (self.hand.lower + self.hand.upper), (b, 1))
+        for i, name in enumerate(self.order):  # start each finger from its nearest reachable sample
+            dofs = self.hand.finger_dofs(name)
+            q0[:, dofs] = self.maps[name].q[seeds[i, contacts[:, i]]][:, dofs]
+        result = self.ik.solve(np.tile(wrist, (b, 1, 1)), q0, targets, directions, iterations=p.ik_iterations)
+        pad_limit = np.radians([next(f for f in self.hand.fingers if f.name == name).pad_angle for name in self.order])
+        reached = (result.error < p.ik_tolerance).all(axis=1)
+        aligned = (result.angle <= pad_limit[None]).all(axis=1)
+        causes["IK does not reach the contacts"] += int((~reached).sum())
+        causes["contact outside a pad"] += int((reached & ~aligned).sum())
+        for i in np.flatnonzero(reached & aligned):
+            idx = contacts[i]
+            touch = {name: points[j] for name, j in zip(self.order, idx)}
+            check = collider.check(result.q[i], result.wrist[i], touch, p.contact_allowance)
+            if not check.free:
+                causes["collision"] += 1
+                continue
+            wrenches = contact_wrenches(points[idx], cones[idx], obj.center_of_mass, obj.torque_scale).reshape(-1, 6)
+            closed = force_closure(wrenches)
+            if not closed:
+                causes["exact test rejects"] += 1
+                continue
+            eps, _ = hull_quality(wrenches)
+            fcs = tuple(FingerContact(name, next(f for f in self.hand.fingers if f.name == name).tip_link, points[j], normals[j])
+                        for name, j in zip(self.order, idx))
+            return dict(hand=self.params.hand, success=True, wrist_pose=result.wrist[i], joints=self.hand.joint_values(result.q[i]),
+                        contacts=fcs, force_closure=True, epsilon=float(eps), clearance=check.clearance,
+                        method=f"rlg+{chosen[i][2]}", dofs=tuple(float(v) for v in result.q[i]),
+                        pad_angles={name: float(np.degrees(a)) for name, a in zip(self.order, result.angle[i])})
+        return None
+
+
+def _draw_sets(reach: list[np.ndarray], points: np.ndarray, gap: float, count: int, rng: np.random.Generator, tries: int = 16) -> np.ndarray:
+    """``count`` contact sets (index per finger), finger i drawn from ``reach[i]`` at least ``gap`` from
+    the fingers before it (``tries`` draws per set and finger; sets with no valid draw are dropped)."""
+    sets = np.empty((count, len(reach)), dtype=np.int64)
+    sets[:, 0] = rng.choice(reach[0], size=count)
+    ok = np.ones(count, dtype=bool)
+    rows = np.arange(count)
+    for i in range(1, len(reach)):
+        cand = rng.choice(reach[i], size=(count, tries))
+        near = np.linalg.norm(points[cand][:, :, None] - points[sets[:, :i]][:, None], axis=3).min(axis=2)  # (S, T)
+        good = near > gap
+        sets[:, i] = cand[rows, np.argmax(good, axis=1)]
+        ok &= good.any(axis=1)
+    return sets[ok]
+
+
+@hookimpl
+def gbc_hand_placers():
+    yield StagePlugin("rlg", RlgPlacer, RlgParams, "RLG placement of a real hand: workspace spheres, Prop-1 last finger, IK, coal collisions")

@@ -1,0 +1,90 @@
+"""Reachable workspaces of a hand's fingers, approximated by spheres (the RLG approximation), and the
+hand's aperture, both from batched forward kinematics of random configurations."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Workspaces:
+    """Per finger: the sphere (palm frame) holding most of the pad centre's reachable positions."""
+
+    fingers: tuple[str, ...]
+    centres: np.ndarray  # (F, 3)
+    radii: np.ndarray  # (F,)
+    aperture: float  # widest object (m) that fits between two pads
+    pad_radius: float  # smallest pad radius
+
+    def sphere(self, finger: str) -> tuple[np.ndarray, float]:
+        i = self.fingers.index(finger)
+        return self.centres[i], float(self.radii[i])
+
+
+def finger_workspaces(hand, samples: int = 4096, coverage: float = 95.0, seed: int = 0) -> Workspaces:
+    """Sample ``samples`` configurations within the limits; each finger's sphere is centred on the mean
+    pad position with the ``coverage`` percentile of distances as radius."""
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(hand.lower, hand.upper, (samples, hand.dofs))
+    centres, _ = hand.pad_frames(q)  # (S, F, 3)
+    mean = centres.mean(axis=0)
+    radii = np.percentile(np.linalg.norm(centres - mean, axis=2), coverage, axis=0)
+    pads = np.array([f.pad_radius for f in hand.fingers])
+    widest = 0.0
+    sub = centres[rng.choice(samples, size=min(samples, 512), replace=False)]
+    for i in range(len(hand.fingers)):
+        for j in range(i + 1, len(hand.fingers)):
+            gap = np.linalg.norm(sub[:, None, i] - sub[None, :, j], axis=2).max() - pads[i] - pads[j]
+            widest = max(widest, float(gap))
+    return Workspaces(tuple(f.name for f in hand.fingers), mean, radii, widest, float(pads.min()))
+
+
+@dataclass(frozen=True)
+class ReachMap:
+    """Sampled reachable pad centres of one finger (palm frame) with the pad normal and the hand's DOF
+    vector of each sample: a finer reachability test than the sphere, and IK starting points."""
+
+    finger: str
+    positions: np.ndarray  # (S, 3)
+    normals: np.ndarray  # (S, 3)
+    q: np.ndarray  # (S, dofs)
+    tree: object
+
+    def feasible(self, targets: np.ndarray, directions: np.ndarray, tolerance: float, max_angle: float, k: int = 8) -> tuple[np.ndarray, np.ndarray]:
+        """For targets/desired pad directions (T, 3) in the palm frame: (T,) reachable within ``tolerance``
+        with a pad normal within ``max_angle`` (rad), and the best sample's index (−1 if none)."""
+        k = min(k, len(self.positions))
+        dist, idx = self.tree.query(targets, k=k, distance_upper_bound=tolerance)
+        dist, idx = dist.reshape(len(targets), k), idx.reshape(len(targets), k)
+        found = np.isfinite(dist)
+        safe = np.where(found, idx, 0)
+        cosines = np.einsum("tkj,tj->tk", self.normals[safe], directions)
+        cosines = np.where(found, cosines, -2.0)
+        best = np.argmax(cosines, axis=1)
+        ok = cosines[np.arange(len(targets)), best] >= np.cos(max_angle)
+        return ok, np.where(ok, safe[np.arange(len(targets)), best], -1)
+
+
+def reach_maps(hand, samples: int = 20000, seed: int = 1) -> dict[str, ReachMap]:
+    """One :class:`ReachMap` per finger from ``samples`` random configurations within the limits."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(hand.lower, hand.upper, (samples, hand.dofs))
+    centres, normals = [], []
+    for s in range(0, samples, 4096):
+        c, n = hand.pad_frames(q[s:s + 4096])
+        centres.append(c)
+        normals.append(n)
+    centres, normals = np.concatenate(centres), np.concatenate(normals)
+    return {f.name: ReachMap(f.name, centres[:, i], normals[:, i], q, cKDTree(centres[:, i])) for i, f in enumerate(hand.fingers)}
+
+
+def meeting_point(maps: dict[str, ReachMap], fingers: list[str], samples: int = 3000, seed: int = 2) -> np.ndarray:
+    """The point (palm frame) nearest to the reach of every finger at once (min over points of the
+    largest distance to a finger's reachable pad centres): where the fingertips can close on a small part."""
+    rng = np.random.default_rng(seed)
+    pool = np.concatenate([maps[f].positions[rng.choice(len(maps[f].positions), size=samples // len(fingers))] for f in fingers])
+    worst = np.max([maps[f].tree.query(pool)[0] for f in fingers], axis=0)
+    return pool[int(np.argmin(worst))]
