@@ -44,6 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-o", "--outdir", default="gbc-out", metavar="OUTDIR", help="where grasp.json and segmentation.seg go (default: gbc-out)")
     g.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the pipeline's)")
     g.add_argument("--fingers", type=int, metavar="N", help="number of fingers (overrides stages.closure.params.fingers)")
+    g.add_argument("--hand", metavar="HAND", help="put this hand on the object (a name from `gbc plugins` or a hand description YAML): "
+                   "hand stage rlg, approach ompl unless the pipeline names one")
     _common(g, top=False)
 
     s = sub.add_parser("segment", help="run the segmenter alone and write one label per input face")
@@ -125,7 +127,7 @@ def cmd_grasp(args: argparse.Namespace) -> int:
     from .pipeline import Pipeline
 
     pm = _manager(args, progress=True)
-    config = load_config(args.pipeline, pm, seed=args.seed, fingers=args.fingers)
+    config = load_config(args.pipeline, pm, seed=args.seed, fingers=args.fingers, hand=args.hand)
     pipeline = Pipeline(config, pm)
     outdir = Path(args.outdir)
     several = len(args.meshes) > 1

@@ -137,8 +137,12 @@ def build_config(
     *,
     seed: int | None = None,
     fingers: int | None = None,
+    hand: str | None = None,
 ) -> PipelineConfig:
-    """Validate pipeline data (parsed YAML) against the registry; fill omitted stages from the default."""
+    """Validate pipeline data (parsed YAML) against the registry; fill omitted stages from the default.
+
+    ``hand`` (``--hand``) puts that hand on the object with the ``rlg`` placer and, unless the pipeline
+    already names an approach planner, plans its approach with ``ompl``."""
     if seed is not None and seed < 0:
         raise ConfigError(source, [f"--seed: must be a non-negative integer, got {seed}"])
     user = _outer(data, source)
@@ -151,6 +155,12 @@ def build_config(
         params = dict(entry.params)
         if stage == "closure" and fingers is not None:
             params["fingers"] = fingers
+        if hand is not None and stage == "hand":
+            params = {**(params if entry.plugin == "rlg" else {}), "hand": hand}
+            entry = StageEntry(plugin="rlg", params=params)
+        if hand is not None and stage == "approach" and entry.plugin == "none":
+            entry = StageEntry(plugin="ompl", params={})
+            params = {}
         try:
             plugin = manager.get(stage, entry.plugin)
         except PluginError as exc:
@@ -174,11 +184,12 @@ def load_config(
     *,
     seed: int | None = None,
     fingers: int | None = None,
+    hand: str | None = None,
 ) -> PipelineConfig:
     """Load and validate a pipeline file; ``None`` gives the default pipeline."""
     if path is None:
-        return build_config({}, manager, "default pipeline", seed=seed, fingers=fingers)
-    return build_config(read_yaml(path), manager, str(path), seed=seed, fingers=fingers)
+        return build_config({}, manager, "default pipeline", seed=seed, fingers=fingers, hand=hand)
+    return build_config(read_yaml(path), manager, str(path), seed=seed, fingers=fingers, hand=hand)
 
 
 def pipeline_json_schema(manager: PluginManager) -> dict[str, Any]:

@@ -37,6 +37,7 @@ def greedy_bases(wrenches: np.ndarray, first: np.ndarray | None = None) -> tuple
     w = np.asarray(wrenches, dtype=float)
     g = w.shape[0]
     residual = w.copy()
+    old = np.seterr(invalid="ignore", over="ignore", divide="ignore")  # a rank-deficient group ends with volume 0 or NaN
     norms = np.einsum("gkd,gkd->gk", w, w)
     rows = np.arange(g)
     chosen = np.empty((g, 6), dtype=np.int64)
@@ -53,7 +54,8 @@ def greedy_bases(wrenches: np.ndarray, first: np.ndarray | None = None) -> tuple
         proj = np.matmul(residual, unit[:, :, None])[..., 0]  # (G, K)
         residual -= proj[:, :, None] * unit[:, None, :]
         norms -= proj * proj
-    return chosen, volume
+    np.seterr(**old)
+    return chosen, np.nan_to_num(volume, nan=0.0, posinf=0.0)
 
 
 def basis_inverses(wrenches: np.ndarray, n_bases: int) -> tuple[np.ndarray, np.ndarray]:
@@ -72,7 +74,9 @@ def basis_inverses(wrenches: np.ndarray, n_bases: int) -> tuple[np.ndarray, np.n
         first = None if b == 0 else np.full(g, (b * k) // n_bases)
         idx, vol = greedy_bases(w, first)
         basis = np.take_along_axis(w, idx[:, :, None], axis=1).transpose(0, 2, 1)  # (G, 6, 6) columns
-        ok = vol > MIN_BASIS_VOLUME
+        ok = np.isfinite(vol) & (vol > MIN_BASIS_VOLUME)
+        if ok.any():
+            ok[ok] = np.abs(np.linalg.det(basis[ok])) > MIN_BASIS_VOLUME  # |det B| itself, not the greedy estimate
         if ok.any():
             inverses[ok, b] = np.linalg.inv(basis[ok])
         volumes[:, b] = np.where(ok, vol, 0.0)

@@ -21,6 +21,8 @@ from gbc_framework.stages import RunContext
 from .collision import HandCollider
 from .hand_cache import resolve_hand
 
+_SEEDED = False
+
 PLANNERS = ("RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BKPIECE1", "LBKPIECE1", "BITstar", "InformedRRTstar")
 
 
@@ -28,7 +30,7 @@ class OmplParams(PluginParams):
     planner: str = Field("RRTConnect", description=f"OMPL geometric planner: one of {', '.join(PLANNERS)}")
     backoff: float = Field(0.12, gt=0.0, le=2.0, description="pre-grasp distance behind the grasp pose along the approach direction (m)")
     max_seconds: float = Field(1.0, gt=0.0, description="planning time limit (s)")
-    resolution: float = Field(0.004, gt=0.0, description="collision-checking step along motions (m)")
+    resolution: float = Field(0.004, gt=0.0, description="collision-checking step along motions (m); keep it below the thinnest link")
     margin: float = Field(0.15, gt=0.0, description="the workspace box extends this far beyond the object and both poses (m)")
     waypoints: int = Field(25, ge=2, le=10_000, description="states of the interpolated path")
     support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
@@ -100,25 +102,29 @@ class OmplApproach:
                 break
         if start is None:
             return self._fail(f"every pre-grasp pose up to {4 * p.backoff:.2f} m behind the grasp collides")
-        path, stats = self._solve(collider, q_pre, start, goal, obj, ctx)
+        posture = collider.posture(q_pre)
+        path, stats = self._solve(collider, posture, start, goal, obj, ctx)
         stats["seconds"] = time.perf_counter() - start_time
         if path is None:
             return self._fail(stats.pop("reason"), **stats)
-        bad = [i for i, m in enumerate(path) if not collider.valid(q_pre, m)]
+        bad = [i for i, m in enumerate(path) if not collider.valid(q_pre, m, posture)]  # with the inside test
         if bad:
             return self._fail(f"{len(bad)} interpolated waypoints collide (first: {bad[0]})", **stats)
         length = float(np.linalg.norm(np.diff(path[:, :3, 3], axis=0), axis=1).sum())
         return ApproachPath(found=True, waypoints=path, planner=p.planner, length=length,
                             hand_joints=hand.joint_values(q_pre), stats=stats)
 
-    def _solve(self, collider: HandCollider, q_pre: np.ndarray, start: np.ndarray, goal: np.ndarray, obj: ObjectModel, ctx: RunContext):
+    def _solve(self, collider: HandCollider, posture: np.ndarray, start: np.ndarray, goal: np.ndarray, obj: ObjectModel, ctx: RunContext):
         from ompl import base as ob
         from ompl import geometric as og
         from ompl import util as ou
 
         p = self.params
         ou.setLogLevel(ou.LogLevel.LOG_WARN)
-        ou.RNG.setSeed(int(ctx.seed) + 1)
+        global _SEEDED
+        if not _SEEDED:  # OMPL takes one seed per process, before its first random draw
+            ou.RNG.setSeed(int(ctx.seed) + 1)
+            _SEEDED = True
         lo = np.minimum(obj.mesh.bounds[0], np.minimum(start[:3, 3], goal[:3, 3])) - p.margin
         hi = np.maximum(obj.mesh.bounds[1], np.maximum(start[:3, 3], goal[:3, 3])) + p.margin
         space = ob.SE3StateSpace()
@@ -132,7 +138,7 @@ class OmplApproach:
 
         def valid(state) -> bool:
             checks[0] += 1
-            return collider.valid(q_pre, _pose(state))
+            return collider.valid(None, _pose(state), posture, containment=False)
 
         setup.setStateValidityChecker(valid)
         s, g = space.allocState(), space.allocState()

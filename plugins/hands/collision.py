@@ -139,10 +139,16 @@ class HandCollider:
         centres = np.einsum("sij,sj->si", poses[:, :3, :3], np.array([s.centre for s in self.hand.shapes])) + poses[:, :3, 3]
         return self.object.mesh.contains(centres)
 
-    def valid(self, q: np.ndarray, wrist: np.ndarray) -> bool:
-        """Quick verdict for motion planning: no shape touches the object, the plane or another finger."""
+    def posture(self, q: np.ndarray) -> np.ndarray:
+        """Palm-frame poses (S, 4, 4) of every shape at DOF vector ``q`` (one FK pass, reused by ``valid``)."""
+        return self.hand.shape_poses(q, np.eye(4))
+
+    def valid(self, q: np.ndarray, wrist: np.ndarray, posture: np.ndarray | None = None, containment: bool = True) -> bool:
+        """Quick verdict: no shape touches the object, the plane or another finger. ``posture`` (from
+        :meth:`posture`) skips the FK; ``containment=False`` skips the inside test, for states of a
+        motion checked densely from a valid start (a shape cannot get inside without crossing the surface)."""
         coal = self._coal
-        poses = self.hand.shape_poses(q, wrist)
+        poses = wrist @ posture if posture is not None else self.hand.shape_poses(q, wrist)
         res = coal.CollisionResult()
         for s, pose in zip(self.hand.shapes, poses):
             t = self._transform(pose)
@@ -153,7 +159,7 @@ class HandCollider:
                 res.clear()
                 if coal.collide(s.geometry, t, self.plane, self._identity, self._quick, res):
                     return False
-        if self._inside(poses, q, wrist).any():
+        if containment and self._inside(poses, q, wrist).any():
             return False
         return not self._self_hits(poses, first_only=True)
 

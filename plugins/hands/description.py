@@ -7,7 +7,7 @@ code path. Units: metres, degrees in YAML (radians nowhere in YAML).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -78,6 +78,25 @@ def _unit(value: Any, where: str, path: Path) -> np.ndarray:
     return v / n
 
 
+def resolve_package_path(ref: str, base: Path) -> Path:
+    """``package://<dist>/<rest>`` → the file in an installed distribution (cmeel ``share/<dist>/`` or a
+    top-level ``<dist>/`` folder); any other string is a path relative to ``base``."""
+    if not ref.startswith("package://"):
+        return (base / ref).resolve()
+    import importlib.metadata as metadata
+
+    dist, _, rest = ref[len("package://"):].partition("/")
+    try:
+        d = metadata.distribution(dist)
+    except metadata.PackageNotFoundError:
+        raise FileNotFoundError(f"{ref}: the Python package {dist!r} is not installed") from None
+    for candidate in (f"cmeel.prefix/share/{dist}/{rest}", f"{dist}/{rest}", f"{dist.replace('-', '_')}/{rest}"):
+        path = Path(str(d.locate_file(candidate)))
+        if path.exists():
+            return path
+    raise FileNotFoundError(f"{ref}: not found in the installed package {dist!r}")
+
+
 def load_description(path: str | Path) -> HandDescription:
     """Read a hand description YAML (with its URDF file, relative to the YAML) and check it."""
     path = Path(path)
@@ -95,11 +114,14 @@ def load_description(path: str | Path) -> HandDescription:
     for key in ("name", "urdf", "palm_link", "fingers", "approach_direction"):
         if key not in data:
             raise HandDescriptionError(f"{path}: missing key {key!r}")
-    urdf_path = (path.parent / str(data["urdf"])).resolve()
     try:
+        urdf_path = resolve_package_path(str(data["urdf"]), path.parent)
+        mesh_dir = resolve_package_path(str(data.get("mesh_dir", ".")), path.parent)
         urdf = urdf_path.read_text()
+    except FileNotFoundError as exc:
+        raise HandDescriptionError(f"{path}: urdf: {exc}") from exc
     except OSError as exc:
-        raise HandDescriptionError(f"{path}: urdf: cannot read {urdf_path}: {exc.strerror}") from exc
+        raise HandDescriptionError(f"{path}: urdf: cannot read {data['urdf']}: {exc.strerror}") from exc
     if not isinstance(data["fingers"], list) or not data["fingers"]:
         raise HandDescriptionError(f"{path}: fingers: expected a non-empty list")
     fingers = []
@@ -132,9 +154,10 @@ def load_description(path: str | Path) -> HandDescription:
         source=str(path),
         description=str(data.get("description", "")),
         open_joints={str(k): float(v) for k, v in open_joints.items()},
-        mesh_dir=str((path.parent / str(data.get("mesh_dir", "."))).resolve()),
+        mesh_dir=str(mesh_dir),
     )
     from .urdf_model import UrdfHand
 
+    desc = replace(desc, source=str(path))
     UrdfHand(desc)  # parse now: a bad URDF or a link name that does not exist fails here, naming the file
     return desc

@@ -117,35 +117,51 @@ class HandIK:
     the surface normal). Couplings and DOFs shared between fingers are handled by construction."""
 
     def __init__(self, hand, fingers: list[str]):
-        import pytorch_kinematics as pk
         import torch
 
         torch.set_num_threads(1)
         self.hand = hand
         self.fingers = [next(f for f in hand.fingers if f.name == name) for name in fingers]
-        base = hand.desc.urdf
-        self.chains, self.rows, self.locals = [], [], []
+        self.joints = []  # per finger: (child link, joint row, axis in the child frame, revolute?) from palm to tip
         for f in self.fingers:
-            chain = pk.SerialChain(pk.build_chain_from_urdf(base), f.tip_link, hand.desc.palm_link).to(dtype=torch.float64)
-            self.chains.append(chain)
-            self.rows.append([hand.joint_names.index(n) for n in chain.get_joint_parameter_names()])
-            self.locals.append(torch.tensor(f.pad_center, dtype=torch.float64))
+            chain = []
+            for link in reversed(hand.finger_links[f.name]):
+                joint = hand.joint_info.get(link)
+                if joint is not None:
+                    chain.append(joint)
+            self.joints.append(chain)
+        self._links = sorted({j[0] for chain in self.joints for j in chain} | {f.tip_link for f in self.fingers} | {hand.desc.palm_link})
+        self._indices = hand.chain.get_frame_indices(*self._links)
 
     def _fingers(self, q: np.ndarray):
-        """Per finger: pad centres (B, 3), pad normals (B, 3), Jacobians (B, 6, dofs) in the palm frame."""
+        """Per finger: pad centres (B, 3), pad normals (B, 3), Jacobians (B, 6, dofs) in the palm frame,
+        from one forward-kinematics pass of the whole hand (geometric Jacobian of each joint axis)."""
         import torch
 
+        th = torch.tensor(self.hand.joint_vector(q), dtype=torch.float64)
+        frames = self.hand.chain.forward_kinematics(th, frame_indices=self._indices)
+        m = {n: frames[n].get_matrix().numpy() for n in self._links}
+        palm = m[self.hand.desc.palm_link]
+        if not np.allclose(palm, np.eye(4)):
+            inv = np.linalg.inv(palm)
+            m = {n: inv @ v for n, v in m.items()}
         out = []
-        for chain, rows, local, f in zip(self.chains, self.rows, self.locals, self.fingers):
-            ratio = self.hand.ratio[rows]
-            th = torch.tensor(q @ ratio.T + self.hand.offset[rows], dtype=torch.float64)
-            jac, m = chain.jacobian(th, locations=local.expand(th.shape[0], 3), ret_eef_pose=True)
-            m = m.numpy()
-            out.append((m[:, :3, 3], m[:, :3, :3] @ f.pad_normal, jac.numpy() @ ratio))
+        b = len(q)
+        for f, chain in zip(self.fingers, self.joints):
+            tip = m[f.tip_link]
+            pc = tip[:, :3, :3] @ f.pad_center + tip[:, :3, 3]
+            pn = tip[:, :3, :3] @ f.pad_normal
+            jac = np.zeros((b, 6, self.hand.dofs))
+            for link, row, axis, revolute in chain:
+                frame = m[link]
+                z = frame[:, :3, :3] @ axis
+                col = np.concatenate([np.cross(z, pc - frame[:, :3, 3]), z], axis=1) if revolute else np.concatenate([z, np.zeros_like(z)], axis=1)
+                jac += col[:, :, None] * self.hand.ratio[row][None, None, :]
+            out.append((pc, pn, jac))
         return out
 
     def solve(self, wrist: np.ndarray, q0: np.ndarray, targets: np.ndarray, directions: np.ndarray, iterations: int = 40,
-              damping: float = 1e-4, wrist_damping: float = 3e-3, normal_weight: float = 0.02) -> HandIKResult:
+              damping: float = 1e-4, wrist_damping: float = 1e-4, normal_weight: float = 0.02) -> HandIKResult:
         b, n = targets.shape[:2]
         d = self.hand.dofs
         q = np.array(q0, dtype=float).reshape(b, d)

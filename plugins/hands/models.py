@@ -49,8 +49,8 @@ class HandSpec:
     dofs: int
     fingers: tuple[FingerSpec, ...]
     palm_box: tuple[np.ndarray, np.ndarray]
-    approach_point: np.ndarray
-    approach_direction: np.ndarray
+    approach_point: np.ndarray  # where the object goes, in the palm frame
+    approach_direction: np.ndarray  # the way the hand moves toward the object (palm → object), palm frame
     description: str = ""
 
 
@@ -124,7 +124,7 @@ def rutgers_hand() -> HandSpec:
                                   np.array([31.75, 0, 0]) * MM, np.array([1.0, 0.0, 0.0]),
                                   (_box(1, (-46.3, -t, -t), (5.0, t, t)), _box(2, (-41.5, -t, -t), (5.6, t, t)), _box(3, (-2.7, -t, -t), (31.75, t, t)))))
     return HandSpec("rutgers", 19, tuple(fingers), (np.array([-9.0, -9.7, -38.8]) * MM, np.array([95.9, 17.4, 54.3]) * MM),
-                    np.array([40.0, 60.0, 0.0]) * MM, np.array([0.0, -1.0, 0.0]), "Rutgers hand: 5 fingers, 19 DOF")
+                    np.array([40.0, 60.0, 0.0]) * MM, np.array([0.0, 1.0, 0.0]), "Rutgers hand: 5 fingers, 19 DOF")
 
 
 def barrett_hand() -> HandSpec:
@@ -147,7 +147,7 @@ def barrett_hand() -> HandSpec:
         boxes = tuple(_box(k, (-(50 if k == 0 else (70 if k == len(joints) - 2 else 55)), -t, -t), (0.0, t, t)) for k in range(len(joints)))
         fingers.append(FingerSpec(name, base, tuple(joints), np.zeros(3), np.array([-10.0, 10.0, 0.0]) * MM, np.array([0.0, 1.0, 0.0]), boxes))
     return HandSpec("barrett", 4, tuple(fingers), (np.array([-45.0, -45.0, -80.0]) * MM, np.array([45.0, 45.0, 0.0]) * MM),
-                    np.array([0.0, 0.0, 100.0]) * MM, np.array([0.0, 0.0, -1.0]), "Barrett-like hand: 3 fingers, 4 DOF (shared spread, coupled distal joints)")
+                    np.array([0.0, 0.0, 60.0]) * MM, np.array([0.0, 0.0, 1.0]), "Barrett-like hand: 3 fingers, 4 DOF (shared spread, coupled distal joints)")
 
 
 def parallel_jaw() -> HandSpec:
@@ -163,7 +163,7 @@ def parallel_jaw() -> HandSpec:
         normal = back[:3, :3] @ np.array([-sign, 0.0, 0.0])  # the pad faces the other jaw
         fingers.append(FingerSpec(name, base, (slide,), tip, tip, normal, ((0, corners.min(axis=0), corners.max(axis=0)),)))
     return HandSpec("parallel_jaw", 1, tuple(fingers), (np.array([-60.0, -15.0, -30.0]) * MM, np.array([60.0, 15.0, 0.0]) * MM),
-                    np.array([0.0, 0.0, 100.0]) * MM, np.array([0.0, 0.0, -1.0]), "parallel-jaw gripper: 2 fingers, 1 DOF, 85 mm opening")
+                    np.array([0.0, 0.0, 35.0]) * MM, np.array([0.0, 0.0, 1.0]), "parallel-jaw gripper: 2 fingers, 1 DOF, 85 mm opening")
 
 
 HANDS = {"dlr": dlr_hand, "rutgers": rutgers_hand, "barrett": barrett_hand, "parallel_jaw": parallel_jaw}
@@ -284,6 +284,24 @@ def describe(spec: HandSpec) -> HandDescription:
                            np.asarray(spec.approach_direction, float), "built-in", spec.description)
 
 
+def _installed(dist: str) -> bool:
+    import importlib.metadata as metadata
+
+    try:
+        metadata.distribution(dist)
+        return True
+    except metadata.PackageNotFoundError:
+        return False
+
+
+def _allegro() -> HandDescription:
+    from pathlib import Path
+
+    from .description import load_description
+
+    return load_description(Path(__file__).parent / "data" / "allegro_right.yaml")
+
+
 def _loader(factory):
     return lambda: describe(factory())
 
@@ -296,6 +314,8 @@ def _register():
         for name, factory in HANDS.items():
             spec = factory()
             yield HandModel(name, _loader(factory), spec.description, fingers=len(spec.fingers))
+        if _installed("example-robot-data"):  # optional extra: pip install -e '.[allegro]'
+            yield HandModel("allegro", _allegro, "Allegro right hand (example-robot-data): 4 fingers, 16 DOF", fingers=4)
 
     return gbc_hands
 

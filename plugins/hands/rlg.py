@@ -29,7 +29,7 @@ from gbc_framework.parts import principal_extents
 from gbc_framework.records import ClosureResult, FingerContact, HandGrasp, ObjectModel, Part
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import contact_wrenches, force_closure, friction_cone_edges, hull_quality
-from gbc_plugins.closure.wrench_basis import basis_inverses, scan_candidates
+from gbc_plugins.closure.wrench_basis import BETA_TOLERANCE, basis_inverses, cone_margins
 
 from .collision import HandCollider
 from .hand_cache import resolve_hand
@@ -43,14 +43,16 @@ class RlgParams(PluginParams):
     mu: float = Field(0.5, gt=0.0, le=5.0, description="Coulomb friction coefficient")
     cone_edges: int = Field(8, ge=3, le=64, description="edges of each linearized friction cone")
     samples: int = Field(3000, ge=100, le=200_000, description="surface points sampled on the part")
-    directions: int = Field(24, ge=1, le=500, description="approach directions tried around the part")
-    rolls: int = Field(8, ge=1, le=72, description="rolls of the hand about each approach direction")
+    directions: int = Field(16, ge=1, le=500, description="approach directions tried around the part")
+    rolls: int = Field(6, ge=1, le=72, description="rolls of the hand about each approach direction")
     sets: int = Field(96, ge=1, le=10_000, description="random contact sets of fingers 1..n-1 per palm pose")
     closures: int = Field(12, ge=1, le=1000, description="certified grasps per palm pose passed to IK")
+    last_candidates: int = Field(256, ge=1, le=100_000, description="part points tried for the n-th finger per palm pose")
     max_poses: int = Field(40, ge=1, description="budget: palm poses tried")
     max_seconds: float = Field(4.0, gt=0.0, description="budget: wall time (s)")
     ik_iterations: int = Field(40, ge=1, le=1000, description="IK iterations per batch")
-    reach_tolerance: float = Field(0.006, gt=0.0, description="a contact's pad centre must lie this close to a sampled reachable one (m)")
+    reach_tolerance: float = Field(0.003, gt=0.0, description="a contact's pad centre must lie this close to a sampled reachable one (m)")
+    low_dof_tolerance: float = Field(0.03, gt=0.0, description="the same for fingers with fewer than 3 DOFs (the wrist correction closes the gap)")
     ik_tolerance: float = Field(1e-3, gt=0.0, description="pad centre to target distance accepted (m)")
     contact_allowance: float = Field(0.015, gt=0.0, description="a pad's link may touch the object this close to its contact (m)")
     palm_margin: float = Field(0.005, ge=0.0, description="palm stops this far from the object while moving in (m)")
@@ -151,6 +153,9 @@ class RlgPlacer:
         why = unusable_part(obj, part)
         if why:
             return self._failure(f"not graspable by {self.hand.name}: {why}")
+        if len(self.order) < 3:
+            return self._failure(f"not graspable by {self.hand.name}: {len(self.order)} point contacts with friction cannot be force closure in 3-D "
+                                 "(nothing resists torsion about the line between them; this contact model has no torsional friction)")
         points, normals, _ = sample_surface(obj, part, p.samples, ctx.rng)
         extents = np.sort(principal_extents(points))
         ws = self.workspaces
@@ -208,7 +213,9 @@ class RlgPlacer:
             local_t = (targets_all[i, r] - trans) @ rot
             local_d = -normals[r] @ rot
             finger = next(f for f in self.hand.fingers if f.name == name)
-            ok, best = self.maps[name].feasible(local_t, local_d, p.reach_tolerance, np.radians(finger.pad_angle) + 0.2)
+            # a finger with fewer than 3 DOFs reaches a surface only with the wrist's help: a wider net, IK decides
+            tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
+            ok, best = self.maps[name].feasible(local_t, local_d, tol, np.radians(finger.pad_angle))
             reach[i] = r[ok]
             seeds[i, r[ok]] = best[ok]
         if any(len(r) == 0 for r in reach):
@@ -219,24 +226,32 @@ class RlgPlacer:
         if len(sets) == 0:
             causes["contacts of fingers 1..n-1 too close"] += 1
             return None
-        inverses, volumes = basis_inverses(unit_w[sets].reshape(len(sets), -1, 6), 2)
-        rank = np.argsort(-volumes.max(axis=1))  # the paper's basis-volume quality
         last = reach[n - 1]
-        chosen: list[tuple[np.ndarray, int, float]] = []
-        for g in rank:
-            if volumes[g].max() <= 0 or len(chosen) >= p.closures:
-                break
-            far = np.linalg.norm(points[last][:, None] - points[sets[g]][None], axis=2).min(axis=1) > gap
-            cand = last[far]
-            if len(cand) == 0:
-                continue
-            hits, margins, _ = scan_candidates(inverses[g], unit_w[cand], True, rng.permutation(len(cand)), 1)
-            if len(hits):
-                chosen.append((sets[g], int(cand[hits[np.argmax(margins)]]), "prop1"))
-        if not chosen and p.exact_fallback:
-            for g in rank[:4]:
-                far = np.linalg.norm(points[last][:, None] - points[sets[g]][None], axis=2).min(axis=1) > gap
-                for c in rng.permutation(last[far])[:16]:
+        if len(last) > p.last_candidates:
+            last = rng.choice(last, size=p.last_candidates, replace=False)
+        chosen = []
+        if n >= 4:  # two contacts' wrenches span 5 dimensions only: Prop. 1 needs n − 1 ≥ 3 contacts for a 6-D basis
+            inverses, volumes = basis_inverses(unit_w[sets].reshape(len(sets), -1, 6), 2)
+            rank = np.argsort(-volumes.max(axis=1))  # the paper's basis-volume quality
+            rank = rank[volumes[rank].max(axis=1) > 0][: p.closures * 2]
+            # the n-th finger by Proposition 1, every ranked set against every candidate at once
+            beta = np.einsum("tbij,nmj->tbnmi", inverses[rank], unit_w[last])  # (T, bases, N, m, 6)
+            apart = np.linalg.norm(points[last][None, :, None] - points[sets[rank]][:, None], axis=3).min(axis=2) > gap  # (T, N)
+            margin = np.where(apart, cone_margins(beta, False).max(axis=1), -np.inf)
+            if not (margin > BETA_TOLERANCE).any():
+                margin = np.where(apart, cone_margins(beta, True).max(axis=1), -np.inf)  # edge pairs: still sound
+            for t in np.argsort(-margin.max(axis=1)):
+                if margin[t].max() > BETA_TOLERANCE and len(chosen) < p.closures:
+                    chosen.append((sets[rank[t]], int(last[np.argmax(margin[t])]), "prop1"))
+        else:
+            rank = np.arange(len(sets))
+            apart = np.linalg.norm(points[last][None, :, None] - points[sets][:, None], axis=3).min(axis=2) > gap
+        if not chosen and (p.exact_fallback or n <= 3):
+            for t in range(min(4 if n >= 4 else 8, len(rank))):
+                g = rank[t]
+                pool = last[apart[t]]
+                opposing = normals[pool] @ normals[sets[g]].mean(axis=0)  # most opposed to the other contacts first
+                for c in pool[np.argsort(opposing + 0.2 * rng.random(len(pool)))][:32]:
                     idx = np.append(sets[g], c)
                     if force_closure(contact_wrenches(points[idx], cones[idx], obj.center_of_mass, obj.torque_scale).reshape(-1, 6)):
                         chosen.append((sets[g], int(c), "lp"))

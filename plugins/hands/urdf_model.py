@@ -77,6 +77,15 @@ class UrdfHand:
             raise HandDescriptionError(f"{where}: pytorch-kinematics cannot build the URDF: {type(exc).__name__}: {exc}") from exc
         self.joint_names: list[str] = list(self.chain.get_joint_parameter_names())
         self._child_to_joint = {el.find("child").get("link"): el for el in joints.values()}
+        self.joint_info = {}  # child link -> (link, row in joint_names, unit axis in the child frame, revolute?)
+        for name, el in joints.items():
+            if el.get("type") in ACTUATED and name in self.joint_names:
+                axis_el = el.find("axis")
+                axis = np.array([float(v) for v in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()])
+                if not np.linalg.norm(axis) > 0:
+                    raise HandDescriptionError(f"{where}: <joint name={name!r}>: zero <axis>")
+                child = el.find("child").get("link")
+                self.joint_info[child] = (child, self.joint_names.index(name), axis / np.linalg.norm(axis), el.get("type") != "prismatic")
         self._set_dofs(joints, where)
         self.shapes = self._collision_shapes(where)
         self.finger_links = {f.name: self._path_to_palm(f.tip_link, where) for f in desc.fingers}

@@ -66,7 +66,7 @@ class ReachMap:
         return ok, np.where(ok, safe[np.arange(len(targets)), best], -1)
 
 
-def reach_maps(hand, samples: int = 20000, seed: int = 1) -> dict[str, ReachMap]:
+def reach_maps(hand, samples: int = 50000, seed: int = 1) -> dict[str, ReachMap]:
     """One :class:`ReachMap` per finger from ``samples`` random configurations within the limits."""
     from scipy.spatial import cKDTree
 
