@@ -59,6 +59,11 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--json", action="store_true", help="machine-readable output")
     _common(pl, top=False)
 
+    h = sub.add_parser("hand", help="check a hand (registered name or description YAML) and print its kinematics")
+    h.add_argument("hand", metavar="HAND", help="a name from `gbc plugins` or a hand description YAML")
+    h.add_argument("--json", action="store_true", help="machine-readable output")
+    _common(h, top=False)
+
     v = sub.add_parser("validate", help="check a pipeline (or ablation) file against the installed plugins")
     v.add_argument("pipeline", metavar="PIPELINE.yaml")
     _common(v, top=False)
@@ -198,6 +203,38 @@ def cmd_segment(args: argparse.Namespace) -> int:
     write_seg(args.output, seg.face_labels)
     parts = f"{seg.part_count} part{'s' if seg.part_count != 1 else ''}"
     print(f"{obj.source}: {parts} ({seg.method}), {obj.face_count} face labels -> {args.output}")
+    return 0
+
+
+def cmd_hand(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from gbc_plugins.hands.hand_cache import resolve_hand
+    from gbc_plugins.hands.workspace import finger_workspaces
+
+    pm = _manager(args)
+    hand = resolve_hand(args.hand, pm)
+    ws = finger_workspaces(hand)
+    info = {
+        "name": hand.name, "source": hand.desc.source, "dofs": hand.dofs, "aperture_m": round(ws.aperture, 4),
+        "joints": [{"name": n, "lower": float(lo), "upper": float(hi)} for n, lo, hi in zip(hand.dof_joints, hand.lower, hand.upper)],
+        "coupled": [n for n in hand.joint_names if n not in hand.dof_joints],
+        "fingers": [{"name": f.name, "tip_link": f.tip_link, "pad_radius_m": f.pad_radius, "pad_angle_deg": f.pad_angle,
+                     "dofs": [hand.dof_joints[i] for i in hand.finger_dofs(f.name)],
+                     "workspace_centre_m": [round(float(v), 4) for v in ws.centres[i]], "workspace_radius_m": round(float(ws.radii[i]), 4)}
+                    for i, f in enumerate(hand.fingers)],
+        "collision_shapes": len(hand.shapes),
+    }
+    if args.json:
+        print(json.dumps(info, indent=1))
+        return 0
+    print(f"{hand.name} ({hand.desc.source}): {hand.dofs} DOF, {len(hand.fingers)} fingers, {len(hand.shapes)} collision shapes, "
+          f"max aperture {ws.aperture:.3f} m")
+    if info["coupled"]:
+        print(f"  coupled joints (driven by GBC): {', '.join(info['coupled'])}")
+    for f in info["fingers"]:
+        print(f"  {f['name']:<8} tip {f['tip_link']}, pad r {1000 * f['pad_radius_m']:.1f} mm, DOFs {', '.join(f['dofs'])}; "
+              f"workspace sphere r {1000 * f['workspace_radius_m']:.0f} mm at {np.round(np.array(f['workspace_centre_m']) * 1000).tolist()} mm")
     return 0
 
 
@@ -364,6 +401,7 @@ COMMANDS = {
     "grasp": cmd_grasp,
     "segment": cmd_segment,
     "plugins": cmd_plugins,
+    "hand": cmd_hand,
     "validate": cmd_validate,
     "schema": cmd_schema,
     "evaluate-segmentation": cmd_evaluate_segmentation,

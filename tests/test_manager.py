@@ -48,7 +48,7 @@ def test_unknown_names_list_the_choices(manager):
         manager.get("segmenter", "x")
     with pytest.raises(PluginError, match="unknown stage"):
         manager.stage_plugins("grasper")
-    with pytest.raises(PluginError, match="unknown hand 'shadow'; choose one of: barrett, dlr, parallel_jaw, rutgers"):
+    with pytest.raises(PluginError, match="unknown hand 'shadow'; choose one of: (allegro, )?barrett, dlr, parallel_jaw, rutgers"):
         manager.hand("shadow")
 
 

@@ -117,9 +117,10 @@ def load_description(path: str | Path) -> HandDescription:
     try:
         urdf_path = resolve_package_path(str(data["urdf"]), path.parent)
         mesh_dir = resolve_package_path(str(data.get("mesh_dir", ".")), path.parent)
-        urdf = urdf_path.read_text()
     except FileNotFoundError as exc:
         raise HandDescriptionError(f"{path}: urdf: {exc}") from exc
+    try:
+        urdf = urdf_path.read_text()
     except OSError as exc:
         raise HandDescriptionError(f"{path}: urdf: cannot read {data['urdf']}: {exc.strerror}") from exc
     if not isinstance(data["fingers"], list) or not data["fingers"]:

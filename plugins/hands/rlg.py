@@ -20,15 +20,15 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+import trimesh
 from pydantic import Field
 from scipy.spatial.transform import Rotation
 
 from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.contacts import sample_surface, unusable_part
-from gbc_framework.parts import principal_extents
 from gbc_framework.records import ClosureResult, FingerContact, HandGrasp, ObjectModel, Part
 from gbc_framework.stages import RunContext
-from gbc_framework.wrench import contact_wrenches, force_closure, friction_cone_edges, hull_quality
+from gbc_framework.wrench import contact_wrenches, force_closure, friction_cone_edges, hull_quality, may_be_force_closure, separated_from_origin
 from gbc_plugins.closure.wrench_basis import BETA_TOLERANCE, basis_inverses, cone_margins
 
 from .collision import HandCollider
@@ -157,7 +157,7 @@ class RlgPlacer:
             return self._failure(f"not graspable by {self.hand.name}: {len(self.order)} point contacts with friction cannot be force closure in 3-D "
                                  "(nothing resists torsion about the line between them; this contact model has no torsional friction)")
         points, normals, _ = sample_surface(obj, part, p.samples, ctx.rng)
-        extents = np.sort(principal_extents(points))
+        extents = np.sort(trimesh.bounds.oriented_bounds(points)[1])  # the tightest box: its thinnest side must fit
         ws = self.workspaces
         if extents[0] > ws.aperture:
             return self._failure(f"not graspable by {self.hand.name}: part {extents[0]:.3f} m > max aperture {ws.aperture:.3f} m")
@@ -189,7 +189,7 @@ class RlgPlacer:
                 causes["time budget"] += 1
                 break
             tried += 1
-            grasp = self._try_pose(obj, poses[k], inside[k], points, normals, targets_all, unit_w, cones, gap, collider, causes, ctx)
+            grasp = self._try_pose(obj, poses[k], inside[k], points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, ctx)
             if grasp is not None:
                 stats = {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start, **{f"rejected: {c}": v for c, v in causes.items()}}
                 return HandGrasp(**{**grasp, "stats": stats})
@@ -197,7 +197,7 @@ class RlgPlacer:
         return self._failure(f"no collision-free force-closure placement of {self.hand.name} in {tried} palm poses ({summary})",
                              {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start, **{f"rejected: {c}": v for c, v in causes.items()}})
 
-    def _try_pose(self, obj, wrist, inside, points, normals, targets_all, unit_w, cones, gap, collider, causes, ctx):
+    def _try_pose(self, obj, wrist, inside, points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, ctx):
         p = self.params
         rng = ctx.rng
         n = len(self.order)
@@ -247,17 +247,20 @@ class RlgPlacer:
             rank = np.arange(len(sets))
             apart = np.linalg.norm(points[last][None, :, None] - points[sets][:, None], axis=3).min(axis=2) > gap
         if not chosen and (p.exact_fallback or n <= 3):
-            for t in range(min(4 if n >= 4 else 8, len(rank))):
-                g = rank[t]
-                pool = last[apart[t]]
-                opposing = normals[pool] @ normals[sets[g]].mean(axis=0)  # most opposed to the other contacts first
-                for c in pool[np.argsort(opposing + 0.2 * rng.random(len(pool)))][:32]:
-                    idx = np.append(sets[g], c)
-                    if force_closure(contact_wrenches(points[idx], cones[idx], obj.center_of_mass, obj.torque_scale).reshape(-1, 6)):
-                        chosen.append((sets[g], int(c), "lp"))
-                        break
-                if chosen:
-                    break
+            # the exact test: every (set, candidate) pair at once through vectorized necessary
+            # conditions and a separating-hyperplane search, then the LP on the survivors
+            top = rank[: 8 if n <= 3 else 4]
+            tt, cc = np.nonzero(apart[: len(top)])
+            if len(tt):
+                idx = np.concatenate([sets[top][tt], last[cc][:, None]], axis=1)  # (G, n)
+                w = edge_w[idx].reshape(len(idx), -1, 6)
+                alive = may_be_force_closure(w) & ~separated_from_origin(w)
+                survivors = np.flatnonzero(alive)
+                for g in survivors[rng.permutation(len(survivors))][: p.closures * 3]:
+                    if force_closure(w[g]):
+                        chosen.append((idx[g, :-1], int(idx[g, -1]), "lp"))
+                        if len(chosen) >= p.closures:
+                            break
         if not chosen:
             causes["no force-closure contact for the last finger"] += 1
             return None

@@ -71,6 +71,7 @@ class UrdfHand:
         for link in [desc.palm_link] + [f.tip_link for f in desc.fingers]:
             if link not in self.links:
                 raise HandDescriptionError(f"{where}: link {link!r} named in the hand description is not in the URDF")
+        self.shapes = self._collision_shapes(where)  # before pytorch-kinematics: our messages name the element
         try:
             self.chain = pk.build_chain_from_urdf(desc.urdf).to(dtype=torch.float64)
         except Exception as exc:  # pk raises assorted errors on malformed files
@@ -87,7 +88,6 @@ class UrdfHand:
                 child = el.find("child").get("link")
                 self.joint_info[child] = (child, self.joint_names.index(name), axis / np.linalg.norm(axis), el.get("type") != "prismatic")
         self._set_dofs(joints, where)
-        self.shapes = self._collision_shapes(where)
         self.finger_links = {f.name: self._path_to_palm(f.tip_link, where) for f in desc.fingers}
         self.fingers: tuple[FingerDescription, ...] = desc.fingers
         self._frame_names = sorted({s.link for s in self.shapes} | {f.tip_link for f in desc.fingers} | {desc.palm_link})

@@ -27,16 +27,21 @@ def finger_workspaces(hand, samples: int = 4096, coverage: float = 95.0, seed: i
     pad position with the ``coverage`` percentile of distances as radius."""
     rng = np.random.default_rng(seed)
     q = rng.uniform(hand.lower, hand.upper, (samples, hand.dofs))
-    centres, _ = hand.pad_frames(q)  # (S, F, 3)
+    centres, normals = hand.pad_frames(q)  # (S, F, 3)
     mean = centres.mean(axis=0)
     radii = np.percentile(np.linalg.norm(centres - mean, axis=2), coverage, axis=0)
     pads = np.array([f.pad_radius for f in hand.fingers])
     widest = 0.0
-    sub = centres[rng.choice(samples, size=min(samples, 512), replace=False)]
+    pick = rng.choice(samples, size=min(samples, 512), replace=False)
+    sub, nsub = centres[pick], normals[pick]
     for i in range(len(hand.fingers)):
         for j in range(i + 1, len(hand.fingers)):
-            gap = np.linalg.norm(sub[:, None, i] - sub[None, :, j], axis=2).max() - pads[i] - pads[j]
-            widest = max(widest, float(gap))
+            d = sub[None, :, j] - sub[:, None, i]  # (a, b, 3) from pad i to pad j
+            length = np.linalg.norm(d, axis=2)
+            u = d / np.maximum(length, 1e-12)[..., None]
+            facing = (np.einsum("ak,abk->ab", nsub[:, i], u) > 0.5) & (np.einsum("bk,abk->ab", nsub[:, j], -u) > 0.5)
+            if facing.any():  # the widest object two pads that face each other can hold
+                widest = max(widest, float(length[facing].max() - pads[i] - pads[j]))
     return Workspaces(tuple(f.name for f in hand.fingers), mean, radii, widest, float(pads.min()))
 
 
