@@ -44,6 +44,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-o", "--outdir", default="gbc-out", metavar="OUTDIR", help="where grasp.json and segmentation.seg go (default: gbc-out)")
     g.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the pipeline's)")
     g.add_argument("--fingers", type=int, metavar="N", help="number of fingers (overrides stages.closure.params.fingers)")
+    g.add_argument("--render", action="store_true", help="also write OUTDIR/grasp.png (multi-view picture)")
+    g.add_argument("--glb", action="store_true", help="also write OUTDIR/scene.glb (the 3-D scene for any glTF viewer)")
+    g.add_argument("--html", action="store_true", help="also write OUTDIR/grasp.html (self-contained 3-D viewer)")
     g.add_argument("--hand", metavar="HAND", help="put this hand on the object (a name from `gbc plugins` or a hand description YAML): "
                    "hand stage rlg, approach ompl unless the pipeline names one")
     _common(g, top=False)
@@ -58,6 +61,25 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plugins", help="list every stage's plugins and any plugin that failed to load")
     pl.add_argument("--json", action="store_true", help="machine-readable output")
     _common(pl, top=False)
+
+    r = sub.add_parser("render", help="draw a grasp result: multi-view PNG (and optionally a GLB scene)")
+    r.add_argument("grasp", metavar="GRASP.json", help="a grasp.json written by gbc grasp (its mesh and segmentation.seg are found from it)")
+    r.add_argument("-o", "--output", default=None, metavar="PNG", help="picture to write (default: next to GRASP.json, grasp.png)")
+    r.add_argument("--glb", metavar="GLB", help="also export the scene as binary glTF")
+    r.add_argument("--mesh", metavar="MESH", help="the object mesh, if it moved since the run")
+    r.add_argument("--size", default="1200x900", metavar="WxH", help="picture size in pixels (default 1200x900)")
+    _common(r, top=False)
+
+    vw = sub.add_parser("view", help="write a self-contained HTML 3-D viewer of a grasp result (three.js inlined, works offline)")
+    vw.add_argument("grasp", metavar="GRASP.json")
+    vw.add_argument("-o", "--output", default=None, metavar="HTML", help="file to write (default: next to GRASP.json, grasp.html)")
+    vw.add_argument("--mesh", metavar="MESH", help="the object mesh, if it moved since the run")
+    _common(vw, top=False)
+
+    rp = sub.add_parser("report", help="(re)write an ablation run's report.html with a thumbnail and a viewer per job")
+    rp.add_argument("rundir", metavar="RUNDIR", help="the -o folder of gbc ablate")
+    rp.add_argument("--no-pictures", action="store_true", help="tables and plots only")
+    _common(rp, top=False)
 
     h = sub.add_parser("hand", help="check a hand (registered name or description YAML) and print its kinematics")
     h.add_argument("hand", metavar="HAND", help="a name from `gbc plugins` or a hand description YAML")
@@ -161,6 +183,8 @@ def cmd_grasp(args: argparse.Namespace) -> int:
         _warn(result.warnings)
         print(_summary(result))
         print(f"  -> {json_path}  {seg_path}")
+        if args.render or args.glb or args.html:
+            _pictures(json_path, args.render, args.glb, args.html, pm)
         row.update(ok=result.success, grasp=str(json_path), force_closure=result.closure.found, epsilon=result.closure.best.epsilon if result.closure.best else None)
         batch.append(row)
         if not result.success:
@@ -170,6 +194,67 @@ def cmd_grasp(args: argparse.Namespace) -> int:
         done = sum(1 for r in batch if r.get("ok"))
         print(f"{done}/{len(batch)} objects grasped; summary: {outdir / 'batch.json'}")
     return status
+
+
+def _pictures(json_path: Path, png: bool, glb: bool, page: bool, pm) -> None:
+    from .render import export_glb, render_png
+    from .scene import load_scene
+    from .viewer import write_viewer
+
+    scene = load_scene(json_path, manager=pm)
+    _warn(scene.notes)
+    written = []
+    if png:
+        written.append(render_png(scene, json_path.parent / "grasp.png"))
+    if glb:
+        written.append(export_glb(scene, json_path.parent / "scene.glb"))
+    if page:
+        written.append(write_viewer(scene, json_path.parent / "grasp.html"))
+    print("  -> " + "  ".join(str(w) for w in written))
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from .render import export_glb, render_png
+    from .scene import load_scene
+
+    try:
+        w, h = (int(v) for v in args.size.lower().split("x"))
+    except ValueError:
+        raise GBCError(f"render: --size must look like 1200x900, got {args.size!r}") from None
+    scene = load_scene(args.grasp, args.mesh, manager=_manager(args))
+    _warn(scene.notes)
+    out = Path(args.output) if args.output else Path(args.grasp).parent / "grasp.png"
+    if out.suffix.lower() != ".png":
+        raise GBCError(f"render: {out}: the picture must be a .png file (use --glb for 3-D)")
+    render_png(scene, out, size=(w, h))
+    print(f"wrote {out}")
+    if args.glb:
+        print(f"wrote {export_glb(scene, args.glb)}")
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from .scene import load_scene
+    from .viewer import write_viewer
+
+    scene = load_scene(args.grasp, args.mesh, manager=_manager(args))
+    _warn(scene.notes)
+    out = Path(args.output) if args.output else Path(args.grasp).parent / "grasp.html"
+    print(f"wrote {write_viewer(scene, out)} (open it in any browser; no network needed)")
+    return 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .ablation.report import write_report
+    from .ablation.runner import read_results
+
+    d = Path(args.rundir)
+    rows = read_results(d / "results.jsonl")
+    if not rows:
+        raise GBCError(f"report: {d / 'results.jsonl'}: no results (run gbc ablate first)")
+    write_report(rows, d, pictures=not args.no_pictures)
+    print(f"wrote {d / 'report.html'} ({len(rows)} jobs)")
+    return 0
 
 
 def _summary(result) -> str:
@@ -379,7 +464,7 @@ def cmd_ablate(args: argparse.Namespace) -> int:
     summary = write_report(rows, args.outdir)
     failed = sum(1 for r in rows if not r.get("ok"))
     print(summary.read_text())
-    print(f"{len(rows)} rows ({failed} failed) -> {Path(args.outdir) / 'results.jsonl'}, results.csv, summary.md")
+    print(f"{len(rows)} rows ({failed} failed) -> {Path(args.outdir) / 'results.jsonl'}, results.csv, summary.md, report.html")
     return 0
 
 
@@ -402,6 +487,9 @@ COMMANDS = {
     "segment": cmd_segment,
     "plugins": cmd_plugins,
     "hand": cmd_hand,
+    "render": cmd_render,
+    "view": cmd_view,
+    "report": cmd_report,
     "validate": cmd_validate,
     "schema": cmd_schema,
     "evaluate-segmentation": cmd_evaluate_segmentation,

@@ -9,6 +9,7 @@ import os
 import signal
 import time
 import traceback
+from pathlib import Path
 from contextlib import contextmanager
 from typing import Any
 
@@ -101,6 +102,11 @@ def run_job(job: dict) -> dict[str, Any]:
             obj = load_object(job["item"]["mesh"])
             row.update(faces=obj.face_count, vertices=obj.vertex_count)
             result = pipeline.run(obj)
+        if job.get("outdir"):
+            from ..output import write_result
+
+            json_path, _ = write_result(result, Path(job["outdir"]))
+            row["result"] = str(json_path)
         best = result.closure.best
         row.update(
             ok=True,

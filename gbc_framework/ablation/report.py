@@ -80,9 +80,12 @@ def plots(rows: list[dict[str, Any]], rundir: Path) -> list[Path]:
     return out
 
 
-def write_report(rows: list[dict[str, Any]], rundir: str | Path) -> Path:
+def write_report(rows: list[dict[str, Any]], rundir: str | Path, pictures: bool = False) -> Path:
     d = Path(rundir)
     text = "# Ablation summary\n\n" + summary_markdown(rows) + "\nPlots: `time_vs_vertices.png`, `success_by_variant.png`.\n"
     (d / "summary.md").write_text(text)
     plots(rows, d)
+    from .html_report import write_html_report
+
+    write_html_report(rows, d, pictures=pictures)
     return d / "summary.md"

@@ -158,6 +158,10 @@ def run_ablation(ab: Ablation, rundir: str | Path, *, workers: int = 1, executor
     rows = read_results(results)
     done = {r["job"] for r in rows}
     jobs = [j for j in make_jobs(ab) if j["id"] not in done]
+    from .html_report import safe_name
+
+    for j in jobs:  # each job keeps its grasp.json + segmentation.seg (for pictures and viewers)
+        j["outdir"] = str(out / "jobs" / safe_name(j["id"]))
     write_manifest(out, ab, executor, workers)
     report = progress or _Progress(len(jobs))
     runner = _run_dask(jobs, workers, scheduler) if executor == "dask" else _run_local(jobs, workers)
