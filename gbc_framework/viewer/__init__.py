@@ -1,7 +1,8 @@
 """A self-contained HTML viewer of a :class:`~gbc_framework.scene.Scene`: three.js (r147, MIT, shipped
 in this folder) and the scene's geometry are inlined, so the file opens offline and makes no network
 request. Orbit with the left mouse button, pan with the right one, zoom with the wheel; one checkbox
-per layer (parts, primitives, contacts, hand, path)."""
+per layer (parts, primitives, contacts, hand, path); ``grasp.html#hide=parts,hand`` opens with
+those layers off."""
 from __future__ import annotations
 
 import base64
@@ -98,6 +99,10 @@ window.addEventListener('pointermove', e => { if (!drag) return; const dx = e.cl
 canvas.addEventListener('wheel', e => { e.preventDefault(); dist *= Math.exp(e.deltaY * 0.001); place(); }, {passive: false});
 for (const box of document.querySelectorAll('input[data-layer]')) {
   box.addEventListener('change', () => { groups[box.dataset.layer].visible = box.checked; draw(); }); }
+// grasp.html#hide=parts,hand opens with those layers off (handy for links and tests)
+const hidden = (new URLSearchParams(location.hash.slice(1)).get('hide') || '').split(',');
+for (const box of document.querySelectorAll('input[data-layer]')) {
+  if (hidden.includes(box.dataset.layer)) { box.checked = false; groups[box.dataset.layer].visible = false; } }
 window.addEventListener('resize', resize);
 resize(); place();
 window.gbcViewer = {groups, draw, camera};

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 import trimesh
@@ -117,8 +116,7 @@ class RlgPlacer:
         poses = []
         palm_shapes = [s for s in hand.shapes if s.link == hand.desc.palm_link]
         start = size + 0.3  # well outside the object
-        res, dres = coal.CollisionResult(), coal.DistanceResult()
-        req, dreq = coal.CollisionRequest(), coal.DistanceRequest()
+        dres, dreq = coal.DistanceResult(), coal.DistanceRequest()
         identity = coal.Transform3s()
         for d, r0, roll, point in ((d, r0, roll, point) for d, r0 in zip(toward, base) for roll in rolls for point in self.centres):
             rot = Rotation.from_rotvec(roll * d).as_matrix() @ r0
@@ -168,7 +166,6 @@ class RlgPlacer:
         poses = self._palm_poses(collider, centre, float(extents[-1]), ctx.rng)
         if len(poses) == 0:
             return self._failure(f"no palm pose of {self.hand.name} clears the object", {"seconds": time.perf_counter() - start})
-        n = len(self.order)
         index = [ws.fingers.index(f) for f in self.order]
         radius = np.array([next(f for f in self.hand.fingers if f.name == name).pad_radius for name in self.order])
         targets_all = points[None, :, :] + radius[:, None, None] * normals[None]  # pad centre per finger and point (n, N, 3)

@@ -60,7 +60,7 @@ class UrdfHand:
         self.links = {el.get("name"): el for el in root.findall("link")}
         joints = {}
         for el in root.findall("joint"):
-            name, kind = el.get("name"), el.get("type")
+            name = el.get("name")
             parent, child = el.find("parent"), el.find("child")
             if not name or parent is None or child is None:
                 raise HandDescriptionError(f"{where}: <joint name={name!r}>: needs a name, <parent> and <child>")
