@@ -26,7 +26,9 @@ def test_every_link_has_a_collision_box_placed_after_its_dh_transform():
     spec = dlr_hand()
     boxes = link_boxes(spec)
     assert len(boxes) == 1 + 4 * 3
-    assert hand_urdf(spec).count("<collision>") == len(boxes)
+    text = hand_urdf(spec)
+    assert text.count("<box") == 2 * len(boxes)  # each box is the link's visual and collision
+    assert text.count("<sphere") == 2 * 4  # a rounded fingertip per finger (the pad sphere)
     # the index proximal box reaches back 88 mm from the end of its 100.35 mm link
     name, half, place = next(b for b in boxes if b[0] == "index_link1")
     assert np.isclose(place[0, 3], (100.35 + (-88.0 + 10.3) / 2) * 1e-3)

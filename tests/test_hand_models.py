@@ -50,7 +50,7 @@ def test_dlr_dip_coupling_is_driven_by_our_code():
 
 def test_urdf_has_collision_boxes_and_limits():
     text = hand_urdf(rutgers_hand())
-    assert text.count("<collision>") == 1 + 2 + 4 * 3  # palm, thumb phalanges, finger phalanges
+    assert text.count("<collision>") == 1 + 2 + 4 * 3 + 5  # palm, thumb phalanges, finger phalanges, 5 rounded fingertips
     assert text.count('type="revolute"') == 19
 
 

@@ -72,7 +72,7 @@ def test_scene_has_every_layer(hand_result):
     scene = load_scene(json_path, manager=pm)
     assert set(scene.layers) == set(LAYERS)
     assert all(scene.layers[layer] for layer in LAYERS), {k: len(v) for k, v in scene.layers.items()}
-    assert len([m for m in scene.layers["hand"]]) == 13  # the DLR hand's collision boxes
+    assert len(scene.layers["hand"]) == 13 + 4  # the DLR hand: 13 collision boxes and 4 rounded fingertips
 
 
 def test_png_shows_parts_the_chosen_part_and_the_contacts(mug_result, tmp_path):

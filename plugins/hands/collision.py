@@ -88,8 +88,9 @@ class HandCollider:
     support plane (z ≥ height in the object frame), and between links of different fingers.
 
     A fingertip in contact touches the object by design: its distal shapes may touch the object only
-    within ``allowance`` of the finger's contact point (coal's contact points are checked), and its
-    pad sphere must not sink in by more than 20 % of its radius. Every shape's centre must lie outside
+    within ``allowance`` of the finger's contact point and ``max_depth`` deep (coal's contact points
+    and penetration depths are checked), and its pad sphere must not sink in by more than 20 % of its
+    radius. Every shape's centre must lie outside
     a watertight object (BVH checks see surfaces only)."""
 
     def __init__(self, hand, mesh: trimesh.Trimesh, support_height: float | None = None):
@@ -110,10 +111,10 @@ class HandCollider:
             for k, link in enumerate(reversed(links)):  # palm side first
                 owner[link], depth[link] = f, k
         self.owner = [owner.get(s.link, "palm") for s in hand.shapes]
-        distal: dict[str, str] = {}
-        for f in hand.fingers:  # the link nearest the tip that carries geometry
-            with_shapes = {s.link for s in hand.shapes}
-            distal[f.name] = next((link for link in hand.finger_links[f.name] if link in with_shapes), "")
+        distal: dict[str, set[str]] = {}
+        with_shapes = {s.link for s in hand.shapes}
+        for f in hand.fingers:  # the two links nearest the tip that carry geometry (e.g. the pad sphere and the last phalanx)
+            distal[f.name] = set([link for link in hand.finger_links[f.name] if link in with_shapes][:2])
         self.distal = distal
         shapes = hand.shapes
         pairs = []
@@ -183,45 +184,65 @@ class HandCollider:
         return hits
 
     def check(self, q: np.ndarray, wrist: np.ndarray, contacts: dict[str, np.ndarray] | None = None,
-              allowance: float = 0.02) -> HandCheck:
-        """Full check of one configuration; ``contacts`` maps a finger in contact to its contact point."""
+              allowance: float = 0.025, max_depth: float = 0.003, first_hit: bool = False) -> HandCheck:
+        """Full check of one configuration; ``contacts`` maps a finger in contact to its contact point.
+        A contacting finger's distal links may touch the object within ``allowance`` of its contact and
+        no deeper than ``max_depth`` (coal's contact points and penetration depths). ``first_hit``
+        returns at the first collision (a quick rejection); the clearance is computed only for a free hand."""
         coal = self._coal
         contacts = contacts or {}
         poses = self.hand.shape_poses(q, wrist)
-        inside = self._inside(poses, q, wrist)
         hits: list[str] = []
-        clearance = np.inf
-        res, dres = coal.CollisionResult(), coal.DistanceResult()
-        for i, (s, pose) in enumerate(zip(self.hand.shapes, poses)):
-            t = self._transform(pose)
+        res = coal.CollisionResult()
+        transforms = [self._transform(pose) for pose in poses]
+
+        def done() -> bool:
+            return first_hit and bool(hits)
+
+        free_shapes = []
+        for i, s in enumerate(self.hand.shapes):  # surfaces first: the cheapest and most common rejection
             finger = self.owner[i]
-            touching = finger in contacts and s.link == self.distal.get(finger)
+            touching = finger in contacts and s.link in self.distal.get(finger, ())
             res.clear()
-            if coal.collide(s.geometry, t, self.object.bvh, self._identity, self._detailed if touching else self._quick, res):
+            if coal.collide(s.geometry, transforms[i], self.object.bvh, self._identity, self._detailed if touching else self._quick, res):
                 if not touching:
                     hits.append(s.link)
                 else:
-                    far = [np.linalg.norm(res.getContact(k).pos - contacts[finger]) for k in range(res.numContacts())]
-                    if max(far, default=0.0) > allowance:
+                    touch = [res.getContact(k) for k in range(res.numContacts())]
+                    far = max((np.linalg.norm(c.pos - contacts[finger]) for c in touch), default=0.0)
+                    deep = max((-c.penetration_depth for c in touch), default=0.0)
+                    if far > allowance or deep > max_depth:
                         hits.append(s.link)
             elif not touching:
-                dres.clear()
-                coal.distance(s.geometry, t, self.object.bvh, self._identity, self._dreq, dres)
-                clearance = min(clearance, max(dres.min_distance, 0.0))
-            if inside[i]:
-                hits.append(s.link)
+                free_shapes.append(i)
             if self.plane is not None:
                 res.clear()
-                if coal.collide(s.geometry, t, self.plane, self._identity, self._quick, res):
+                if coal.collide(s.geometry, transforms[i], self.plane, self._identity, self._quick, res):
                     hits.append(s.link)
+            if done():
+                return HandCheck(tuple(hits), (), float("nan"))
         if contacts:
             centres, _ = self.hand.pad_frames(q[None] if np.ndim(q) == 1 else q)
             for f, c in zip(self.hand.fingers, centres[0]):
                 if f.name not in contacts:
                     continue
-                sphere = coal.Sphere(0.8 * f.pad_radius)
                 world = wrist[:3, :3] @ c + wrist[:3, 3]
                 res.clear()
-                if coal.collide(sphere, coal.Transform3s(np.eye(3), world), self.object.bvh, self._identity, self._quick, res):
+                sunk = coal.collide(coal.Sphere(0.8 * f.pad_radius), coal.Transform3s(np.eye(3), world), self.object.bvh, self._identity, self._quick, res)
+                if sunk or (self.object.watertight and self.object.mesh.contains(world[None])[0]):
                     hits.append(f"{f.name} pad")
-        return HandCheck(tuple(hits), tuple(self._self_hits(poses)), float(clearance))
+                if done():
+                    return HandCheck(tuple(hits), (), float("nan"))
+        self_hits = tuple(self._self_hits(poses, first_only=first_hit))
+        if first_hit and self_hits:
+            return HandCheck(tuple(hits), self_hits, float("nan"))
+        inside = self._inside(poses, q, wrist)
+        hits += [self.hand.shapes[i].link for i in np.flatnonzero(inside)]
+        clearance = np.inf
+        if not hits and not self_hits:
+            dres = coal.DistanceResult()
+            for i in free_shapes:
+                dres.clear()
+                coal.distance(self.hand.shapes[i].geometry, transforms[i], self.object.bvh, self._identity, self._dreq, dres)
+                clearance = min(clearance, max(dres.min_distance, 0.0))
+        return HandCheck(tuple(hits), self_hits, float(clearance))

@@ -132,6 +132,14 @@ class HandIK:
             self.joints.append(chain)
         self._links = sorted({j[0] for chain in self.joints for j in chain} | {f.tip_link for f in self.fingers} | {hand.desc.palm_link})
         self._indices = hand.chain.get_frame_indices(*self._links)
+        # per finger, its joints as arrays: link positions in self._links, axes, revolute mask, ratio rows
+        self._per_finger = []
+        for chain in self.joints:
+            links = np.array([self._links.index(j[0]) for j in chain], dtype=np.int64)
+            axes = np.array([j[2] for j in chain]).reshape(-1, 3)
+            revolute = np.array([j[3] for j in chain], dtype=bool)
+            ratio = hand.ratio[[j[1] for j in chain]].reshape(len(chain), hand.dofs)
+            self._per_finger.append((links, axes, revolute, ratio))
 
     def _fingers(self, q: np.ndarray):
         """Per finger: pad centres (B, 3), pad normals (B, 3), Jacobians (B, 6, dofs) in the palm frame,
@@ -140,28 +148,25 @@ class HandIK:
 
         th = torch.tensor(self.hand.joint_vector(q), dtype=torch.float64)
         frames = self.hand.chain.forward_kinematics(th, frame_indices=self._indices)
-        m = {n: frames[n].get_matrix().numpy() for n in self._links}
-        palm = m[self.hand.desc.palm_link]
+        m = np.stack([frames[n].get_matrix().numpy() for n in self._links])  # (L, B, 4, 4)
+        palm = m[self._links.index(self.hand.desc.palm_link)]
         if not np.allclose(palm, np.eye(4)):
-            inv = np.linalg.inv(palm)
-            m = {n: inv @ v for n, v in m.items()}
+            m = np.linalg.inv(palm)[None] @ m
         out = []
-        b = len(q)
-        for f, chain in zip(self.fingers, self.joints):
-            tip = m[f.tip_link]
+        for f, (links, axes, revolute, ratio) in zip(self.fingers, self._per_finger):
+            tip = m[self._links.index(f.tip_link)]
             pc = tip[:, :3, :3] @ f.pad_center + tip[:, :3, 3]
             pn = tip[:, :3, :3] @ f.pad_normal
-            jac = np.zeros((b, 6, self.hand.dofs))
-            for link, row, axis, revolute in chain:
-                frame = m[link]
-                z = frame[:, :3, :3] @ axis
-                col = np.concatenate([np.cross(z, pc - frame[:, :3, 3]), z], axis=1) if revolute else np.concatenate([z, np.zeros_like(z)], axis=1)
-                jac += col[:, :, None] * self.hand.ratio[row][None, None, :]
-            out.append((pc, pn, jac))
+            frames_j = m[links]  # (J, B, 4, 4)
+            z = np.einsum("jbik,jk->jbi", frames_j[:, :, :3, :3], axes)  # joint axes (J, B, 3)
+            lin = np.where(revolute[:, None, None], np.cross(z, pc[None] - frames_j[:, :, :3, 3]), z)
+            ang = np.where(revolute[:, None, None], z, 0.0)
+            cols = np.concatenate([lin, ang], axis=2)  # (J, B, 6)
+            out.append((pc, pn, np.einsum("jbc,jd->bcd", cols, ratio)))
         return out
 
     def solve(self, wrist: np.ndarray, q0: np.ndarray, targets: np.ndarray, directions: np.ndarray, iterations: int = 40,
-              damping: float = 1e-4, wrist_damping: float = 1e-4, normal_weight: float = 0.02) -> HandIKResult:
+              damping: float = 1e-4, wrist_damping: float = 1e-4, normal_weight: float = 0.02, tolerance: float = 1e-4) -> HandIKResult:
         b, n = targets.shape[:2]
         d = self.hand.dofs
         q = np.array(q0, dtype=float).reshape(b, d)
@@ -184,6 +189,8 @@ class HandIK:
                 rows_e += [targets[:, k] - pw, (directions[:, k] - nw) * w_n]
             jmat = np.concatenate(rows_j, axis=1)
             err = np.concatenate(rows_e, axis=1)
+            if w_n == 0.0 and np.abs(err).max() < 0.5 * tolerance:  # every pad on its target: done
+                break
             jt = jmat.transpose(0, 2, 1)
             step = np.linalg.solve(jt @ jmat + np.diag(reg), jt @ err[:, :, None])[..., 0]
             q = np.clip(q + step[:, :d], self.hand.lower, self.hand.upper)

@@ -187,11 +187,33 @@ def _box_visual(lo: np.ndarray, hi: np.ndarray, frame: np.ndarray | None = None)
     return f"<visual>{_origin(place)}{geo}</visual><collision>{_origin(place)}{geo}</collision>"
 
 
+def rounded_tip(spec: HandSpec, f: FingerSpec) -> tuple[dict[int, tuple[np.ndarray, np.ndarray]], np.ndarray | None, float]:
+    """A finger's boxes with a rounded fingertip: the last link's box stops at the pad sphere's centre
+    along the finger, and the pad sphere (centre in the tip frame, radius) covers the rest, as real
+    fingertips are rounded (a box corner would dig into any curved object the pad touches).
+    Prismatic (flat-jaw) fingers keep their boxes and get no sphere."""
+    boxes = {k: (np.array(lo, float), np.array(hi, float)) for k, lo, hi in f.boxes}
+    last = len(f.joints) - 1
+    if f.joints[last].kind != "revolute" or last not in boxes:
+        return boxes, None, 0.0
+    radius = PADS.get(spec.name, (0.008, 60.0))[0]
+    centre = np.asarray(f.pad, float) - radius * np.asarray(f.pad_normal, float) / np.linalg.norm(f.pad_normal)
+    lo, hi = boxes[last]
+    axis = int(np.argmax(hi - lo))
+    if lo[axis] < centre[axis] < hi[axis]:
+        if abs(hi[axis]) >= abs(lo[axis]):
+            hi[axis] = centre[axis]
+        else:
+            lo[axis] = centre[axis]
+    return boxes, centre - np.asarray(f.tip, float), radius
+
+
 def link_boxes(spec: HandSpec) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """(link name, half extents, 4×4 placement in that link's frame) of every collision box."""
     out = [("palm", (spec.palm_box[1] - spec.palm_box[0]) / 2.0, _trans(*((spec.palm_box[0] + spec.palm_box[1]) / 2.0)))]
     for f in spec.fingers:
-        for k, lo, hi in f.boxes:
+        boxes, _, _ = rounded_tip(spec, f)
+        for k, (lo, hi) in sorted(boxes.items()):
             out.append((f"{f.name}_link{k}", (hi - lo) / 2.0, _post(f.joints[k]) @ _trans(*((lo + hi) / 2.0))))
     return out
 
@@ -207,7 +229,7 @@ def hand_urdf(spec: HandSpec) -> str:
     leader: dict[int, tuple[str, float]] = {}  # DOF -> (first joint driving it, its ratio)
     for f in spec.fingers:
         parent, prev = "palm", f.base
-        boxes = {k: (blo, bhi) for k, blo, bhi in f.boxes}
+        boxes, sphere_at, sphere_r = rounded_tip(spec, f)
         for k, j in enumerate(f.joints):
             child = f"{f.name}_link{k}"
             visual = _box_visual(*boxes[k], frame=_post(j)) if k in boxes else ""  # geometry sits after the joint's DH transform
@@ -227,7 +249,12 @@ def hand_urdf(spec: HandSpec) -> str:
             parent, prev = child, _post(j)
         tip = np.eye(4)
         tip[:3, 3] = f.tip
-        parts.append(f'<link name="{f.name}_tip"/>')
+        if sphere_at is None:
+            parts.append(f'<link name="{f.name}_tip"/>')
+        else:
+            geo = f'<geometry><sphere radius="{sphere_r:.6g}"/></geometry>'
+            place = _origin(_trans(*sphere_at))
+            parts.append(f'<link name="{f.name}_tip"><visual>{place}{geo}</visual><collision>{place}{geo}</collision></link>')
         parts.append(f'<joint name="{f.name}_tip_fixed" type="fixed"><parent link="{parent}"/><child link="{f.name}_tip"/>{_origin(prev @ tip)}</joint>')
     parts.append("</robot>")
     return "\n".join(parts)

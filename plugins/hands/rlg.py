@@ -47,13 +47,15 @@ class RlgParams(PluginParams):
     sets: int = Field(96, ge=1, le=10_000, description="random contact sets of fingers 1..n-1 per palm pose")
     closures: int = Field(12, ge=1, le=1000, description="certified grasps per palm pose passed to IK")
     last_candidates: int = Field(256, ge=1, le=100_000, description="part points tried for the n-th finger per palm pose")
+    crowd_weight: float = Field(1.0, ge=0.0, description="palm poses are ranked by part points in the finger spheres minus this × other-part points")
     max_poses: int = Field(40, ge=1, description="budget: palm poses tried")
     max_seconds: float = Field(4.0, gt=0.0, description="budget: wall time (s)")
     ik_iterations: int = Field(40, ge=1, le=1000, description="IK iterations per batch")
     reach_tolerance: float = Field(0.003, gt=0.0, description="a contact's pad centre must lie this close to a sampled reachable one (m)")
     low_dof_tolerance: float = Field(0.03, gt=0.0, description="the same for fingers with fewer than 3 DOFs (the wrist correction closes the gap)")
     ik_tolerance: float = Field(1e-3, gt=0.0, description="pad centre to target distance accepted (m)")
-    contact_allowance: float = Field(0.015, gt=0.0, description="a pad's link may touch the object this close to its contact (m)")
+    contact_allowance: float = Field(0.025, gt=0.0, description="a pad's link may touch the object this close to its contact (m)")
+    contact_depth: float = Field(0.003, ge=0.0, description="... and this deep at most (m)")
     palm_margin: float = Field(0.005, ge=0.0, description="palm stops this far from the object while moving in (m)")
     support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
     exact_fallback: bool = Field(True, description="test the n-th finger with the exact LP when Prop. 1 certifies no candidate")
@@ -173,7 +175,17 @@ class RlgPlacer:
         c_world = np.einsum("kij,fj->kfi", poses[:, :3, :3], ws.centres[index]) + poses[:, None, :3, 3]  # (K, n, 3)
         inside = np.linalg.norm(targets_all[None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]  # (K, n, N)
         score = inside.sum(axis=2).min(axis=1)
-        order = np.argsort(-score + ctx.rng.random(len(score)) * 0.5)
+        # ... less the rest of the object inside those spheres (fingers reaching there would hit it)
+        others = np.setdiff1d(np.arange(len(obj.mesh.faces)), part.face_ids)
+        crowd = np.zeros(len(poses))
+        if len(others) and obj.mesh.area_faces[others].sum() > 0:
+            area = obj.mesh.area_faces
+            count = int(min(p.samples, p.samples * area[others].sum() / max(area[part.face_ids].sum(), 1e-12)))
+            if count > 0:
+                pick = others[ctx.rng.choice(len(others), size=count, p=area[others] / area[others].sum())]
+                rest = obj.mesh.triangles_center[pick]
+                crowd = (np.linalg.norm(rest[None, None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]).sum(axis=2).max(axis=1)
+        order = np.argsort(-(score - p.crowd_weight * crowd) + ctx.rng.random(len(score)) * 0.5)
         order = order[score[order] > 0]
         cones = friction_cone_edges(normals, p.mu, p.cone_edges)
         edge_w = contact_wrenches(points, cones, obj.center_of_mass, obj.torque_scale)  # (N, m, 6)
@@ -278,7 +290,7 @@ class RlgPlacer:
         for i in np.flatnonzero(reached & aligned):
             idx = contacts[i]
             touch = {name: points[j] for name, j in zip(self.order, idx)}
-            check = collider.check(result.q[i], result.wrist[i], touch, p.contact_allowance)
+            check = collider.check(result.q[i], result.wrist[i], touch, p.contact_allowance, p.contact_depth, first_hit=True)
             if not check.free:
                 causes["collision"] += 1
                 continue

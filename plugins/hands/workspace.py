@@ -39,7 +39,7 @@ def finger_workspaces(hand, samples: int = 4096, coverage: float = 95.0, seed: i
             d = sub[None, :, j] - sub[:, None, i]  # (a, b, 3) from pad i to pad j
             length = np.linalg.norm(d, axis=2)
             u = d / np.maximum(length, 1e-12)[..., None]
-            facing = (np.einsum("ak,abk->ab", nsub[:, i], u) > 0.5) & (np.einsum("bk,abk->ab", nsub[:, j], -u) > 0.5)
+            facing = (np.einsum("ak,abk->ab", nsub[:, i], u) > 0.2) & (np.einsum("bk,abk->ab", nsub[:, j], -u) > 0.2)
             if facing.any():  # the widest object two pads that face each other can hold
                 widest = max(widest, float(length[facing].max() - pads[i] - pads[j]))
     return Workspaces(tuple(f.name for f in hand.fingers), mean, radii, widest, float(pads.min()))
