@@ -84,15 +84,20 @@ class OmplApproach:
         q_grasp = np.asarray(grasp.dofs, dtype=float)
         if q_grasp.shape != (hand.dofs,):
             return self._fail(f"the grasp carries no DOF vector of the {hand.name} hand")
-        q_pre = None
-        for t in (1.0, 0.75, 0.5, 0.3, 0.15, 0.05):
-            q = q_grasp + t * (hand.open_q - q_grasp)
-            if collider.valid(q, goal):
-                q_pre = q
-                break
-        if q_pre is None:
-            return self._fail("the fingers cannot open at the grasp pose without touching the object")
         direction = goal[:3, :3] @ hand.desc.approach_direction
+        grasp_pose, standoff = goal, 0.0
+        q_pre = self._preshape(hand, collider, q_grasp, goal)
+        if q_pre is None:  # no free pre-shape at the grasp pose: stop short of it, then a straight final move
+            for standoff in (0.005, 0.01, 0.02, 0.04):
+                near = goal.copy()
+                near[:3, 3] = goal[:3, 3] - standoff * direction
+                q_pre = self._preshape(hand, collider, q_grasp, near, allow_grasp_posture=True)
+                if q_pre is not None:
+                    goal = near
+                    break
+        if q_pre is None:
+            return self._fail("the fingers cannot open at the grasp pose without touching the object, "
+                              "even 4 cm short of it along the approach direction")
         start = None
         for scale in (1.0, 1.5, 2.5, 4.0):
             cand = goal.copy()
@@ -110,9 +115,39 @@ class OmplApproach:
         bad = [i for i, m in enumerate(path) if not collider.valid(q_pre, m, posture)]  # with the inside test
         if bad:
             return self._fail(f"{len(bad)} interpolated waypoints collide (first: {bad[0]})", **stats)
+        if standoff > 0.0:  # the final straight move into contact, every state but the contact itself checked
+            steps = max(2, int(np.ceil(standoff / p.resolution)))
+            final = np.repeat(grasp_pose[None], steps, axis=0)
+            final[:, :3, 3] = goal[:3, 3][None] + np.linspace(0.0, 1.0, steps + 1)[1:, None] * (grasp_pose[:3, 3] - goal[:3, 3])[None]
+            if not all(collider.valid(q_pre, m, posture) for m in final[:-1]):
+                return self._fail(f"the last {standoff * 100:.1f} cm straight into the grasp collide", **stats)
+            path = np.concatenate([path, final[-1:]])
+            stats["final_straight_move_m"] = standoff
         length = float(np.linalg.norm(np.diff(path[:, :3, 3], axis=0), axis=1).sum())
         return ApproachPath(found=True, waypoints=path, planner=p.planner, length=length,
                             hand_joints=hand.joint_values(q_pre), stats=stats)
+
+    @staticmethod
+    def _preshape(hand, collider: HandCollider, q_grasp: np.ndarray, goal: np.ndarray, allow_grasp_posture: bool = False) -> np.ndarray | None:
+        """The grasp posture with each finger opened toward the open posture as far as it stays clear
+        of the object (fingers open by different amounts); None if the whole hand is still not free."""
+        fractions = (1.0, 0.75, 0.5, 0.3, 0.15, 0.05) + ((0.0,) if allow_grasp_posture else ())
+        q = q_grasp.copy()
+        for f in hand.fingers:
+            dofs = hand.finger_dofs(f.name)
+            for t in fractions:
+                trial = q.copy()
+                trial[dofs] = q_grasp[dofs] + t * (hand.open_q[dofs] - q_grasp[dofs])
+                if collider.finger_free(trial, goal, f.name):
+                    q = trial
+                    break
+        if collider.valid(q, goal):
+            return q
+        for t in fractions:  # shared DOFs may have undone a finger's opening: open all together
+            trial = q_grasp + t * (hand.open_q - q_grasp)
+            if collider.valid(trial, goal):
+                return trial
+        return None
 
     def _solve(self, collider: HandCollider, posture: np.ndarray, start: np.ndarray, goal: np.ndarray, obj: ObjectModel, ctx: RunContext):
         from ompl import base as ob

@@ -137,12 +137,51 @@ class HandCollider:
     def _inside(self, poses: np.ndarray, q: np.ndarray, wrist: np.ndarray) -> np.ndarray:
         if not self.object.watertight:
             return np.zeros(len(poses), dtype=bool)
-        centres = np.einsum("sij,sj->si", poses[:, :3, :3], np.array([s.centre for s in self.hand.shapes])) + poses[:, :3, 3]
+        local = np.array([s.centre for s in self.hand.shapes])
+        if len(poses) != len(local):  # a subset of the shapes: their own centres are not tracked, use the origins
+            return self.object.mesh.contains(poses[:, :3, 3])
+        centres = np.einsum("sij,sj->si", poses[:, :3, :3], local) + poses[:, :3, 3]
         return self.object.mesh.contains(centres)
 
     def posture(self, q: np.ndarray) -> np.ndarray:
         """Palm-frame poses (S, 4, 4) of every shape at DOF vector ``q`` (one FK pass, reused by ``valid``)."""
         return self.hand.shape_poses(q, np.eye(4))
+
+    def proximal_clear(self, finger: str, q: np.ndarray, wrist: np.ndarray) -> np.ndarray:
+        """(B,) True where the finger's links other than its distal ones (which touch by design) are
+        clear of the object surface, for DOF vectors q (B, dofs): a quick filter before IK."""
+        coal = self._coal
+        q = np.atleast_2d(q)
+        idx = [i for i, owner in enumerate(self.owner) if owner == finger and self.hand.shapes[i].link not in self.distal.get(finger, ())]
+        ok = np.ones(len(q), dtype=bool)
+        if not idx:
+            return ok
+        links = self.hand.link_poses(q)
+        res = coal.CollisionResult()
+        for i in idx:
+            shape = self.hand.shapes[i]
+            world = wrist[None] @ links[shape.link] @ shape.local  # (B, 4, 4)
+            for b in np.flatnonzero(ok):
+                res.clear()
+                if coal.collide(shape.geometry, self._transform(world[b]), self.object.bvh, self._identity, self._quick, res):
+                    ok[b] = False
+        return ok
+
+    def finger_free(self, q: np.ndarray, wrist: np.ndarray, finger: str) -> bool:
+        """The shapes of one finger touch neither the object nor the support plane (nor are inside it)."""
+        coal = self._coal
+        poses = self.hand.shape_poses(q, wrist)
+        res = coal.CollisionResult()
+        mine = [i for i, owner in enumerate(self.owner) if owner == finger]
+        for i in mine:
+            t = self._transform(poses[i])
+            for other in (self.object.bvh, self.plane):
+                if other is None:
+                    continue
+                res.clear()
+                if coal.collide(self.hand.shapes[i].geometry, t, other, self._identity, self._quick, res):
+                    return False
+        return not (self._inside(poses[mine], q, wrist).any() if mine else False)
 
     def valid(self, q: np.ndarray, wrist: np.ndarray, posture: np.ndarray | None = None, containment: bool = True) -> bool:
         """Quick verdict: no shape touches the object, the plane or another finger. ``posture`` (from

@@ -42,15 +42,17 @@ class RlgParams(PluginParams):
     mu: float = Field(0.5, gt=0.0, le=5.0, description="Coulomb friction coefficient")
     cone_edges: int = Field(8, ge=3, le=64, description="edges of each linearized friction cone")
     samples: int = Field(3000, ge=100, le=200_000, description="surface points sampled on the part")
-    directions: int = Field(16, ge=1, le=500, description="approach directions tried around the part")
-    rolls: int = Field(6, ge=1, le=72, description="rolls of the hand about each approach direction")
+    directions: int = Field(24, ge=1, le=500, description="approach directions tried around the part")
+    rolls: int = Field(8, ge=1, le=72, description="rolls of the hand about each approach direction")
+    per_finger: int = Field(64, ge=1, le=100_000, description="reachable contact candidates kept per finger and palm pose")
     sets: int = Field(96, ge=1, le=10_000, description="random contact sets of fingers 1..n-1 per palm pose")
     closures: int = Field(12, ge=1, le=1000, description="certified grasps per palm pose passed to IK")
     last_candidates: int = Field(256, ge=1, le=100_000, description="part points tried for the n-th finger per palm pose")
     crowd_weight: float = Field(1.0, ge=0.0, description="palm poses are ranked by part points in the finger spheres minus this × other-part points")
-    max_poses: int = Field(40, ge=1, description="budget: palm poses tried")
+    rerank: int = Field(96, ge=0, le=10_000, description="best palm poses (by the spheres) re-ranked by the sampled reach")
+    max_poses: int = Field(80, ge=1, description="budget: palm poses tried")
     max_seconds: float = Field(4.0, gt=0.0, description="budget: wall time (s)")
-    ik_iterations: int = Field(40, ge=1, le=1000, description="IK iterations per batch")
+    ik_iterations: int = Field(60, ge=1, le=1000, description="IK iterations per batch")
     reach_tolerance: float = Field(0.003, gt=0.0, description="a contact's pad centre must lie this close to a sampled reachable one (m)")
     low_dof_tolerance: float = Field(0.03, gt=0.0, description="the same for fingers with fewer than 3 DOFs (the wrist correction closes the gap)")
     ik_tolerance: float = Field(1e-3, gt=0.0, description="pad centre to target distance accepted (m)")
@@ -58,6 +60,7 @@ class RlgParams(PluginParams):
     contact_depth: float = Field(0.003, ge=0.0, description="... and this deep at most (m)")
     palm_margin: float = Field(0.005, ge=0.0, description="palm stops this far from the object while moving in (m)")
     support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
+    fewer_fingers: bool = Field(True, description="if no placement uses every finger, try again with one finger fewer (kept open and clear)")
     exact_fallback: bool = Field(True, description="test the n-th finger with the exact LP when Prop. 1 certifies no candidate")
 
 
@@ -96,7 +99,10 @@ class RlgPlacer:
         names = [f.name for f in self.hand.fingers]
         last = "thumb" if "thumb" in names[:n] else names[n - 1]  # the opposing finger closes the grasp
         self.order = [x for x in names[:n] if x != last] + [last]
-        self.ik = HandIK(self.hand, self.order)
+        self.orders = [self.order]
+        if self.params.fewer_fingers and len(self.order) > 3:  # fallback: one finger fewer (the last non-thumb one stays open)
+            self.orders.append(self.order[:-2] + self.order[-1:])
+        self.iks = {tuple(o): HandIK(self.hand, o) for o in self.orders}
         self.workspaces = finger_workspaces(self.hand)
         self.maps = reach_maps(self.hand)
         self.centres = [np.asarray(self.hand.desc.approach_point, float), meeting_point(self.maps, self.order)]
@@ -168,48 +174,84 @@ class RlgPlacer:
         poses = self._palm_poses(collider, centre, float(extents[-1]), ctx.rng)
         if len(poses) == 0:
             return self._failure(f"no palm pose of {self.hand.name} clears the object", {"seconds": time.perf_counter() - start})
-        index = [ws.fingers.index(f) for f in self.order]
-        radius = np.array([next(f for f in self.hand.fingers if f.name == name).pad_radius for name in self.order])
-        targets_all = points[None, :, :] + radius[:, None, None] * normals[None]  # pad centre per finger and point (n, N, 3)
-        # rank poses by how well every finger's sphere covers the part (min over fingers of the count)
-        c_world = np.einsum("kij,fj->kfi", poses[:, :3, :3], ws.centres[index]) + poses[:, None, :3, 3]  # (K, n, 3)
-        inside = np.linalg.norm(targets_all[None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]  # (K, n, N)
-        score = inside.sum(axis=2).min(axis=1)
-        # ... less the rest of the object inside those spheres (fingers reaching there would hit it)
         others = np.setdiff1d(np.arange(len(obj.mesh.faces)), part.face_ids)
-        crowd = np.zeros(len(poses))
+        rest = np.zeros((0, 3))
         if len(others) and obj.mesh.area_faces[others].sum() > 0:
             area = obj.mesh.area_faces
             count = int(min(p.samples, p.samples * area[others].sum() / max(area[part.face_ids].sum(), 1e-12)))
             if count > 0:
-                pick = others[ctx.rng.choice(len(others), size=count, p=area[others] / area[others].sum())]
-                rest = obj.mesh.triangles_center[pick]
-                crowd = (np.linalg.norm(rest[None, None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]).sum(axis=2).max(axis=1)
-        order = np.argsort(-(score - p.crowd_weight * crowd) + ctx.rng.random(len(score)) * 0.5)
-        order = order[score[order] > 0]
+                rest = obj.mesh.triangles_center[others[ctx.rng.choice(len(others), size=count, p=area[others] / area[others].sum())]]
         cones = friction_cone_edges(normals, p.mu, p.cone_edges)
         edge_w = contact_wrenches(points, cones, obj.center_of_mass, obj.torque_scale)  # (N, m, 6)
         unit_w = edge_w / np.linalg.norm(edge_w, axis=2, keepdims=True)
-        gap = 2.0 * radius.max() + 0.001  # two pads side by side
         causes: Counter = Counter()
+        self._hits: Counter = Counter()
         tried = 0
-        for k in order[: p.max_poses]:
-            if time.perf_counter() - start > p.max_seconds:
+        for attempt, order in enumerate(self.orders):
+            share = 1.0 if attempt == len(self.orders) - 1 else 0.6  # the fallback gets what the full hand left
+            deadline = start + share * p.max_seconds
+            grasp, n_tried = self._search(order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx)
+            tried += n_tried
+            if grasp is not None:
+                return HandGrasp(**{**grasp, "stats": {**self._stats(poses, tried, start, causes), "fingers_in_contact": len(order)}})
+        summary = ", ".join(f"{v}× {c}" for c, v in causes.most_common() if v) or "no palm pose puts every finger's workspace on the part"
+        fingers = " or ".join(str(len(o)) for o in self.orders)
+        return self._failure(f"no collision-free force-closure placement of {self.hand.name} ({fingers} fingers) in {tried} palm poses ({summary})",
+                             self._stats(poses, tried, start, causes))
+
+    def _search(self, order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx):
+        """Palm poses in ranked order for one set of contact fingers until a grasp or the deadline."""
+        p = self.params
+        ws = self.workspaces
+        index = [ws.fingers.index(f) for f in order]
+        radius = np.array([next(f for f in self.hand.fingers if f.name == name).pad_radius for name in order])
+        targets_all = points[None, :, :] + radius[:, None, None] * normals[None]  # pad centre per finger and point (n, N, 3)
+        # rank poses by how well every finger's sphere covers the part (min over fingers of the count) ...
+        c_world = np.einsum("kij,fj->kfi", poses[:, :3, :3], ws.centres[index]) + poses[:, None, :3, 3]  # (K, n, 3)
+        inside = np.linalg.norm(targets_all[None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]  # (K, n, N)
+        score = inside.sum(axis=2).min(axis=1)
+        # ... less the rest of the object inside those spheres (fingers reaching there would hit it)
+        crowd = np.zeros(len(poses))
+        if len(rest):
+            crowd = (np.linalg.norm(rest[None, None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]).sum(axis=2).max(axis=1)
+        ranked = np.argsort(-(score - p.crowd_weight * crowd) + ctx.rng.random(len(score)) * 0.5)
+        ranked = ranked[score[ranked] > 0]
+        # the best of them re-ranked by the sampled reach itself (position and pad direction) on a subsample
+        top = ranked[: p.rerank]
+        if len(top) > 1:
+            sub = ctx.rng.choice(len(points), size=min(256, len(points)), replace=False)
+            reach_count = np.zeros((len(top), len(order)))
+            for i, name in enumerate(order):
+                finger = next(f for f in self.hand.fingers if f.name == name)
+                tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
+                rot = poses[top][:, :3, :3]
+                local_t = np.einsum("kji,kpj->kpi", rot, targets_all[i, sub][None] - poses[top][:, None, :3, 3])
+                local_d = np.einsum("kji,pj->kpi", rot, -normals[sub])
+                ok, _ = self.maps[name].feasible(local_t.reshape(-1, 3), local_d.reshape(-1, 3), tol, np.radians(finger.pad_angle))
+                reach_count[:, i] = ok.reshape(len(top), -1).sum(axis=1)
+            good = reach_count.min(axis=1) - p.crowd_weight * crowd[top] * len(sub) / max(len(points), 1)
+            top = top[np.argsort(-good + ctx.rng.random(len(top)) * 0.5)]
+            ranked = np.concatenate([top, ranked[p.rerank:]])
+        gap = 2.0 * radius.max() + 0.001  # two pads side by side
+        tried = 0
+        for k in ranked[: p.max_poses]:
+            if time.perf_counter() > deadline:
                 causes["time budget"] += 1
                 break
             tried += 1
-            grasp = self._try_pose(obj, poses[k], inside[k], points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, ctx)
+            grasp = self._try_pose(order, obj, poses[k], inside[k], points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, ctx)
             if grasp is not None:
-                stats = {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start, **{f"rejected: {c}": v for c, v in causes.items()}}
-                return HandGrasp(**{**grasp, "stats": stats})
-        summary = ", ".join(f"{v}× {c}" for c, v in causes.most_common()) or "no palm pose puts every finger's workspace on the part"
-        return self._failure(f"no collision-free force-closure placement of {self.hand.name} in {tried} palm poses ({summary})",
-                             {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start, **{f"rejected: {c}": v for c, v in causes.items()}})
+                return grasp, tried
+        return None, tried
 
-    def _try_pose(self, obj, wrist, inside, points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, ctx):
+    def _stats(self, poses, tried, start, causes) -> dict:
+        return {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start,
+                **{f"rejected: {c}": v for c, v in causes.items() if v}, "colliding links": dict(self._hits.most_common(8))}
+
+    def _try_pose(self, order, obj, wrist, inside, points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, ctx):
         p = self.params
         rng = ctx.rng
-        n = len(self.order)
+        n = len(order)
         reach = [np.flatnonzero(inside[i]) for i in range(n)]
         if any(len(r) == 0 for r in reach):
             causes["a finger's workspace misses the part"] += 1
@@ -217,7 +259,7 @@ class RlgPlacer:
         # sphere ∩ part, refined by the sampled reachable set (position and pad direction)
         rot, trans = wrist[:3, :3], wrist[:3, 3]
         seeds = np.full((n, len(points)), -1)
-        for i, name in enumerate(self.order):
+        for i, name in enumerate(order):
             r = reach[i]
             local_t = (targets_all[i, r] - trans) @ rot
             local_d = -normals[r] @ rot
@@ -225,8 +267,17 @@ class RlgPlacer:
             # a finger with fewer than 3 DOFs reaches a surface only with the wrist's help: a wider net, IK decides
             tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
             ok, best = self.maps[name].feasible(local_t, local_d, tol, np.radians(finger.pad_angle))
-            reach[i] = r[ok]
-            seeds[i, r[ok]] = best[ok]
+            r, best = r[ok], best[ok]
+            if len(r) > p.per_finger:
+                keep = rng.choice(len(r), size=p.per_finger, replace=False)
+                r, best = r[keep], best[keep]
+            if len(r):  # the finger's other links, at the seed posture, must clear the object
+                clear = collider.proximal_clear(name, self.maps[name].q[best], wrist)
+                r, best = r[clear], best[clear]
+            reach[i] = r
+            seeds[i, r] = best
+        if ctx.stage == "debug":
+            print("reach", {o: len(r) for o, r in zip(order, reach)}, "sphere", [int(inside[i].sum()) for i in range(n)])
         if any(len(r) == 0 for r in reach):
             causes["no part point in a finger's sampled reach"] += 1
             return None
@@ -277,22 +328,26 @@ class RlgPlacer:
         b = len(contacts)
         targets = targets_all[np.arange(n)[None, :], contacts]  # (B, n, 3)
         directions = -normals[contacts]
-        q0 = np.tile(0.5 * (self.hand.lower + self.hand.upper), (b, 1))
-        for i, name in enumerate(self.order):  # start each finger from its nearest reachable sample
+        q0 = np.tile(self.hand.open_q, (b, 1))  # fingers not in contact stay open
+        for i, name in enumerate(order):  # start each finger from its nearest reachable sample
             dofs = self.hand.finger_dofs(name)
             q0[:, dofs] = self.maps[name].q[seeds[i, contacts[:, i]]][:, dofs]
-        result = self.ik.solve(np.tile(wrist, (b, 1, 1)), q0, targets, directions, iterations=p.ik_iterations)
-        pad_limit = np.radians([next(f for f in self.hand.fingers if f.name == name).pad_angle for name in self.order])
+        result = self.iks[tuple(order)].solve(np.tile(wrist, (b, 1, 1)), q0, targets, directions, iterations=p.ik_iterations)
+        pad_limit = np.radians([next(f for f in self.hand.fingers if f.name == name).pad_angle for name in order])
         reached = (result.error < p.ik_tolerance).all(axis=1)
         aligned = (result.angle <= pad_limit[None]).all(axis=1)
         causes["IK does not reach the contacts"] += int((~reached).sum())
         causes["contact outside a pad"] += int((reached & ~aligned).sum())
         for i in np.flatnonzero(reached & aligned):
             idx = contacts[i]
-            touch = {name: points[j] for name, j in zip(self.order, idx)}
+            touch = {name: points[j] for name, j in zip(order, idx)}
             check = collider.check(result.q[i], result.wrist[i], touch, p.contact_allowance, p.contact_depth, first_hit=True)
             if not check.free:
                 causes["collision"] += 1
+                for link in check.object_hits:
+                    self._hits[link] += 1
+                for a, b in check.self_hits:
+                    self._hits[f"{a}/{b}"] += 1
                 continue
             wrenches = contact_wrenches(points[idx], cones[idx], obj.center_of_mass, obj.torque_scale).reshape(-1, 6)
             closed = force_closure(wrenches)
@@ -301,11 +356,11 @@ class RlgPlacer:
                 continue
             eps, _ = hull_quality(wrenches)
             fcs = tuple(FingerContact(name, next(f for f in self.hand.fingers if f.name == name).tip_link, points[j], normals[j])
-                        for name, j in zip(self.order, idx))
+                        for name, j in zip(order, idx))
             return dict(hand=self.params.hand, success=True, wrist_pose=result.wrist[i], joints=self.hand.joint_values(result.q[i]),
                         contacts=fcs, force_closure=True, epsilon=float(eps), clearance=check.clearance,
                         method=f"rlg+{chosen[i][2]}", dofs=tuple(float(v) for v in result.q[i]),
-                        pad_angles={name: float(np.degrees(a)) for name, a in zip(self.order, result.angle[i])})
+                        pad_angles={name: float(np.degrees(a)) for name, a in zip(order, result.angle[i])})
         return None
 
 
