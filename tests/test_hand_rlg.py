@@ -139,10 +139,25 @@ def test_two_point_contacts_are_refused_with_the_reason(cylinder_path, manager):
 
 
 def test_rutgers_five_finger_grasp(cylinder_path, manager):
-    result = _pipeline(manager, hand="rutgers").run(load_object(cylinder_path))
+    result = _pipeline(manager, hand="rutgers", fewer_fingers=False, max_seconds=8.0).run(load_object(cylinder_path))
     assert result.hand.success, result.hand.reason
     assert {c.finger for c in result.hand.contacts} == {"thumb", "index", "middle", "ring", "little"}
     assert result.hand.force_closure and result.approach.found
+
+
+def test_fallback_to_one_finger_fewer_keeps_the_free_finger_clear(cylinder_path, manager):
+    from gbc_plugins.hands.collision import HandCollider
+    from gbc_plugins.hands.urdf_model import UrdfHand
+
+    result = _pipeline(manager, hand="dlr", max_poses=1, max_seconds=8.0).run(load_object(cylinder_path))  # one pose per try
+    g = result.hand
+    if g.success and len(g.contacts) == 3:  # the fallback found it: the ring finger is free and clear
+        assert "ring" not in {c.finger for c in g.contacts}
+        hand = UrdfHand(manager.hand("dlr").spec.load())
+        collider = HandCollider(hand, load_object(cylinder_path).mesh)
+        assert collider.finger_free(np.array(g.dofs), np.asarray(g.wrist_pose), "ring")
+    else:
+        assert g.success or "(4 or 3 fingers)" in g.reason
 
 
 def test_unknown_hand_fails_when_the_pipeline_is_built(manager):

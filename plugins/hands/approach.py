@@ -1,7 +1,9 @@
 """Approach planner ``ompl``: the wrist's motion in SE(3) from a pre-grasp pose, backed off along the
 hand's approach direction with the fingers opened, to the grasp pose, collision-checked with coal
 against the object (and an optional support plane). Only an exact solution counts; the path is
-simplified, interpolated and every waypoint is checked again before it is returned.
+simplified, interpolated and every waypoint is checked again before it is returned. When OMPL's
+motion validator accepts the straight motion from the pre-grasp pose (the common case), that is the
+path and no planner runs (``try_direct: false`` always plans).
 
 The fingers keep one pre-shape during the motion: the grasp posture opened toward the hand's open
 posture as far as it stays collision-free at the grasp pose; closing from it is the last step.
@@ -32,6 +34,7 @@ class OmplParams(PluginParams):
     max_seconds: float = Field(1.0, gt=0.0, description="planning time limit (s)")
     resolution: float = Field(0.004, gt=0.0, description="collision-checking step along motions (m); keep it below the thinnest link")
     margin: float = Field(0.15, gt=0.0, description="the workspace box extends this far beyond the object and both poses (m)")
+    try_direct: bool = Field(True, description="first ask OMPL's motion validator for the straight approach; plan only if it is blocked")
     waypoints: int = Field(25, ge=2, le=10_000, description="states of the interpolated path")
     support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
 
@@ -183,13 +186,22 @@ class OmplApproach:
         si = setup.getSpaceInformation()
         si.setStateValidityCheckingResolution(min(1.0, p.resolution / max(space.getMaximumExtent(), 1e-9)))
         setup.setPlanner(getattr(og, p.planner)(si))
-        setup.solve(p.max_seconds)
-        stats = {"states_checked": checks[0]}
-        if not setup.haveExactSolutionPath():  # an approximate solution is not success
-            stats["reason"] = f"{p.planner} found no exact collision-free path in {p.max_seconds:g} s"
-            return None, stats
-        setup.simplifySolution(min(0.2, p.max_seconds))
-        path = setup.getSolutionPath()
+        setup.setup()
+        stats = {}
+        if p.try_direct and si.checkMotion(s, g):  # OMPL's motion validator accepts the straight approach
+            path = og.PathGeometric(si, s, g)
+            stats.update(states_checked=checks[0], direct=True, planned_states=2)
+        else:
+            setup.solve(p.max_seconds)
+            stats.update(states_checked=checks[0], direct=False)
+            if not setup.haveExactSolutionPath():  # an approximate solution is not success
+                stats["reason"] = f"{p.planner} found no exact collision-free path in {p.max_seconds:g} s"
+                return None, stats
+            path = setup.getSolutionPath()
+            stats["planned_states"] = path.getStateCount()
+            if path.getStateCount() > 2:  # a direct connection needs no shortcutting
+                setup.simplifySolution(min(0.1, p.max_seconds))
+                path = setup.getSolutionPath()
         path.interpolate(p.waypoints)
         poses = np.array([_pose(path.getState(i)) for i in range(path.getStateCount())])
         stats["states_checked"] = checks[0]

@@ -276,8 +276,6 @@ class RlgPlacer:
                 r, best = r[clear], best[clear]
             reach[i] = r
             seeds[i, r] = best
-        if ctx.stage == "debug":
-            print("reach", {o: len(r) for o, r in zip(order, reach)}, "sphere", [int(inside[i].sum()) for i in range(n)])
         if any(len(r) == 0 for r in reach):
             causes["no part point in a finger's sampled reach"] += 1
             return None
