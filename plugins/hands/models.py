@@ -200,8 +200,9 @@ def rounded_tip(spec: HandSpec, f: FingerSpec) -> tuple[dict[int, tuple[np.ndarr
     centre = np.asarray(f.pad, float) - radius * np.asarray(f.pad_normal, float) / np.linalg.norm(f.pad_normal)
     lo, hi = boxes[last]
     axis = int(np.argmax(hi - lo))
+    tip = float(np.asarray(f.tip, float)[axis])
     if lo[axis] < centre[axis] < hi[axis]:
-        if abs(hi[axis]) >= abs(lo[axis]):
+        if abs(hi[axis] - tip) <= abs(lo[axis] - tip):  # cut the end that carries the fingertip
             hi[axis] = centre[axis]
         else:
             lo[axis] = centre[axis]

@@ -83,7 +83,14 @@ def reach_maps(hand, samples: int = 50000, seed: int = 1) -> dict[str, ReachMap]
         centres.append(c)
         normals.append(n)
     centres, normals = np.concatenate(centres), np.concatenate(normals)
-    return {f.name: ReachMap(f.name, centres[:, i], normals[:, i], q, cKDTree(centres[:, i])) for i, f in enumerate(hand.fingers)}
+    maps = {}
+    for i, f in enumerate(hand.fingers):
+        # one sample per 1 mm cell and 5° of pad direction: a finger with few DOFs repeats itself
+        key = np.concatenate([np.round(centres[:, i] / 0.001), np.round(normals[:, i] / 0.09)], axis=1)
+        _, keep = np.unique(key, axis=0, return_index=True)
+        keep = np.sort(keep)
+        maps[f.name] = ReachMap(f.name, centres[keep, i], normals[keep, i], q[keep], cKDTree(centres[keep, i]))
+    return maps
 
 
 def meeting_point(maps: dict[str, ReachMap], fingers: list[str], samples: int = 3000, seed: int = 2) -> np.ndarray:
