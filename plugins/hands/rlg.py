@@ -60,7 +60,7 @@ class RlgParams(PluginParams):
     contact_depth: float = Field(0.003, ge=0.0, description="... and this deep at most (m)")
     palm_margin: float = Field(0.005, ge=0.0, description="palm stops this far from the object while moving in (m)")
     support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
-    fewer_fingers: bool = Field(True, description="if no placement uses every finger, try again with one finger fewer (kept open and clear)")
+    fewer_fingers: bool = Field(True, description="if no placement uses every finger, try again with one finger fewer, down to 3 (free fingers kept open and clear)")
     exact_fallback: bool = Field(True, description="test the n-th finger with the exact LP when Prop. 1 certifies no candidate")
 
 
@@ -100,8 +100,8 @@ class RlgPlacer:
         last = "thumb" if "thumb" in names[:n] else names[n - 1]  # the opposing finger closes the grasp
         self.order = [x for x in names[:n] if x != last] + [last]
         self.orders = [self.order]
-        if self.params.fewer_fingers and len(self.order) > 3:  # fallback: one finger fewer (the last non-thumb one stays open)
-            self.orders.append(self.order[:-2] + self.order[-1:])
+        while self.params.fewer_fingers and len(self.orders[-1]) > 3:  # fallbacks: one finger fewer each (the last non-thumb one stays open)
+            self.orders.append(self.orders[-1][:-2] + self.orders[-1][-1:])
         self.iks = {tuple(o): HandIK(self.hand, o) for o in self.orders}
         self.workspaces = finger_workspaces(self.hand)
         self.maps = reach_maps(self.hand)
@@ -187,9 +187,9 @@ class RlgPlacer:
         causes: Counter = Counter()
         self._hits: Counter = Counter()
         tried = 0
+        shares = np.cumsum([0.55] + [0.45 / max(len(self.orders) - 1, 1)] * (len(self.orders) - 1))
         for attempt, order in enumerate(self.orders):
-            share = 1.0 if attempt == len(self.orders) - 1 else 0.6  # the fallback gets what the full hand left
-            deadline = start + share * p.max_seconds
+            deadline = start + min(1.0, shares[attempt] + 1e-9) * p.max_seconds  # the full hand first, fallbacks share the rest
             grasp, n_tried = self._search(order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx)
             tried += n_tried
             if grasp is not None:
