@@ -122,6 +122,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)")
     tr.add_argument("--variants", type=int, default=400, metavar="N", help="variants of each catalogue object")
     tr.add_argument("--epochs", type=int, default=60, metavar="N")
+    tr.add_argument("--realistic", type=int, default=3, metavar="N",
+                    help="also train on N segmented and fitted variants of every catalogue object (default 3; 0: exact descriptions only)")
     _common(tr, top=False)
     return parser
 
@@ -472,7 +474,7 @@ def cmd_train_selector(args: argparse.Namespace) -> int:
     from gbc_plugins.selectors.mlp_model import default_weights_path, train
 
     out = Path(args.output) if args.output else default_weights_path()
-    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs)
+    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic)
     out.parent.mkdir(parents=True, exist_ok=True)
     weights.save(out)
     print(f"trained on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")

@@ -50,7 +50,8 @@ def test_shipped_weights_pick_the_human_choice_on_held_back_variants():
 
 def test_shipped_weights_are_reproducible_from_the_seed():
     shipped = load_weights()
-    again, _ = train(seed=shipped.meta["seed"], variants=shipped.meta["variants"], epochs=shipped.meta["epochs"])
+    again, _ = train(seed=shipped.meta["seed"], variants=shipped.meta["variants"], epochs=shipped.meta["epochs"],
+                     realistic=shipped.meta.get("realistic", 0))
     np.testing.assert_allclose(again.w1, shipped.w1, atol=1e-6)
     np.testing.assert_allclose(again.w2, shipped.w2, atol=1e-6)
 
@@ -130,3 +131,22 @@ def test_position_features_tell_a_handle_from_a_rim():
     rim_in_body = radial_position(can[1].centroid[None], can[0].params[None])[0]
     assert handle_in_body > 0 > rim_in_body
     assert radial_position(np.zeros((1, 3)), np.full((1, 15), np.nan))[0] == 0.0
+
+
+def test_axial_position_tells_a_neck_from_a_handle():
+    from gbc_plugins.selectors.features import axial_position
+
+    mug = place_parts(TEMPLATES["mug"], np.random.default_rng(0))
+    bottle = place_parts(TEMPLATES["bottle"], np.random.default_rng(0))
+    handle = axial_position(mug[1].centroid[None], mug[0].params[None])[0]
+    neck = axial_position(bottle[1].centroid[None], bottle[0].params[None])[0]
+    assert neck > 0.95 and handle < 0.3
+    assert axial_position(np.zeros((1, 3)), np.full((1, 15), np.nan))[0] == 0.0
+
+
+def test_realistic_pairs_come_from_segmented_and_fitted_meshes():
+    from gbc_plugins.selectors.realistic import realistic_samples
+
+    x, y, tid = realistic_samples((TEMPLATES["hammer"],), variants=1, seed=0)
+    assert x.shape[1] == PAIR_FEATURES and len(x) >= 2 and set(y) == {0.0, 1.0}
+    assert (tid == 0).all()

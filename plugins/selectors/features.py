@@ -12,7 +12,11 @@ larger of the two parts' longest semi-axes:
   ±3), and the same for B in A. A handle's centroid lies outside the body; a rim's, like a lid's
   ring, lies inside it, although both are thin bent parts.
 
-Only ratios enter, so the features do not depend on the object's scale or pose.
+* along which axis (version 3): |cos| of the angle between the other part's symmetry (z) axis and
+  the line from its centre to this part's centroid, for A in B and B in A: a neck sits on the
+  body's axis (≈ 1), a handle beside it (≈ 0), even when both are fitted as plain cylinders.
+
+Only ratios and angles enter, so the features do not depend on the object's scale or pose.
 """
 from __future__ import annotations
 
@@ -20,9 +24,9 @@ import numpy as np
 
 from gbc_framework.records import PRIMITIVE_KINDS
 
-FEATURE_VERSION = 2
+FEATURE_VERSION = 3
 PART_FEATURES = len(PRIMITIVE_KINDS) + 5
-PAIR_FEATURES = 2 * PART_FEATURES + 5
+PAIR_FEATURES = 2 * PART_FEATURES + 7
 KIND_INDEX = {k: i for i, k in enumerate(PRIMITIVE_KINDS)}
 
 
@@ -53,7 +57,30 @@ def radial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
     return out
 
 
-def pair_features(kind_a, sizes_a, kind_b, sizes_b, rel_ab=None, rel_ba=None) -> np.ndarray:
+def axial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """|cos| of the angle between each model's z axis and the line from its centre to the centroid
+    (N,); NaN rows of ``params`` or a centroid at the centre give 0."""
+    from gbc_framework.superquadric import rotation_matrices
+
+    c = np.asarray(centroids, dtype=float).reshape(-1, 3)
+    p = np.asarray(params, dtype=float).reshape(-1, 15)
+    ok = np.isfinite(p).all(axis=1)
+    out = np.zeros(len(p))
+    if ok.any():
+        axis = rotation_matrices(p[ok, 12:15])[:, :, 2]
+        d = c[ok] - p[ok, 9:12]
+        n = np.linalg.norm(d, axis=1)
+        out[ok] = np.where(n > 1e-12, np.abs(np.einsum("ij,ij->i", d, axis)) / np.maximum(n, 1e-12), 0.0)
+    return out
+
+
+def position_features(centroids_a, params_a, centroids_b, params_b) -> tuple[np.ndarray, ...]:
+    """The four position features of pairs: radial and axial position of A in B, then of B in A."""
+    return (radial_position(centroids_a, params_b), radial_position(centroids_b, params_a),
+            axial_position(centroids_a, params_b), axial_position(centroids_b, params_a))
+
+
+def pair_features(kind_a, sizes_a, kind_b, sizes_b, rel_ab=None, rel_ba=None, ax_ab=None, ax_ba=None) -> np.ndarray:
     """(N, PAIR_FEATURES) features of N pairs; sizes are (N, 3) semi-axes in any order; ``rel_ab``
     is A's centroid position in B (:func:`radial_position`), 0 when unknown."""
     sa = np.sort(np.maximum(np.asarray(sizes_a, dtype=float).reshape(-1, 3), 1e-6), axis=1)[:, ::-1]
@@ -68,4 +95,6 @@ def pair_features(kind_a, sizes_a, kind_b, sizes_b, rel_ab=None, rel_ba=None) ->
     n = len(sa)
     rab = np.zeros(n) if rel_ab is None else np.asarray(rel_ab, dtype=float).reshape(n)
     rba = np.zeros(n) if rel_ba is None else np.asarray(rel_ba, dtype=float).reshape(n)
-    return np.hstack([part(kind_a, sa), part(kind_b, sb), between, rab[:, None], rba[:, None]])
+    aab = np.zeros(n) if ax_ab is None else np.asarray(ax_ab, dtype=float).reshape(n)
+    aba = np.zeros(n) if ax_ba is None else np.asarray(ax_ba, dtype=float).reshape(n)
+    return np.hstack([part(kind_a, sa), part(kind_b, sb), between, rab[:, None], rba[:, None], aab[:, None], aba[:, None]])

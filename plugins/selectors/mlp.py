@@ -19,7 +19,7 @@ from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ObjectModel, Part, Primitive, Selection
 from gbc_framework.stages import RunContext
 
-from .features import pair_features, radial_position
+from .features import pair_features, position_features
 from .mlp_model import MLPWeights, load_weights
 
 
@@ -33,11 +33,11 @@ def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray,
     """P(part i is grasped rather than part j), symmetrised over the pair order. ``centroids``
     (n, 3) and ``params`` (n, 15; NaN rows for parts without a model) give the position features."""
     k = np.asarray(kinds)
-    rij = rji = None
+    rij = rji = aij = aji = None
     if centroids is not None and params is not None:
-        rij, rji = radial_position(centroids[i], params[j]), radial_position(centroids[j], params[i])
-    ab = w.predict(pair_features(k[i], sizes[i], k[j], sizes[j], rij, rji))
-    ba = w.predict(pair_features(k[j], sizes[j], k[i], sizes[i], rji, rij))
+        rij, rji, aij, aji = position_features(centroids[i], params[i], centroids[j], params[j])
+    ab = w.predict(pair_features(k[i], sizes[i], k[j], sizes[j], rij, rji, aij, aji))
+    ba = w.predict(pair_features(k[j], sizes[j], k[i], sizes[i], rji, rij, aji, aij))
     return 0.5 * (ab + 1.0 - ba)
 
 

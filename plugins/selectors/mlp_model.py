@@ -20,7 +20,7 @@ import numpy as np
 from gbc_framework.errors import GBCError
 
 from .catalogue import CATALOGUE, Template, place_parts
-from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, radial_position
+from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, position_features
 
 WEIGHTS_NAME = "mlp_selector.npz"
 CONFUSIONS = {
@@ -108,17 +108,21 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
                     ca.append(a.centroid); cb.append(b.centroid); pa.append(a.params); pb.append(b.params)
                     y.append(1.0 if a.part.name in t.grasp else 0.0)
                     tid.append(ti)
-    rel_ab = radial_position(np.array(ca), np.array(pb))
-    rel_ba = radial_position(np.array(cb), np.array(pa))
+    rel_ab, rel_ba, ax_ab, ax_ba = position_features(np.array(ca), np.array(pa), np.array(cb), np.array(pb))
     if noise > 0:  # fitted models and segment centroids are not exact
         rel_ab = rel_ab + rng.normal(0.0, 0.15 * noise, len(rel_ab))
         rel_ba = rel_ba + rng.normal(0.0, 0.15 * noise, len(rel_ba))
-    x = pair_features(np.array(ka), np.array(sa), np.array(kb), np.array(sb), rel_ab, rel_ba)
+        ax_ab = np.clip(ax_ab + rng.normal(0.0, 0.1 * noise, len(ax_ab)), 0.0, 1.0)
+        ax_ba = np.clip(ax_ba + rng.normal(0.0, 0.1 * noise, len(ax_ba)), 0.0, 1.0)
+    x = pair_features(np.array(ka), np.array(sa), np.array(kb), np.array(sb), rel_ab, rel_ba, ax_ab, ax_ba)
     return x, np.array(y), np.array(tid)
 
 
-def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60, log=print) -> tuple[MLPWeights, dict]:
-    """Train the pair MLP by backpropagation (torch, one CPU thread); returns weights and figures."""
+def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60, log=print, realistic: int = 0,
+          realistic_weight: int = 20) -> tuple[MLPWeights, dict]:
+    """Train the pair MLP by backpropagation (torch, one CPU thread); returns weights and figures.
+    ``realistic`` > 0 adds pairs from that many segmented and fitted variants of every catalogue
+    object (:mod:`.realistic`), repeated ``realistic_weight`` times."""
     import torch
 
     torch.set_num_threads(1)
@@ -126,6 +130,13 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
     start = time.perf_counter()
     rng = np.random.default_rng(seed)
     x, y, _ = make_pairs(CATALOGUE, variants, rng)
+    if realistic > 0:
+        from .realistic import realistic_samples
+
+        xr, yr, _ = realistic_samples(variants=realistic, seed=seed)
+        if len(xr):
+            x = np.concatenate([x] + [xr] * realistic_weight)
+            y = np.concatenate([y] + [yr] * realistic_weight)
     mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-6
     xt = torch.tensor((x - mean) / scale, dtype=torch.float32)
     yt = torch.tensor(y, dtype=torch.float32)
@@ -144,7 +155,7 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
     w = MLPWeights(
         model[0].weight.detach().numpy().T.astype(np.float64), model[0].bias.detach().numpy().astype(np.float64),
         model[2].weight.detach().numpy().T[:, 0].astype(np.float64), float(model[2].bias.detach().numpy()[0]),
-        mean, scale, {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs, "samples": int(len(x))},
+        mean, scale, {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs, "samples": int(len(x)), "realistic": realistic},
     )
     figures = validate(w, seed)
     figures["train_seconds"] = time.perf_counter() - start

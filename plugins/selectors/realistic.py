@@ -1,0 +1,80 @@
+"""Training pairs as the selector meets them at run time: catalogue objects are meshed, segmented and
+fitted by the real stages, and each segment takes the catalogue part it mostly lies on. The pairs
+(grasp segment, other segment) then carry the real segmenter's splits and the fitter's class
+confusions, which the exact catalogue descriptions do not (issue 6: handles fitted as plain boxes,
+bodies in several segments)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .catalogue import CATALOGUE, Template, place_parts
+from .features import pair_features, position_features
+
+
+def _face_parts(mesh, placed) -> np.ndarray:
+    """Index of the catalogue part each face lies on (the model whose surface passes closest)."""
+    from gbc_framework.superquadric import log_inside_outside, to_canonical
+
+    centres = mesh.triangles_center
+    scores = []
+    for p in placed:
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            v = np.abs(log_inside_outside(to_canonical(centres, p.params), p.params))
+        scores.append(np.where(np.isfinite(v), v, np.inf))
+    return np.argmin(np.array(scores), axis=0)
+
+
+def realistic_samples(templates: tuple[Template, ...] = CATALOGUE, variants: int = 3, seed: int = 0, min_area_fraction: float = 0.01):
+    """(features, labels, template index) of pairs from segmented and fitted catalogue meshes."""
+    import trimesh
+
+    from gbc_framework.config import build_config
+    from gbc_framework.manager import PluginManager
+    from gbc_framework.parts import parts_from_segmentation
+    from gbc_framework.meshio import object_from_mesh
+    from gbc_framework.stages import RunContext
+    from gbc_framework.superquadric import superquadric_mesh
+
+    from .mlp import _model_or_nan, part_description
+
+    pm = PluginManager(autoload=False)
+    cfg = build_config({}, pm)
+    segmenter = cfg.stages["segmenter"].plugin.spec.factory(cfg.stages["segmenter"].params)
+    fitter = cfg.stages["primitives"].plugin.spec.factory(cfg.stages["primitives"].params)
+    rng = np.random.default_rng(seed)
+    feats, labels, tids = [], [], []
+    for ti, t in enumerate(templates):
+        for v in range(variants):
+            placed = place_parts(t, rng)
+            meshes = [superquadric_mesh(p.params, 40, 64) for p in placed]
+            mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
+            obj = object_from_mesh(mesh, source=f"{t.name}-{v}")
+            ctx = RunContext(seed, np.random.default_rng([seed, ti, v]), "segmenter")
+            seg = segmenter.segment(obj, ctx)
+            parts = parts_from_segmentation(obj, seg)
+            prims = fitter.fit(obj, parts, RunContext(seed, np.random.default_rng([seed, ti, v, 1]), "primitives"))
+            owner = _face_parts(obj.mesh, placed)
+            total = sum(p.area for p in parts)
+            keep = [p for p in parts if p.area >= min_area_fraction * total]
+            by_label = {p.part_label: p for p in prims}
+            grasp = []
+            for p in keep:
+                counts = np.bincount(owner[p.face_ids], weights=obj.mesh.area_faces[p.face_ids], minlength=len(placed))
+                grasp.append(placed[int(np.argmax(counts))].part.name in t.grasp)
+            if not any(grasp) or all(grasp):
+                continue
+            desc = [part_description(p, by_label.get(p.label)) for p in keep]
+            cent = np.array([p.centroid for p in keep])
+            params = np.array([_model_or_nan(by_label.get(p.label)) for p in keep])
+            for i in range(len(keep)):
+                for j in range(len(keep)):
+                    if i == j or grasp[i] == grasp[j]:
+                        continue
+                    pos = position_features(cent[i:i + 1], params[i:i + 1], cent[j:j + 1], params[j:j + 1])
+                    x = pair_features(np.array([desc[i][0]]), desc[i][1][None], np.array([desc[j][0]]), desc[j][1][None], *pos)
+                    feats.append(x[0])
+                    labels.append(1.0 if grasp[i] else 0.0)
+                    tids.append(ti)
+    if not feats:
+        return np.zeros((0, 0)), np.zeros(0), np.zeros(0, dtype=int)
+    return np.array(feats), np.array(labels), np.array(tids)
