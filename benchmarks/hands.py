@@ -31,6 +31,9 @@ HERE = Path(__file__).resolve().parent
 HANDS = ("dlr", "rutgers", "barrett", "parallel_jaw")
 GENERATED = ("mug", "wine_glass", "hammer", "bottle", "spoon", "box", "screwdriver", "pan", "can", "flashlight", "knife", "dumbbell")
 
+HAND_PARAMS = {"parallel_jaw": {"torsion": 0.005}}
+"""Two contacts need soft-finger pads (5 mm of torsional friction) to be force closure."""
+
 _PIPELINES: dict = {}
 
 
@@ -42,7 +45,7 @@ def _pipeline(hand: str):
 
         pm = PluginManager(autoload=False)
         cfg = {"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.5}},
-                          "hand": {"plugin": "rlg", "params": {"hand": hand}}, "approach": {"plugin": "ompl"}}}
+                          "hand": {"plugin": "rlg", "params": {"hand": hand, **HAND_PARAMS.get(hand, {})}}, "approach": {"plugin": "ompl"}}}
         _PIPELINES[hand] = Pipeline(build_config(cfg, pm), pm)
     return _PIPELINES[hand]
 
@@ -115,7 +118,8 @@ def main(argv=None) -> int:
                       f"`.venv/bin/python benchmarks/hands.py --write` — {len(objects)} objects ({len(GENERATED)} generated + "
                       f"{len(objects) - len(GENERATED)} from ../shared), full pipeline (curvature → superquadric → mlp → prop1 → rlg → ompl), "
                       f"{args.workers} worker processes, one BLAS/torch thread each; wall {wall:.0f} s.", "",
-                      "Success = collision-free force-closure hand grasp (exact LP with the real contacts) and an exact OMPL path.", "",
+                      "Success = collision-free force-closure hand grasp (exact LP with the real contacts) and an exact OMPL path. "
+                      "Point contacts with friction (μ = 0.5), except the parallel-jaw gripper: soft-finger pads, torsion 5 mm.", "",
                       *summary, "", *lines])
     print(body)
     if args.write:

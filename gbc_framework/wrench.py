@@ -54,6 +54,18 @@ def contact_wrenches(points: np.ndarray, cone_edges: np.ndarray, center: np.ndar
     return np.concatenate([f, torque], axis=-1)
 
 
+def soft_contact_wrenches(points: np.ndarray, normals: np.ndarray, cone_edges: np.ndarray, center: np.ndarray, torque_scale: float,
+                          torsion: float) -> np.ndarray:
+    """Primitive wrenches (n, 2m, 6) of soft-finger contacts: each cone edge (unit normal force) with a
+    torsional moment ±``torsion``·n about the contact normal (``torsion`` in m: the largest torsional
+    moment per unit normal force). ``torsion`` = 0 gives the point contacts twice."""
+    base = contact_wrenches(points, cone_edges, center, torque_scale)  # (n, m, 6)
+    n = _unit(np.asarray(normals, dtype=float).reshape(-1, 3))
+    twist = np.zeros((len(n), 1, 6))
+    twist[:, 0, 3:] = float(torsion) * n / float(torque_scale)
+    return np.concatenate([base + twist, base - twist], axis=1)
+
+
 def grasp_wrenches(points: np.ndarray, normals: np.ndarray, mu: float, edges: int, center: np.ndarray, torque_scale: float) -> np.ndarray:
     """All primitive wrenches of a grasp, stacked as rows (n·m, 6)."""
     cones = friction_cone_edges(normals, mu, edges)

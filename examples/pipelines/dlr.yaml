@@ -7,7 +7,7 @@ stages:
     params: {fingers: 4, mu: 0.5, max_seconds: 0.5}
   hand:
     plugin: rlg
-    params: {hand: dlr, mu: 0.5, max_seconds: 4.0}
+    params: {hand: dlr, mu: 0.5, max_poses: 80}
   approach:
     plugin: ompl
     params: {planner: RRTConnect, backoff: 0.12, max_seconds: 1.0}

@@ -161,7 +161,8 @@ def parallel_jaw() -> HandSpec:
         tip = (back @ np.array([0.0, 0.0, 50.0 * MM, 1.0]))[:3]
         corners = np.array([[-5.0, -10.0, 0.0], [5.0, 10.0, 50.0]]) * MM @ back[:3, :3].T  # the finger, in the joint frame
         normal = back[:3, :3] @ np.array([-sign, 0.0, 0.0])  # the pad faces the other jaw
-        fingers.append(FingerSpec(name, base, (slide,), tip, tip, normal, ((0, corners.min(axis=0), corners.max(axis=0)),)))
+        pad = (back @ np.array([-sign * 5.0 * MM, 0.0, 40.0 * MM, 1.0]))[:3]  # on the inner face, 10 mm below the jaw's end
+        fingers.append(FingerSpec(name, base, (slide,), tip, pad, normal, ((0, corners.min(axis=0), corners.max(axis=0)),)))
     return HandSpec("parallel_jaw", 1, tuple(fingers), (np.array([-60.0, -15.0, -30.0]) * MM, np.array([60.0, 15.0, 0.0]) * MM),
                     np.array([0.0, 0.0, 35.0]) * MM, np.array([0.0, 0.0, 1.0]), "parallel-jaw gripper: 2 fingers, 1 DOF, 85 mm opening")
 

@@ -27,7 +27,8 @@ from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.contacts import sample_surface, unusable_part
 from gbc_framework.records import ClosureResult, FingerContact, HandGrasp, ObjectModel, Part
 from gbc_framework.stages import RunContext
-from gbc_framework.wrench import contact_wrenches, force_closure, friction_cone_edges, hull_quality, may_be_force_closure, separated_from_origin
+from gbc_framework.wrench import (contact_wrenches, force_closure, friction_cone_edges, hull_quality, may_be_force_closure,
+                                  separated_from_origin, soft_contact_wrenches)
 from gbc_plugins.closure.wrench_basis import BETA_TOLERANCE, basis_inverses, cone_margins
 
 from .collision import HandCollider
@@ -50,8 +51,8 @@ class RlgParams(PluginParams):
     last_candidates: int = Field(256, ge=1, le=100_000, description="part points tried for the n-th finger per palm pose")
     crowd_weight: float = Field(1.0, ge=0.0, description="palm poses are ranked by part points in the finger spheres minus this × other-part points")
     rerank: int = Field(96, ge=0, le=10_000, description="best palm poses (by the spheres) re-ranked by the sampled reach")
-    max_poses: int = Field(80, ge=1, description="budget: palm poses tried")
-    max_seconds: float = Field(4.0, gt=0.0, description="budget: wall time (s)")
+    max_poses: int = Field(80, ge=1, description="budget: palm poses tried with every finger (each fallback gets half); deterministic")
+    max_seconds: float = Field(10.0, gt=0.0, description="guard: wall time (s) after which the search stops whatever the pose budget")
     ik_iterations: int = Field(60, ge=1, le=1000, description="IK iterations per batch")
     reach_tolerance: float = Field(0.003, gt=0.0, description="a contact's pad centre must lie this close to a sampled reachable one (m)")
     low_dof_tolerance: float = Field(0.03, gt=0.0, description="the same for fingers with fewer than 3 DOFs (the wrist correction closes the gap)")
@@ -61,6 +62,7 @@ class RlgParams(PluginParams):
     palm_margin: float = Field(0.005, ge=0.0, description="palm stops this far from the object while moving in (m)")
     support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
     fewer_fingers: bool = Field(True, description="if no placement uses every finger, try again with one finger fewer, down to 3 (free fingers kept open and clear)")
+    torsion: float = Field(0.0, ge=0.0, le=0.1, description="soft-finger torsional friction (m: torsional moment per unit normal force); 0 = point contacts")
     exact_fallback: bool = Field(True, description="test the n-th finger with the exact LP when Prop. 1 certifies no candidate")
 
 
@@ -159,9 +161,9 @@ class RlgPlacer:
         why = unusable_part(obj, part)
         if why:
             return self._failure(f"not graspable by {self.hand.name}: {why}")
-        if len(self.order) < 3:
+        if len(self.order) < 3 and p.torsion <= 0:
             return self._failure(f"not graspable by {self.hand.name}: {len(self.order)} point contacts with friction cannot be force closure in 3-D "
-                                 "(nothing resists torsion about the line between them; this contact model has no torsional friction)")
+                                 "(nothing resists torsion about the line between them): set the rlg parameter torsion > 0 for soft-finger pads")
         points, normals, _ = sample_surface(obj, part, p.samples, ctx.rng)
         extents = np.sort(trimesh.bounds.oriented_bounds(points)[1])  # the tightest box: its thinnest side must fit
         ws = self.workspaces
@@ -182,24 +184,27 @@ class RlgPlacer:
             if count > 0:
                 rest = obj.mesh.triangles_center[others[ctx.rng.choice(len(others), size=count, p=area[others] / area[others].sum())]]
         cones = friction_cone_edges(normals, p.mu, p.cone_edges)
-        edge_w = contact_wrenches(points, cones, obj.center_of_mass, obj.torque_scale)  # (N, m, 6)
-        unit_w = edge_w / np.linalg.norm(edge_w, axis=2, keepdims=True)
+        point_w = contact_wrenches(points, cones, obj.center_of_mass, obj.torque_scale)  # (N, m, 6)
+        unit_w = point_w / np.linalg.norm(point_w, axis=2, keepdims=True)  # Prop. 1 on point contacts: sound for soft ones too
+        edge_w = soft_contact_wrenches(points, normals, cones, obj.center_of_mass, obj.torque_scale, p.torsion) if p.torsion > 0 else point_w
         causes: Counter = Counter()
         self._hits: Counter = Counter()
         tried = 0
-        shares = np.cumsum([0.55] + [0.45 / max(len(self.orders) - 1, 1)] * (len(self.orders) - 1))
+        deadline = start + p.max_seconds  # a guard: the pose budgets below keep results independent of the machine's load
         for attempt, order in enumerate(self.orders):
-            deadline = start + min(1.0, shares[attempt] + 1e-9) * p.max_seconds  # the full hand first, fallbacks share the rest
-            grasp, n_tried = self._search(order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx)
+            budget = p.max_poses if attempt == 0 else max(1, p.max_poses // 2)  # the full hand first, then each fallback
+            grasp, n_tried = self._search(order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx, budget)
             tried += n_tried
             if grasp is not None:
-                return HandGrasp(**{**grasp, "stats": {**self._stats(poses, tried, start, causes), "fingers_in_contact": len(order)}})
+                model = f"soft finger, torsion {p.torsion:g} m" if p.torsion > 0 else "point contact with friction"
+                return HandGrasp(**{**grasp, "stats": {**self._stats(poses, tried, start, causes), "fingers_in_contact": len(order),
+                                                       "contact_model": model, "mu": p.mu}})
         summary = ", ".join(f"{v}× {c}" for c, v in causes.most_common() if v) or "no palm pose puts every finger's workspace on the part"
         fingers = " or ".join(str(len(o)) for o in self.orders)
         return self._failure(f"no collision-free force-closure placement of {self.hand.name} ({fingers} fingers) in {tried} palm poses ({summary})",
                              self._stats(poses, tried, start, causes))
 
-    def _search(self, order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx):
+    def _search(self, order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx, budget):
         """Palm poses in ranked order for one set of contact fingers until a grasp or the deadline."""
         p = self.params
         ws = self.workspaces
@@ -234,7 +239,7 @@ class RlgPlacer:
             ranked = np.concatenate([top, ranked[p.rerank:]])
         gap = 2.0 * radius.max() + 0.001  # two pads side by side
         tried = 0
-        for k in ranked[: p.max_poses]:
+        for k in ranked[:budget]:
             if time.perf_counter() > deadline:
                 causes["time budget"] += 1
                 break
@@ -347,7 +352,7 @@ class RlgPlacer:
                 for a, b in check.self_hits:
                     self._hits[f"{a}/{b}"] += 1
                 continue
-            wrenches = contact_wrenches(points[idx], cones[idx], obj.center_of_mass, obj.torque_scale).reshape(-1, 6)
+            wrenches = edge_w[idx].reshape(-1, 6)  # the real contacts, in the chosen contact model
             closed = force_closure(wrenches)
             if not closed:
                 causes["exact test rejects"] += 1
