@@ -147,7 +147,7 @@ def _screenshot(page: Path, shot: Path, fragment: str = "") -> list[bytes]:
     cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", *quiet,
            f"--proxy-server=127.0.0.1:{watch.port}", "--proxy-bypass-list=<-loopback>", "--no-first-run",
            f"--user-data-dir={shot.parent / 'profile'}", f"--screenshot={shot}", "--window-size=900,700",
-           "--virtual-time-budget=8000", page.resolve().as_uri() + fragment]
+           "--virtual-time-budget=8000", "--run-all-compositor-stages-before-draw", page.resolve().as_uri() + fragment]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert shot.is_file(), proc.stderr[-2000:]
     watch.sock.close()
