@@ -63,6 +63,7 @@ class RlgParams(PluginParams):
     support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
     fewer_fingers: bool = Field(True, description="if no placement uses every finger, try again with one finger fewer, down to 3 (free fingers kept open and clear)")
     torsion: float = Field(0.0, ge=0.0, le=0.1, description="soft-finger torsional friction (m: torsional moment per unit normal force); 0 = point contacts")
+    adaptive_roles: bool = Field(False, description="per palm pose, the finger reaching the most part points is placed by Prop. 1 (default: the thumb, as in the paper)")
     exact_fallback: bool = Field(True, description="test the n-th finger with the exact LP when Prop. 1 certifies no candidate")
 
 
@@ -284,6 +285,10 @@ class RlgPlacer:
         if any(len(r) == 0 for r in reach):
             causes["no part point in a finger's sampled reach"] += 1
             return None
+        # the finger with the fewest reachable points is placed first, the one with the most closes the
+        # grasp by Prop. 1 (its choice is the widest); ``roles`` lists finger positions in that order
+        roles = np.argsort([len(r) for r in reach], kind="stable") if p.adaptive_roles else np.arange(n)
+        reach = [reach[r] for r in roles]
         # fingers 1..n-1: random contacts in sphere ∩ part, each apart from the fingers already placed
         sets = _draw_sets(reach[: n - 1], points, gap, p.sets, rng)
         if len(sets) == 0:
@@ -327,7 +332,9 @@ class RlgPlacer:
         if not chosen:
             causes["no force-closure contact for the last finger"] += 1
             return None
-        contacts = np.array([np.append(s, c) for s, c, _ in chosen])  # (B, n)
+        by_role = np.array([np.append(s, c) for s, c, _ in chosen])  # (B, n) in role order
+        contacts = np.empty_like(by_role)
+        contacts[:, roles] = by_role  # back to the fingers' order
         b = len(contacts)
         targets = targets_all[np.arange(n)[None, :], contacts]  # (B, n, 3)
         directions = -normals[contacts]
