@@ -178,3 +178,18 @@ def test_rlg_is_a_hand_placer_returning_a_hand_grasp(dlr_result):
     manager, pipeline, obj, result = dlr_result
     assert isinstance(result.hand, HandGrasp) and result.hand.method.startswith("rlg+")
     assert result.provenance.plugins[4].name == "rlg"
+
+
+def test_adaptive_roles_still_put_every_pad_on_its_contact(cylinder_path, manager):
+    from gbc_plugins.hands.urdf_model import UrdfHand
+
+    result = _pipeline(manager, hand="dlr", adaptive_roles=True).run(load_object(cylinder_path))
+    g = result.hand
+    assert g.success, g.reason
+    hand = UrdfHand(manager.hand("dlr").spec.load())
+    centres, _ = hand.pad_frames(np.array(g.dofs)[None])
+    wrist = np.asarray(g.wrist_pose)
+    by_name = {f.name: (i, f) for i, f in enumerate(hand.fingers)}
+    for c in g.contacts:
+        i, f = by_name[c.finger]
+        assert np.linalg.norm(wrist[:3, :3] @ centres[0, i] + wrist[:3, 3] - (c.point + f.pad_radius * c.normal)) < 1.5e-3
