@@ -83,6 +83,8 @@ class OmplApproach:
         start_time = time.perf_counter()
         hand = resolve_hand(grasp.hand, self.manager)
         collider = HandCollider(hand, obj.mesh, p.support_height)
+        if not collider.object.watertight:
+            ctx.warn("the object is not watertight: the path is checked against its surface only")
         goal = np.asarray(grasp.wrist_pose)
         q_grasp = np.asarray(grasp.dofs, dtype=float)
         if q_grasp.shape != (hand.dofs,):

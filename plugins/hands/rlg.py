@@ -173,6 +173,8 @@ class RlgPlacer:
         if extents[-1] < 2.0 * ws.pad_radius:
             return self._failure(f"not graspable by {self.hand.name}: part {extents[-1]:.4f} m < pad size {2 * ws.pad_radius:.4f} m")
         collider = HandCollider(self.hand, obj.mesh, p.support_height)
+        if not collider.object.watertight:
+            ctx.warn("the object is not watertight: hand links are checked against its surface only (a link wholly inside is not detected)")
         centre = points.mean(axis=0)
         poses = self._palm_poses(collider, centre, float(extents[-1]), ctx.rng)
         if len(poses) == 0:
