@@ -134,7 +134,7 @@ class HandCollider:
     def _transform(self, pose: np.ndarray):
         return self._coal.Transform3s(np.ascontiguousarray(pose[:3, :3], dtype=float), np.ascontiguousarray(pose[:3, 3], dtype=float))
 
-    def _inside(self, poses: np.ndarray, q: np.ndarray, wrist: np.ndarray) -> np.ndarray:
+    def _inside(self, poses: np.ndarray) -> np.ndarray:
         if not self.object.watertight:
             return np.zeros(len(poses), dtype=bool)
         local = np.array([s.centre for s in self.hand.shapes])
@@ -181,7 +181,7 @@ class HandCollider:
                 res.clear()
                 if coal.collide(self.hand.shapes[i].geometry, t, other, self._identity, self._quick, res):
                     return False
-        return not (self._inside(poses[mine], q, wrist).any() if mine else False)
+        return not (self._inside(poses[mine]).any() if mine else False)
 
     def valid(self, q: np.ndarray, wrist: np.ndarray, posture: np.ndarray | None = None, containment: bool = True) -> bool:
         """Quick verdict: no shape touches the object, the plane or another finger. ``posture`` (from
@@ -199,7 +199,7 @@ class HandCollider:
                 res.clear()
                 if coal.collide(s.geometry, t, self.plane, self._identity, self._quick, res):
                     return False
-        if containment and self._inside(poses, q, wrist).any():
+        if containment and self._inside(poses).any():
             return False
         return not self._self_hits(poses, first_only=True)
 
@@ -275,7 +275,7 @@ class HandCollider:
         self_hits = tuple(self._self_hits(poses, first_only=first_hit))
         if first_hit and self_hits:
             return HandCheck(tuple(hits), self_hits, float("nan"))
-        inside = self._inside(poses, q, wrist)
+        inside = self._inside(poses)
         hits += [self.hand.shapes[i].link for i in np.flatnonzero(inside)]
         clearance = np.inf
         if not hits and not self_hits:

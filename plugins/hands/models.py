@@ -264,38 +264,25 @@ def hand_urdf(spec: HandSpec) -> str:
 
 def joint_values(spec: HandSpec, q: np.ndarray) -> dict[str, float]:
     """Every URDF joint's value (rad) from the hand's DOF vector: ratio · q[dof] (couplings included)."""
-    q = np.asarray(q, dtype=float)
-    if q.shape != (spec.dofs,):
-        raise ValueError(f"{spec.name} hand has {spec.dofs} DOF, got {q.shape}")
-    return {joint_name(f.name, k): j.ratio * q[j.dof] for f in spec.fingers for k, j in enumerate(f.joints)}
+    from .urdf_model import UrdfHand
+
+    return UrdfHand(describe(spec)).joint_values(np.asarray(q, dtype=float))
 
 
 class HandKinematics:
-    """Batched forward kinematics of a hand with pytorch-kinematics (one thread, float64)."""
+    """Fingertips of a DH hand through its URDF model (batched pytorch-kinematics FK, one thread)."""
 
     def __init__(self, spec: HandSpec):
-        import pytorch_kinematics as pk
-        import torch
+        from .urdf_model import UrdfHand
 
-        torch.set_num_threads(1)
         self.spec = spec
-        self.urdf = hand_urdf(spec)
-        self.chain = pk.build_chain_from_urdf(self.urdf).to(dtype=torch.float64)
-        self.joint_names = self.chain.get_joint_parameter_names()
-        self._ratio = np.zeros((len(self.joint_names), spec.dofs))
-        index = {n: i for i, n in enumerate(self.joint_names)}
-        for f in spec.fingers:
-            for k, j in enumerate(f.joints):
-                self._ratio[index[joint_name(f.name, k)], j.dof] = j.ratio
+        self.model = UrdfHand(describe(spec))
+        self.urdf = self.model.desc.urdf
 
     def fingertips(self, q: np.ndarray) -> np.ndarray:
         """Fingertip points (B, n_fingers, 3) in the palm frame for DOF vectors q (B, dofs)."""
-        import torch
-
-        q = np.atleast_2d(np.asarray(q, dtype=float))
-        th = torch.tensor(q @ self._ratio.T, dtype=torch.float64)
-        frames = self.chain.forward_kinematics(th)
-        return np.stack([frames[f"{f.name}_tip"].get_matrix()[:, :3, 3].numpy() for f in self.spec.fingers], axis=1)
+        poses = self.model.link_poses(np.atleast_2d(np.asarray(q, dtype=float)))
+        return np.stack([poses[f"{f.name}_tip"][:, :3, 3] for f in self.spec.fingers], axis=1)
 
 
 PADS = {"dlr": (0.010, 60.0), "rutgers": (0.00794, 75.0), "barrett": (0.010, 60.0), "parallel_jaw": (0.005, 30.0)}

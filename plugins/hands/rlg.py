@@ -94,6 +94,7 @@ class RlgPlacer:
     def bind(self, manager) -> None:
         """Resolve the hand once, when the pipeline is built (an unknown hand fails here)."""
         self.hand = resolve_hand(self.params.hand, manager)
+        self.finger = {f.name: f for f in self.hand.fingers}
         n = self.params.fingers or len(self.hand.fingers)
         if n > len(self.hand.fingers):
             from gbc_framework.errors import ConfigError
@@ -191,28 +192,28 @@ class RlgPlacer:
         unit_w = point_w / np.linalg.norm(point_w, axis=2, keepdims=True)  # Prop. 1 on point contacts: sound for soft ones too
         edge_w = soft_contact_wrenches(points, normals, cones, obj.center_of_mass, obj.torque_scale, p.torsion) if p.torsion > 0 else point_w
         causes: Counter = Counter()
-        self._hits: Counter = Counter()
+        hits: Counter = Counter()  # colliding links, reported in stats
         tried = 0
         deadline = start + p.max_seconds  # a guard: the pose budgets below keep results independent of the machine's load
         for attempt, order in enumerate(self.orders):
             budget = p.max_poses if attempt == 0 else max(1, p.max_poses // 2)  # the full hand first, then each fallback
-            grasp, n_tried = self._search(order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx, budget)
+            grasp, n_tried = self._search(order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, hits, deadline, ctx, budget)
             tried += n_tried
             if grasp is not None:
                 model = f"soft finger, torsion {p.torsion:g} m" if p.torsion > 0 else "point contact with friction"
-                return HandGrasp(**{**grasp, "stats": {**self._stats(poses, tried, start, causes), "fingers_in_contact": len(order),
+                return HandGrasp(**{**grasp, "stats": {**self._stats(poses, tried, start, causes, hits), "fingers_in_contact": len(order),
                                                        "contact_model": model, "mu": p.mu}})
         summary = ", ".join(f"{v}× {c}" for c, v in causes.most_common() if v) or "no palm pose puts every finger's workspace on the part"
         fingers = " or ".join(str(len(o)) for o in self.orders)
         return self._failure(f"no collision-free force-closure placement of {self.hand.name} ({fingers} fingers) in {tried} palm poses ({summary})",
-                             self._stats(poses, tried, start, causes))
+                             self._stats(poses, tried, start, causes, hits))
 
-    def _search(self, order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, deadline, ctx, budget):
+    def _search(self, order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, hits, deadline, ctx, budget):
         """Palm poses in ranked order for one set of contact fingers until a grasp or the deadline."""
         p = self.params
         ws = self.workspaces
         index = [ws.fingers.index(f) for f in order]
-        radius = np.array([next(f for f in self.hand.fingers if f.name == name).pad_radius for name in order])
+        radius = np.array([self.finger[name].pad_radius for name in order])
         targets_all = points[None, :, :] + radius[:, None, None] * normals[None]  # pad centre per finger and point (n, N, 3)
         # rank poses by how well every finger's sphere covers the part (min over fingers of the count) ...
         c_world = np.einsum("kij,fj->kfi", poses[:, :3, :3], ws.centres[index]) + poses[:, None, :3, 3]  # (K, n, 3)
@@ -230,7 +231,7 @@ class RlgPlacer:
             sub = ctx.rng.choice(len(points), size=min(256, len(points)), replace=False)
             reach_count = np.zeros((len(top), len(order)))
             for i, name in enumerate(order):
-                finger = next(f for f in self.hand.fingers if f.name == name)
+                finger = self.finger[name]
                 tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
                 rot = poses[top][:, :3, :3]
                 local_t = np.einsum("kji,kpj->kpi", rot, targets_all[i, sub][None] - poses[top][:, None, :3, 3])
@@ -247,16 +248,16 @@ class RlgPlacer:
                 causes["time budget"] += 1
                 break
             tried += 1
-            grasp = self._try_pose(order, obj, poses[k], inside[k], points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, ctx)
+            grasp = self._try_pose(order, obj, poses[k], inside[k], points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, hits, ctx)
             if grasp is not None:
                 return grasp, tried
         return None, tried
 
-    def _stats(self, poses, tried, start, causes) -> dict:
+    def _stats(self, poses, tried, start, causes, hits) -> dict:
         return {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start,
-                **{f"rejected: {c}": v for c, v in causes.items() if v}, "colliding links": dict(self._hits.most_common(8))}
+                **{f"rejected: {c}": v for c, v in causes.items() if v}, "colliding links": dict(hits.most_common(8))}
 
-    def _try_pose(self, order, obj, wrist, inside, points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, ctx):
+    def _try_pose(self, order, obj, wrist, inside, points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, hits, ctx):
         p = self.params
         rng = ctx.rng
         n = len(order)
@@ -271,7 +272,7 @@ class RlgPlacer:
             r = reach[i]
             local_t = (targets_all[i, r] - trans) @ rot
             local_d = -normals[r] @ rot
-            finger = next(f for f in self.hand.fingers if f.name == name)
+            finger = self.finger[name]
             # a finger with fewer than 3 DOFs reaches a surface only with the wrist's help: a wider net, IK decides
             tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
             ok, best = self.maps[name].feasible(local_t, local_d, tol, np.radians(finger.pad_angle))
@@ -345,7 +346,7 @@ class RlgPlacer:
             dofs = self.hand.finger_dofs(name)
             q0[:, dofs] = self.maps[name].q[seeds[i, contacts[:, i]]][:, dofs]
         result = self.iks[tuple(order)].solve(np.tile(wrist, (b, 1, 1)), q0, targets, directions, iterations=p.ik_iterations)
-        pad_limit = np.radians([next(f for f in self.hand.fingers if f.name == name).pad_angle for name in order])
+        pad_limit = np.radians([self.finger[name].pad_angle for name in order])
         reached = (result.error < p.ik_tolerance).all(axis=1)
         aligned = (result.angle <= pad_limit[None]).all(axis=1)
         causes["IK does not reach the contacts"] += int((~reached).sum())
@@ -357,9 +358,9 @@ class RlgPlacer:
             if not check.free:
                 causes["collision"] += 1
                 for link in check.object_hits:
-                    self._hits[link] += 1
+                    hits[link] += 1
                 for a, b in check.self_hits:
-                    self._hits[f"{a}/{b}"] += 1
+                    hits[f"{a}/{b}"] += 1
                 continue
             wrenches = edge_w[idx].reshape(-1, 6)  # the real contacts, in the chosen contact model
             closed = force_closure(wrenches)
@@ -367,7 +368,7 @@ class RlgPlacer:
                 causes["exact test rejects"] += 1
                 continue
             eps, _ = hull_quality(wrenches)
-            fcs = tuple(FingerContact(name, next(f for f in self.hand.fingers if f.name == name).tip_link, points[j], normals[j])
+            fcs = tuple(FingerContact(name, self.finger[name].tip_link, points[j], normals[j])
                         for name, j in zip(order, idx))
             return dict(hand=self.params.hand, success=True, wrist_pose=result.wrist[i], joints=self.hand.joint_values(result.q[i]),
                         contacts=fcs, force_closure=True, epsilon=float(eps), clearance=check.clearance,
