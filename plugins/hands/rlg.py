@@ -45,6 +45,9 @@ class RlgParams(PluginParams):
     samples: int = Field(3000, ge=100, le=200_000, description="surface points sampled on the part")
     directions: int = Field(24, ge=1, le=500, description="approach directions tried around the part")
     rolls: int = Field(8, ge=1, le=72, description="rolls of the hand about each approach direction")
+    standoffs: tuple[float, ...] = Field((0.0,), description="each palm pose moved in until the palm nearly touches is also tried backed off by these distances (m)")
+    anchored: int = Field(384, ge=0, le=100_000, description="more palm poses anchored on the part by the Prop-1 finger: its pad on a part point, "
+                          "facing the surface, at a sampled posture facing the other fingers, rolled about the normal (0: off)")
     per_finger: int = Field(64, ge=1, le=100_000, description="reachable contact candidates kept per finger and palm pose")
     sets: int = Field(96, ge=1, le=10_000, description="random contact sets of fingers 1..n-1 per palm pose")
     closures: int = Field(12, ge=1, le=1000, description="certified grasps per palm pose passed to IK")
@@ -109,7 +112,8 @@ class RlgPlacer:
         self.iks = {tuple(o): HandIK(self.hand, o) for o in self.orders}
         self.workspaces = finger_workspaces(self.hand)
         self.maps = reach_maps(self.hand)
-        self.centres = [np.asarray(self.hand.desc.approach_point, float), meeting_point(self.maps, self.order)]
+        self.meeting = {tuple(o): meeting_point(self.maps, o) for o in self.orders}
+        self.centres = [np.asarray(self.hand.desc.approach_point, float), self.meeting[tuple(self.order)]]
 
     # ------------------------------------------------------------------ helpers
 
@@ -148,10 +152,54 @@ class RlgPlacer:
                 s = max(0.0, s - (gap - p.palm_margin))
             if gap < 0.0:
                 continue
-            pose = np.eye(4)
-            pose[:3, :3], pose[:3, 3] = rot, centre - s * d - rot @ point
-            poses.append(pose)
+            for back in p.standoffs:  # touching, and backed off for fingertip grasps
+                pose = np.eye(4)
+                pose[:3, :3], pose[:3, 3] = rot, centre - (s + back) * d - rot @ point
+                poses.append(pose)
         return np.array(poses).reshape(-1, 4, 4)
+
+    def _anchored_poses(self, order, collider: HandCollider, points: np.ndarray, normals: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Wrist poses (K, 4, 4) that put the Prop-1 finger's pad on a part point: a sampled posture of
+        that finger whose pad faces the other fingers' meeting point, its pad normal turned against the
+        surface normal, rolled about it; poses whose palm cuts into the object are dropped. A finger with
+        a small workspace (a 3-DOF thumb) reaches the part from these even when no pose facing the part's
+        centre gives it a point."""
+        import coal
+
+        p = self.params
+        if p.anchored <= 0:
+            return np.zeros((0, 4, 4))
+        reach = self.maps[order[-1]]
+        meet = self.meeting[tuple(order)]
+        toward = meet - reach.positions
+        facing = np.einsum("sj,sj->s", reach.normals, toward / np.maximum(np.linalg.norm(toward, axis=1, keepdims=True), 1e-12))
+        pool = np.flatnonzero(facing > np.cos(np.radians(30.0)))
+        if len(pool) == 0:
+            pool = np.argsort(-facing)[:64]
+        rolls = min(p.rolls, p.anchored)
+        count = max(1, p.anchored // rolls)
+        at = rng.choice(len(points), size=count, replace=len(points) < count)
+        sample = rng.choice(pool, size=count)
+        want = np.repeat(-normals[at], rolls, axis=0)  # pad normal in the world: against the surface normal
+        align = _rotations_between(np.repeat(reach.normals[sample], rolls, axis=0), want)
+        roll = (np.tile(np.arange(rolls) / rolls, count) + rng.uniform(0, 1.0 / rolls, count * rolls)) * 2 * np.pi
+        rot = Rotation.from_rotvec(want * roll[:, None]).as_matrix() @ align
+        pad_at = np.repeat(points[at] + self.finger[order[-1]].pad_radius * normals[at], rolls, axis=0)
+        poses = np.tile(np.eye(4), (len(rot), 1, 1))
+        poses[:, :3, :3] = rot
+        poses[:, :3, 3] = pad_at - np.einsum("kij,kj->ki", rot, np.repeat(reach.positions[sample], rolls, axis=0))
+        palm_shapes = [s for s in self.hand.shapes if s.link == self.hand.desc.palm_link]
+        req, res = coal.CollisionRequest(), coal.CollisionResult()
+        identity = coal.Transform3s()
+        keep = np.ones(len(poses), dtype=bool)
+        for k, pose in enumerate(poses):
+            for shape in palm_shapes:
+                world = pose @ shape.local
+                res.clear()
+                if coal.collide(shape.geometry, coal.Transform3s(world[:3, :3], world[:3, 3]), collider.object.bvh, identity, req, res):
+                    keep[k] = False
+                    break
+        return poses[keep]
 
     # ------------------------------------------------------------------ the stage
 
@@ -209,49 +257,99 @@ class RlgPlacer:
                              self._stats(poses, tried, start, causes, hits))
 
     def _search(self, order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, hits, deadline, ctx, budget):
-        """Palm poses in ranked order for one set of contact fingers until a grasp or the deadline."""
-        p = self.params
-        ws = self.workspaces
-        index = [ws.fingers.index(f) for f in order]
+        """Palm poses in ranked order for one set of contact fingers until a grasp or the deadline: the
+        poses facing the part and the poses anchored by the Prop-1 finger are ranked apart and taken in turn."""
         radius = np.array([self.finger[name].pad_radius for name in order])
         targets_all = points[None, :, :] + radius[:, None, None] * normals[None]  # pad centre per finger and point (n, N, 3)
-        # rank poses by how well every finger's sphere covers the part (min over fingers of the count) ...
-        c_world = np.einsum("kij,fj->kfi", poses[:, :3, :3], ws.centres[index]) + poses[:, None, :3, 3]  # (K, n, 3)
-        inside = np.linalg.norm(targets_all[None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]  # (K, n, N)
-        score = inside.sum(axis=2).min(axis=1)
-        # ... less the rest of the object inside those spheres (fingers reaching there would hit it)
-        crowd = np.zeros(len(poses))
-        if len(rest):
-            crowd = (np.linalg.norm(rest[None, None] - c_world[:, :, None], axis=3) < ws.radii[index][None, :, None]).sum(axis=2).max(axis=1)
-        ranked = np.argsort(-(score - p.crowd_weight * crowd) + ctx.rng.random(len(score)) * 0.5)
-        ranked = ranked[score[ranked] > 0]
-        # the best of them re-ranked by the sampled reach itself (position and pad direction) on a subsample
-        top = ranked[: p.rerank]
-        if len(top) > 1:
-            sub = ctx.rng.choice(len(points), size=min(256, len(points)), replace=False)
-            reach_count = np.zeros((len(top), len(order)))
-            for i, name in enumerate(order):
-                finger = self.finger[name]
-                tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
-                rot = poses[top][:, :3, :3]
-                local_t = np.einsum("kji,kpj->kpi", rot, targets_all[i, sub][None] - poses[top][:, None, :3, 3])
-                local_d = np.einsum("kji,pj->kpi", rot, -normals[sub])
-                ok, _ = self.maps[name].feasible(local_t.reshape(-1, 3), local_d.reshape(-1, 3), tol, np.radians(finger.pad_angle))
-                reach_count[:, i] = ok.reshape(len(top), -1).sum(axis=1)
-            good = reach_count.min(axis=1) - p.crowd_weight * crowd[top] * len(sub) / max(len(points), 1)
-            top = top[np.argsort(-good + ctx.rng.random(len(top)) * 0.5)]
-            ranked = np.concatenate([top, ranked[p.rerank:]])
-        gap = 2.0 * radius.max() + 0.001  # two pads side by side
+        anchored = self._anchored_poses(order, collider, points, normals, ctx.rng)
+        queue = _interleave([poses[k] for k in self._rank(order, poses, targets_all, normals, rest, ctx)[:budget]],
+                            [anchored[k] for k in self._rank(order, anchored, targets_all, normals, rest, ctx)[:budget]])
+        ws = self.workspaces
+        index = [ws.fingers.index(f) for f in order]
+        gap = 2.0 * radius.max() + 0.001  # two pad spheres side by side, measured between their centres
         tried = 0
-        for k in ranked[:budget]:
+        for wrist in queue[:budget]:
             if time.perf_counter() > deadline:
                 causes["time budget"] += 1
                 break
             tried += 1
-            grasp = self._try_pose(order, obj, poses[k], inside[k], points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, hits, ctx)
+            centres = wrist[:3, :3] @ ws.centres[index].T + wrist[:3, 3:4]
+            inside = _in_spheres(targets_all, centres.T[None], ws.radii[index])[0]  # (n, N)
+            grasp = self._try_pose(order, obj, wrist, inside, points, normals, targets_all, edge_w, unit_w, cones, gap, collider, causes, hits, ctx)
             if grasp is not None:
                 return grasp, tried
         return None, tried
+
+    def _rank(self, order, poses, targets_all, normals, rest, ctx) -> np.ndarray:
+        """Poses that put every finger's sphere on the part, best first: sphere counts less the rest of the
+        object in them (on subsamples), the best re-ranked by the sampled reach."""
+        p = self.params
+        ws = self.workspaces
+        if len(poses) == 0:
+            return np.zeros(0, dtype=np.int64)
+        index = [ws.fingers.index(f) for f in order]
+        centres = np.einsum("kij,fj->kfi", poses[:, :3, :3], ws.centres[index]) + poses[:, None, :3, 3]  # (K, n, 3)
+        count = targets_all.shape[1]
+        pick = ctx.rng.choice(count, size=min(count, RANK_POINTS), replace=False)
+        # rank poses by how well every finger's sphere covers the part (min over fingers of the count) ...
+        score = _in_spheres(targets_all[:, pick], centres, ws.radii[index]).sum(axis=2).min(axis=1)
+        # ... less the rest of the object inside those spheres (fingers reaching there would hit it)
+        crowd = np.zeros(len(poses))
+        if len(rest):
+            few = rest[ctx.rng.choice(len(rest), size=min(len(rest), RANK_POINTS), replace=False)]
+            crowd = _in_spheres(np.broadcast_to(few, (len(order),) + few.shape), centres, ws.radii[index]).sum(axis=2).max(axis=1)
+            crowd = crowd * len(rest) / len(few) * len(pick) / count  # on the same scale as ``score``
+        ranked = np.flatnonzero(score > 0)
+        if len(ranked) == 0:
+            return ranked
+        # then by the sampled reach (voxel grid: position and pad direction) of every finger on a subsample;
+        # a pose where some finger reaches no point is dropped
+        few = pick[: GRID_POINTS]
+        n = len(order)
+        reach = np.ones((len(ranked), n, len(few)), dtype=bool)
+        graded = np.zeros(n, dtype=bool)
+        rot, trans = poses[ranked, :3, :3], poses[ranked, :3, 3]
+        local_d = np.einsum("kji,pj->kpi", rot, -normals[few])
+        for i, name in enumerate(order):
+            grid = self.maps[name].grid
+            if grid is None or len(self.hand.finger_dofs(name)) < 3:  # few DOFs: the wrist correction widens the reach
+                continue
+            graded[i] = True
+            local_t = np.einsum("kji,kpj->kpi", rot, targets_all[i, few][None] - trans[:, None])
+            reach[:, i] = grid.reachable(local_t.reshape(-1, 3), local_d.reshape(-1, 3)).reshape(len(ranked), -1)
+        counts = reach.sum(axis=2)  # (K, n)
+        good = counts[:, graded].min(axis=1) * len(pick) / max(len(few), 1) if graded.any() else score[ranked].astype(float)
+        keep = good > 0
+        ranked, good, reach, counts = ranked[keep], good[keep], reach[keep], counts[keep]
+        # opposition: some point the last finger reaches must push against the others' mean surface normal
+        # (fingers on one side only cannot be force closure); poses without it go to the end
+        opposed = np.ones(len(ranked), dtype=bool)
+        if graded[-1] and graded[:-1].any() and len(ranked):
+            means = np.einsum("kip,pj->kij", reach[:, :-1].astype(float), normals[few]) / np.maximum(counts[:, :-1], 1)[..., None]
+            mean = means[:, graded[:-1]].sum(axis=1)
+            mean /= np.maximum(np.linalg.norm(mean, axis=1, keepdims=True), 1e-12)
+            push = -np.einsum("pj,kj->kp", normals[few], mean)  # (K, points): the last finger's push along −mean
+            opposed = np.where(reach[:, -1], push, -1.0).max(axis=1) > OPPOSITION
+        key = -(good - p.crowd_weight * crowd[ranked]) + ctx.rng.random(len(ranked)) * 0.5
+        ranked = ranked[np.lexsort((key, ~opposed))]
+        # the best of them re-ranked by the sampled reach itself (position and pad direction) on a subsample
+        top = ranked[: p.rerank]
+        if len(top) > 1:
+            points = targets_all[0] - self.finger[order[0]].pad_radius * normals
+            sub = ctx.rng.choice(len(points), size=min(256, len(points)), replace=False)
+            reach_count = np.zeros((len(top), len(order)))
+            rot = poses[top][:, :3, :3]
+            for i, name in enumerate(order):
+                finger = self.finger[name]
+                tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
+                local_t = np.einsum("kji,kpj->kpi", rot, targets_all[i, sub][None] - poses[top][:, None, :3, 3])
+                local_d = np.einsum("kji,pj->kpi", rot, -normals[sub])
+                ok, _ = self.maps[name].feasible(local_t.reshape(-1, 3), local_d.reshape(-1, 3), tol, np.radians(finger.pad_angle))
+                reach_count[:, i] = ok.reshape(len(top), -1).sum(axis=1)
+            good = reach_count.min(axis=1) - p.crowd_weight * crowd[top] * len(sub) / len(pick)
+            top = top[np.argsort(-good + ctx.rng.random(len(top)) * 0.5)]
+            ranked = np.concatenate([top, ranked[p.rerank:]])
+        return ranked
 
     def _stats(self, poses, tried, start, causes, hits) -> dict:
         return {"poses": int(len(poses)), "poses_tried": tried, "seconds": time.perf_counter() - start,
@@ -277,23 +375,26 @@ class RlgPlacer:
             tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
             ok, best = self.maps[name].feasible(local_t, local_d, tol, np.radians(finger.pad_angle))
             r, best = r[ok], best[ok]
+            if len(r) == 0:
+                causes[f"no part point in the {name}'s sampled reach"] += 1
+                return None
             if len(r) > p.per_finger:
                 keep = rng.choice(len(r), size=p.per_finger, replace=False)
                 r, best = r[keep], best[keep]
-            if len(r):  # the finger's other links, at the seed posture, must clear the object
-                clear = collider.proximal_clear(name, self.maps[name].q[best], wrist)
-                r, best = r[clear], best[clear]
+            clear = collider.proximal_clear(name, self.maps[name].q[best], wrist)  # the finger's other links, at the seed posture, must clear the object
+            r, best = r[clear], best[clear]
+            if len(r) == 0:
+                causes[f"the {name}'s links hit the object at every reachable point"] += 1
+                return None
             reach[i] = r
             seeds[i, r] = best
-        if any(len(r) == 0 for r in reach):
-            causes["no part point in a finger's sampled reach"] += 1
-            return None
         # the finger with the fewest reachable points is placed first, the one with the most closes the
         # grasp by Prop. 1 (its choice is the widest); ``roles`` lists finger positions in that order
         roles = np.argsort([len(r) for r in reach], kind="stable") if p.adaptive_roles else np.arange(n)
         reach = [reach[r] for r in roles]
         # fingers 1..n-1: random contacts in sphere ∩ part, each apart from the fingers already placed
-        sets = _draw_sets(reach[: n - 1], points, gap, p.sets, rng)
+        pads = points + gap / 2.0 * normals  # pad-sphere centres (the largest pad): kept ``gap`` apart, so pads on opposite sides of a thin stem may be close in contact points
+        sets = _draw_sets(reach[: n - 1], pads, gap, p.sets, rng)
         if len(sets) == 0:
             causes["contacts of fingers 1..n-1 too close"] += 1
             return None
@@ -307,7 +408,7 @@ class RlgPlacer:
             rank = rank[volumes[rank].max(axis=1) > 0][: p.closures * 2]
             # the n-th finger by Proposition 1, every ranked set against every candidate at once
             beta = np.einsum("tbij,nmj->tbnmi", inverses[rank], unit_w[last])  # (T, bases, N, m, 6)
-            apart = np.linalg.norm(points[last][None, :, None] - points[sets[rank]][:, None], axis=3).min(axis=2) > gap  # (T, N)
+            apart = np.linalg.norm(pads[last][None, :, None] - pads[sets[rank]][:, None], axis=3).min(axis=2) > gap  # (T, N)
             margin = np.where(apart, cone_margins(beta, False).max(axis=1), -np.inf)
             if not (margin > BETA_TOLERANCE).any():
                 margin = np.where(apart, cone_margins(beta, True).max(axis=1), -np.inf)  # edge pairs: still sound
@@ -316,7 +417,7 @@ class RlgPlacer:
                     chosen.append((sets[rank[t]], int(last[np.argmax(margin[t])]), "prop1"))
         else:
             rank = np.arange(len(sets))
-            apart = np.linalg.norm(points[last][None, :, None] - points[sets][:, None], axis=3).min(axis=2) > gap
+            apart = np.linalg.norm(pads[last][None, :, None] - pads[sets][:, None], axis=3).min(axis=2) > gap
         if not chosen and (p.exact_fallback or n <= 3):
             # the exact test: every (set, candidate) pair at once through vectorized necessary
             # conditions and a separating-hyperplane search, then the LP on the survivors
@@ -375,6 +476,39 @@ class RlgPlacer:
                         method=f"rlg+{chosen[i][2]}", dofs=tuple(float(v) for v in result.q[i]),
                         pad_angles={name: float(np.degrees(a)) for name, a in zip(order, result.angle[i])})
         return None
+
+
+RANK_POINTS = 512
+"""Part (and other-part) points on which palm poses are ranked by the finger spheres ..."""
+OPPOSITION = 0.3
+"""Cosine: the last finger must be able to push at most ~73° off the others' mean inward normal."""
+GRID_POINTS = 192
+"""... and the part points on which they are ranked by the sampled reach (voxel grids)."""
+
+
+def _in_spheres(points: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """(K, n, N) whether point j of finger f (``points`` (n, N, 3)) lies in that finger's sphere at pose k
+    (``centres`` (K, n, 3), ``radii`` (n,)); squared distances through one batched product."""
+    cross = np.matmul(np.ascontiguousarray(centres.transpose(1, 0, 2)), np.ascontiguousarray(points.transpose(0, 2, 1))).transpose(1, 0, 2)
+    d2 = (centres ** 2).sum(axis=2)[:, :, None] + (points ** 2).sum(axis=2)[None] - 2.0 * cross
+    return d2 < (radii ** 2)[None, :, None]
+
+
+def _interleave(a: list, b: list) -> list:
+    """a[0], b[0], a[1], b[1], ... then the rest of the longer list."""
+    out = [x for pair in zip(a, b) for x in pair]
+    return out + a[len(b):] + b[len(a):]
+
+
+def _rotations_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation matrices (K, 3, 3) taking each unit vector ``a[k]`` to ``b[k]`` (the shortest turn)."""
+    axis = np.cross(a, b)
+    sin = np.linalg.norm(axis, axis=1)
+    cos = np.einsum("kj,kj->k", a, b)
+    helper = np.where(np.abs(a[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    perp = np.cross(a, helper)
+    axis = np.where((sin < 1e-9)[:, None], perp / np.linalg.norm(perp, axis=1, keepdims=True), axis / np.maximum(sin, 1e-12)[:, None])
+    return Rotation.from_rotvec(axis * np.arctan2(sin, cos)[:, None]).as_matrix()
 
 
 def _draw_sets(reach: list[np.ndarray], points: np.ndarray, gap: float, count: int, rng: np.random.Generator, tries: int = 16) -> np.ndarray:

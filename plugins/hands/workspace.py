@@ -45,6 +45,80 @@ def finger_workspaces(hand, samples: int = 4096, coverage: float = 95.0, seed: i
     return Workspaces(tuple(f.name for f in hand.fingers), mean, radii, widest, float(pads.min()))
 
 
+CUBE_SIDE = 3
+"""Pad directions are binned on a cube map: 6 faces × 3 × 3 cells = 54 bins, one bit each in a uint64."""
+
+
+def _direction_bins(d: np.ndarray) -> np.ndarray:
+    """Cube-map bin (0..53) of each unit direction (T, 3)."""
+    a = np.abs(d)
+    major = np.argmax(a, axis=1)
+    rows = np.arange(len(d))
+    face = 2 * major + (d[rows, major] < 0)
+    other = np.array([[1, 2], [0, 2], [0, 1]])[major]  # the two minor axes
+    uv = d[rows[:, None], other] / np.maximum(a[rows, major], 1e-12)[:, None]  # in [-1, 1]
+    cell = np.clip(np.floor((uv + 1.0) * 0.5 * CUBE_SIDE), 0, CUBE_SIDE - 1).astype(np.int64)
+    return face * CUBE_SIDE * CUBE_SIDE + cell[:, 0] * CUBE_SIDE + cell[:, 1]
+
+
+def _bin_centres() -> tuple[np.ndarray, float]:
+    """Unit centre direction of every bin and the largest angle from a bin's centre to its corners."""
+    centres, spread = [], 0.0
+    edges = np.linspace(-1.0, 1.0, CUBE_SIDE + 1)
+    for face in range(6):
+        major, sign = face // 2, (-1.0 if face % 2 else 1.0)
+        minor = [a for a in range(3) if a != major]
+        for i in range(CUBE_SIDE):
+            for j in range(CUBE_SIDE):
+                def unit(u, v):
+                    x = np.zeros(3)
+                    x[major], x[minor[0]], x[minor[1]] = sign, u, v
+                    return x / np.linalg.norm(x)
+                c = unit((edges[i] + edges[i + 1]) / 2, (edges[j] + edges[j + 1]) / 2)
+                corners = [unit(edges[i + a], edges[j + b]) for a in (0, 1) for b in (0, 1)]
+                spread = max(spread, max(np.arccos(np.clip(c @ k, -1, 1)) for k in corners))
+                centres.append(c)
+    return np.array(centres), float(spread)
+
+
+@dataclass(frozen=True)
+class ReachGrid:
+    """A voxel grid over one finger's sampled reach: per cell, a bit per pad-direction bin, set when a
+    sample in that cell or a neighbouring one has a pad normal within the pad angle of some direction
+    of the bin. An optimistic O(1) test for ranking many palm poses at once (it never rejects a target
+    that :meth:`ReachMap.feasible` accepts); the k-d tree test decides."""
+
+    origin: np.ndarray  # (3,) corner of cell (0, 0, 0)
+    cell: float
+    shape: tuple[int, int, int]
+    bits: np.ndarray  # (X*Y*Z,) uint64
+
+    @classmethod
+    def build(cls, positions: np.ndarray, normals: np.ndarray, max_angle: float, cell: float = 0.003) -> "ReachGrid":
+        centres, spread = _bin_centres()
+        near = normals @ centres.T >= np.cos(min(np.pi, max_angle + spread))  # (S, bins)
+        words = np.bitwise_or.reduce(near.astype(np.uint64) << np.arange(len(centres), dtype=np.uint64)[None], axis=1)
+        origin = positions.min(axis=0) - 2 * cell
+        shape = tuple(int(v) for v in np.ceil((positions.max(axis=0) + 2 * cell - origin) / cell) + 1)
+        base = np.floor((positions - origin) / cell).astype(np.int64)
+        offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * 3, indexing="ij"), axis=-1).reshape(-1, 3)  # a sample covers its neighbours' cells
+        flat = np.ravel_multi_index((base[None] + offsets[:, None]).reshape(-1, 3).T, shape)
+        order = np.argsort(flat, kind="stable")
+        flat, spread_words = flat[order], np.tile(words, len(offsets))[order]
+        starts = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
+        bits = np.zeros(int(np.prod(shape)), dtype=np.uint64)
+        bits[flat[starts]] = np.bitwise_or.reduceat(spread_words, starts)
+        return cls(origin, cell, shape, bits)
+
+    def reachable(self, targets: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """(T,) whether target pad centres with desired pad directions (palm frame) may be reachable."""
+        cells = np.floor((targets - self.origin) / self.cell).astype(np.int64)
+        inside = ((cells >= 0) & (cells < np.array(self.shape))).all(axis=1)
+        flat = np.ravel_multi_index(np.where(inside[:, None], cells, 0).T, self.shape)
+        bins = _direction_bins(directions).astype(np.uint64)
+        return inside & ((self.bits[flat] >> bins) & np.uint64(1)).astype(bool)
+
+
 @dataclass(frozen=True)
 class ReachMap:
     """Sampled reachable pad centres of one finger (palm frame) with the pad normal and the hand's DOF
@@ -55,6 +129,7 @@ class ReachMap:
     normals: np.ndarray  # (S, 3)
     q: np.ndarray  # (S, dofs)
     tree: object
+    grid: ReachGrid | None = None
 
     def feasible(self, targets: np.ndarray, directions: np.ndarray, tolerance: float, max_angle: float, k: int = 8) -> tuple[np.ndarray, np.ndarray]:
         """For targets/desired pad directions (T, 3) in the palm frame: (T,) reachable within ``tolerance``
@@ -89,7 +164,8 @@ def reach_maps(hand, samples: int = 50000, seed: int = 1) -> dict[str, ReachMap]
         key = np.concatenate([np.round(centres[:, i] / 0.001), np.round(normals[:, i] / 0.09)], axis=1)
         _, keep = np.unique(key, axis=0, return_index=True)
         keep = np.sort(keep)
-        maps[f.name] = ReachMap(f.name, centres[keep, i], normals[keep, i], q[keep], cKDTree(centres[keep, i]))
+        grid = ReachGrid.build(centres[keep, i], normals[keep, i], np.radians(f.pad_angle))
+        maps[f.name] = ReachMap(f.name, centres[keep, i], normals[keep, i], q[keep], cKDTree(centres[keep, i]), grid)
     return maps
 
 
