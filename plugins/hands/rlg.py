@@ -2,9 +2,14 @@
 
 1. Palm poses around the part: the hand's approach direction turned toward the part's centre from
    many directions and rolls, each moved in along its approach direction until the palm is about to
-   touch the object (conservative advancement with coal distances).
+   touch the object (conservative advancement with coal distances); and poses anchored by the Prop-1
+   finger (its pad on a part point at a sampled posture, rolled about the normal), which a finger
+   with a small workspace (a 3-DOF thumb) needs on thin parts. The two kinds are ranked apart and
+   taken in turn: by the part points in every finger's sphere (less the rest of the object), then by
+   the sampled reach (voxel grids of position and pad direction; a pose where a finger reaches
+   nothing is dropped), poses where the last finger cannot push against the others coming last.
 2. Per pose, every finger's reachable workspace is a sphere (from batched FK); fingers 1..n−1 get
-   random contacts in sphere ∩ part, kept apart from one another; their wrench bases are ranked by
+   random contacts in sphere ∩ part, their pad spheres kept apart; their wrench bases are ranked by
    basis volume and the n-th finger is placed by Proposition 1 among the part points in its own
    sphere (the exact LP takes over only if ``exact_fallback`` and Prop. 1 certifies none).
 3. The loops are closed by one batched IK over every DOF plus a small wrist correction (pads on the
