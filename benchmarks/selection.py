@@ -35,7 +35,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from closure import write_section  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-SELECTORS = ("mlp", "largest", "smallest", "most-elongated", "random")
+SELECTORS = ("mlp", "mlp-round-robin", "mlp-all-parts", "largest", "smallest", "most-elongated", "random")
+VARIANTS = {"mlp-round-robin": {"plugin": "mlp", "params": {"aggregate": "round-robin"}},
+            "mlp-all-parts": {"plugin": "mlp", "params": {"min_exposure": 0.0}}}
+"""Selector variants measured besides the registered plugins with their defaults."""
 
 
 def score(entry: dict, covered: list[str]) -> dict[str, bool]:
@@ -51,7 +54,8 @@ def evaluate(labels_path: Path) -> list[str]:
     pipeline = Pipeline(build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.2}}}}, pm), pm)
     selectors = {}
     for name in SELECTORS:
-        choice = build_config({"stages": {"selector": {"plugin": name}}}, pm).stages["selector"]
+        spec = VARIANTS.get(name, {"plugin": name})
+        choice = build_config({"stages": {"selector": spec}}, pm).stages["selector"]
         selectors[name] = choice.plugin.spec.factory(choice.params)
     rows = ["| object | class | parts | " + " | ".join(SELECTORS) + " |", "|---|---|---:|" + "---|" * len(SELECTORS)]
     tally = {s: Counter() for s in SELECTORS}

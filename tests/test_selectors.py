@@ -150,3 +150,50 @@ def test_realistic_pairs_come_from_segmented_and_fitted_meshes():
     x, y, tid = realistic_samples((TEMPLATES["hammer"],), variants=1, seed=0)
     assert x.shape[1] == PAIR_FEATURES and len(x) >= 2 and set(y) == {0.0, 1.0}
     assert (tid == 0).all()
+
+
+def _tube_parts():
+    """An open thick-walled tube (a cup without bottom): its inner wall, outer wall and rims as parts."""
+    import trimesh
+
+    from gbc_framework.parts import parts_from_segmentation
+    from gbc_framework.records import Segmentation
+
+    mesh = trimesh.creation.annulus(r_min=0.03, r_max=0.035, height=0.1, sections=48)
+    obj = object_from_mesh(mesh, "tube")
+    radial = mesh.triangles_center[:, :2] / np.linalg.norm(mesh.triangles_center[:, :2], axis=1, keepdims=True)
+    facing = np.einsum("ij,ij->i", mesh.face_normals[:, :2], radial)
+    labels = np.where(np.abs(mesh.face_normals[:, 2]) > 0.9, 2, np.where(facing < 0, 0, 1))  # 0 inner, 1 outer, 2 rims
+    return obj, parts_from_segmentation(obj, Segmentation(labels, "by normals", {}))
+
+
+def test_exposure_tells_a_cups_inner_wall_from_its_outside():
+    from gbc_framework.exposure import exposures
+
+    obj, parts = _tube_parts()
+    e = dict(zip((p.label for p in parts), exposures(obj, parts, np.random.default_rng(0))))
+    assert e[0] < 0.5 < e[1]  # inner wall: most rays hit the other side; outer wall: they escape
+    assert e[1] > 0.9 and e[2] > 0.9
+
+
+def test_parts_a_hand_cannot_reach_from_outside_do_not_compete():
+    obj, parts = _tube_parts()
+    prims = [Primitive(p.label, "cylinder", [0.03, 0.03, 0.05], np.eye(4)) for p in parts]
+    sel = MLPSelector(MLPParams()).select(obj, parts, prims, _ctx())
+    assert 0 not in sel.info["competing"] and sel.part_label != 0
+    assert sel.info["exposure"][0] < 0.5
+    everything = MLPSelector(MLPParams(min_exposure=0.0)).select(obj, parts, prims, _ctx())
+    assert 0 in everything.info["competing"] and everything.info["exposure"] == {}
+
+
+def test_round_robin_takes_the_part_with_the_best_mean_score():
+    w = load_weights()
+    kinds = ["cylinder", "bent_cylinder", "box", "sphere"]
+    sizes = np.array([[0.04, 0.04, 0.05], [0.005, 0.005, 0.035], [0.01, 0.004, 0.05], [0.02, 0.02, 0.02]])
+    winner, scores = tournament(kinds, sizes, w)
+    assert scores.argmax() in range(4) and np.all((0 <= scores) & (scores <= 1))
+    obj, parts = _tube_parts()
+    prims = [Primitive(p.label, k, s, np.eye(4)) for p, k, s in zip(parts, kinds, sizes)]
+    rr = MLPSelector(MLPParams(aggregate="round-robin", min_exposure=0.0)).select(obj, parts, prims, _ctx())
+    assert rr.part_label == max(rr.scores, key=rr.scores.get)
+    assert rr.info["aggregate"] == "round-robin"

@@ -4,18 +4,20 @@ synthetic catalogue, two parts at a time (a tournament for objects of more than 
 Parts are considered in order of decreasing area; the first is the provisional winner and meets
 each next part; the pair model's decision is made order-independent by averaging
 P(A over B) and 1 − P(B over A). Parts below ``min_area_fraction`` of the surface (scan debris) do
-not compete. A part whose fit failed (class ``unknown``) competes with a zero class vector and the
+not compete, nor do parts a hand can barely reach from outside (``min_exposure``: the inner wall
+of a cup, see :mod:`gbc_framework.exposure`). A part whose fit failed (class ``unknown``) competes with a zero class vector and the
 semi-axes of its bounding box (the documented fallback). A one-part object returns that part.
 The score of each part is its mean probability of beating every other competing part.
 """
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Literal, Sequence
 
 import numpy as np
 from pydantic import Field
 
 from gbc_framework import PluginParams, StagePlugin, hookimpl
+from gbc_framework.exposure import exposures
 from gbc_framework.records import ObjectModel, Part, Primitive, Selection
 from gbc_framework.stages import RunContext
 
@@ -26,6 +28,8 @@ from .mlp_model import MLPWeights, load_weights
 class MLPParams(PluginParams):
     weights: str | None = Field(None, description="weights file (.npz from 'gbc train-selector'); default: the shipped weights")
     min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete")
+    aggregate: Literal["tournament", "round-robin"] = Field("tournament", description="round-robin: the part with the highest mean probability of beating every other; tournament: the paper's knockout (the winner meets the next part, in decreasing area)")
+    min_exposure: float = Field(0.5, ge=0.0, le=1.0, description="parts a hand reaches less than this fraction of from outside (escaping rays) do not compete: a cup's inner wall; 0 disables")
 
 
 def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray, w: MLPWeights,
@@ -80,6 +84,10 @@ class MLPSelector:
         by_label = {p.part_label: p for p in primitives}
         total = sum(p.area for p in parts)
         competing = [p for p in parts if p.area >= self.params.min_area_fraction * total] or [max(parts, key=lambda p: p.area)]
+        exposure = {}
+        if self.params.min_exposure > 0 and len(competing) > 1:
+            exposure = dict(zip((p.label for p in competing), exposures(obj, competing, ctx.rng).tolist()))
+            competing = [p for p in competing if exposure[p.label] >= self.params.min_exposure] or [max(competing, key=lambda p: exposure[p.label])]
         competing.sort(key=lambda p: -p.area)
         desc = [part_description(p, by_label.get(p.label)) for p in competing]
         kinds = [d[0] for d in desc]
@@ -87,9 +95,11 @@ class MLPSelector:
         centroids = np.array([p.centroid for p in competing])
         params = np.array([_model_or_nan(by_label.get(p.label)) for p in competing])
         winner, scores = tournament(kinds, sizes, self.weights, centroids=centroids, params=params)
+        if self.params.aggregate == "round-robin":
+            winner = int(np.argmax(scores))
         table = {p.label: 0.0 for p in parts}
         table.update({p.label: float(s) for p, s in zip(competing, scores)})
-        info = {"competing": [p.label for p in competing], "kinds": kinds, "order": "decreasing area"}
+        info = {"competing": [p.label for p in competing], "kinds": kinds, "order": "decreasing area", "aggregate": self.params.aggregate, "exposure": exposure}
         return Selection(competing[winner].label, table, method="mlp", info=info)
 
 
