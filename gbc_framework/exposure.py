@@ -36,7 +36,8 @@ def exposures(obj: ObjectModel, parts: Sequence[Part], rng: np.random.Generator,
     if not origins:
         return out
     owner = np.concatenate(owner)
-    hit = mesh.ray.intersects_any(np.concatenate(origins), np.concatenate(directions))
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):  # rays parallel to a box side (trimesh's broad phase)
+        hit = mesh.ray.intersects_any(np.concatenate(origins), np.concatenate(directions))
     counts = np.bincount(owner, minlength=len(parts))
     escaped = np.bincount(owner, weights=(~hit).astype(float), minlength=len(parts))
     has = counts > 0

@@ -26,7 +26,7 @@ def test_reach_grid_never_rejects_what_the_exact_reach_test_accepts(placer):
         targets = reach.positions[rng.integers(len(reach.positions), size=20000)] + rng.normal(0.0, 0.004, (20000, 3))
         directions = rng.normal(size=(20000, 3))
         directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-        exact, _ = reach.feasible(targets, directions, 0.003, np.radians(finger.pad_angle))
+        exact, _ = reach._feasible(targets, directions, 0.003, np.radians(finger.pad_angle), 8)  # the k-d tree alone
         quick = reach.grid.reachable(targets, directions)
         assert exact.sum() > 1000  # the sample exercises the test
         assert not (exact & ~quick).any(), finger.name

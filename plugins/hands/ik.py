@@ -96,6 +96,11 @@ class HandIKResult:
     angle: np.ndarray  # (B, n) angle between each pad normal and its desired direction (rad)
 
 
+STALL = 0.01
+"""A candidate whose pad error shrinks by less than this fraction per iteration (and is still over 10×
+the tolerance) has stalled: a local minimum or a joint limit; more iterations would not reach it."""
+
+
 def _skew(v: np.ndarray) -> np.ndarray:
     out = np.zeros(v.shape[:-1] + (3, 3))
     out[..., 0, 1], out[..., 0, 2], out[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
@@ -173,6 +178,7 @@ class HandIK:
         rot = np.array(wrist[:, :3, :3])
         trans = np.array(wrist[:, :3, 3])
         reg = np.concatenate([np.full(d, damping), np.full(6, wrist_damping)])
+        previous = np.full(b, np.inf)
         for it in range(iterations):
             w_n = normal_weight * max(0.0, 1.0 - it / max(1.0, 0.7 * iterations))  # orientation first, position last
             rows_j, rows_e = [], []
@@ -189,8 +195,12 @@ class HandIK:
                 rows_e += [targets[:, k] - pw, (directions[:, k] - nw) * w_n]
             jmat = np.concatenate(rows_j, axis=1)
             err = np.concatenate(rows_e, axis=1)
-            if w_n == 0.0 and np.abs(err).max() < 0.5 * tolerance:  # every pad on its target: done
-                break
+            if w_n == 0.0:  # position only: stop when every candidate has converged or stalled
+                worst = np.abs(err).max(axis=1)
+                settled = (worst < 0.5 * tolerance) | ((previous - worst < STALL * worst) & (worst > 10.0 * tolerance))
+                if settled.all():
+                    break
+                previous = worst
             jt = jmat.transpose(0, 2, 1)
             step = np.linalg.solve(jt @ jmat + np.diag(reg), jt @ err[:, :, None])[..., 0]
             q = np.clip(q + step[:, :d], self.hand.lower, self.hand.upper)

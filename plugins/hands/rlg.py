@@ -59,8 +59,9 @@ class RlgParams(PluginParams):
     last_candidates: int = Field(256, ge=1, le=100_000, description="part points tried for the n-th finger per palm pose")
     crowd_weight: float = Field(1.0, ge=0.0, description="palm poses are ranked by part points in the finger spheres minus this × other-part points")
     rerank: int = Field(96, ge=0, le=10_000, description="best palm poses (by the spheres) re-ranked by the sampled reach")
-    max_poses: int = Field(80, ge=1, description="budget: palm poses tried with every finger (each fallback gets half); deterministic")
-    max_seconds: float = Field(10.0, gt=0.0, description="guard: wall time (s) after which the search stops whatever the pose budget")
+    max_poses: int = Field(80, ge=1, description="budget: palm poses tried with every finger (each fallback: fallback_share of it); deterministic")
+    fallback_share: float = Field(0.5, gt=0.0, le=10.0, description="each fallback with one finger fewer gets this share of max_poses")
+    max_seconds: float = Field(30.0, gt=0.0, description="guard: wall time (s) after which the search stops whatever the pose budget")
     ik_iterations: int = Field(60, ge=1, le=1000, description="IK iterations per batch")
     reach_tolerance: float = Field(0.003, gt=0.0, description="a contact's pad centre must lie this close to a sampled reachable one (m)")
     low_dof_tolerance: float = Field(0.03, gt=0.0, description="the same for fingers with fewer than 3 DOFs (the wrist correction closes the gap)")
@@ -249,7 +250,7 @@ class RlgPlacer:
         tried = 0
         deadline = start + p.max_seconds  # a guard: the pose budgets below keep results independent of the machine's load
         for attempt, order in enumerate(self.orders):
-            budget = p.max_poses if attempt == 0 else max(1, p.max_poses // 2)  # the full hand first, then each fallback
+            budget = p.max_poses if attempt == 0 else max(1, int(p.max_poses * p.fallback_share))  # the full hand first, then each fallback
             grasp, n_tried = self._search(order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, hits, deadline, ctx, budget)
             tried += n_tried
             if grasp is not None:

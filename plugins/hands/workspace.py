@@ -92,6 +92,7 @@ class ReachGrid:
     cell: float
     shape: tuple[int, int, int]
     bits: np.ndarray  # (X*Y*Z,) uint64
+    max_angle: float  # the pad half-angle it was built for (rad)
 
     @classmethod
     def build(cls, positions: np.ndarray, normals: np.ndarray, max_angle: float, cell: float = 0.003) -> "ReachGrid":
@@ -108,7 +109,7 @@ class ReachGrid:
         starts = np.flatnonzero(np.r_[True, flat[1:] != flat[:-1]])
         bits = np.zeros(int(np.prod(shape)), dtype=np.uint64)
         bits[flat[starts]] = np.bitwise_or.reduceat(spread_words, starts)
-        return cls(origin, cell, shape, bits)
+        return cls(origin, cell, shape, bits, float(max_angle))
 
     def reachable(self, targets: np.ndarray, directions: np.ndarray) -> np.ndarray:
         """(T,) whether target pad centres with desired pad directions (palm frame) may be reachable."""
@@ -135,6 +136,15 @@ class ReachMap:
         """For targets/desired pad directions (T, 3) in the palm frame: (T,) reachable within ``tolerance``
         with a pad normal within ``max_angle`` (rad), and the best sample's index (−1 if none)."""
         k = min(k, len(self.positions))
+        if self.grid is not None and tolerance <= self.grid.cell and max_angle <= self.grid.max_angle + 1e-12:
+            maybe = np.flatnonzero(self.grid.reachable(targets, directions))  # the grid never drops a reachable target
+            ok, best = np.zeros(len(targets), dtype=bool), np.full(len(targets), -1)
+            if len(maybe):
+                ok[maybe], best[maybe] = self._feasible(targets[maybe], directions[maybe], tolerance, max_angle, k)
+            return ok, best
+        return self._feasible(targets, directions, tolerance, max_angle, k)
+
+    def _feasible(self, targets, directions, tolerance, max_angle, k):
         dist, idx = self.tree.query(targets, k=k, distance_upper_bound=tolerance)
         dist, idx = dist.reshape(len(targets), k), idx.reshape(len(targets), k)
         found = np.isfinite(dist)
