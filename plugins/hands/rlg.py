@@ -249,10 +249,12 @@ class RlgPlacer:
         hits: Counter = Counter()  # colliding links, reported in stats
         tried = 0
         deadline = start + p.max_seconds  # a guard: the pose budgets below keep results independent of the machine's load
+        spare = 0  # poses an attempt did not use (its ranked list was shorter) go to the next one
         for attempt, order in enumerate(self.orders):
-            budget = p.max_poses if attempt == 0 else max(1, int(p.max_poses * p.fallback_share))  # the full hand first, then each fallback
+            budget = spare + (p.max_poses if attempt == 0 else max(1, int(p.max_poses * p.fallback_share)))  # the full hand first, then each fallback
             grasp, n_tried = self._search(order, obj, poses, points, normals, rest, edge_w, unit_w, cones, collider, causes, hits, deadline, ctx, budget)
             tried += n_tried
+            spare = budget - n_tried
             if grasp is not None:
                 model = f"soft finger, torsion {p.torsion:g} m" if p.torsion > 0 else "point contact with friction"
                 return HandGrasp(**{**grasp, "stats": {**self._stats(poses, tried, start, causes, hits), "fingers_in_contact": len(order),
