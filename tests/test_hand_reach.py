@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import trimesh
 
-from gbc_framework.stages import RunContext
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +35,7 @@ def test_reach_grid_never_rejects_what_the_exact_reach_test_accepts(placer):
 
 
 def test_rotations_between_take_each_vector_to_its_target():
-    from gbc_plugins.hands.rlg import _rotations_between
+    from gbc_plugins.hands.palm_poses import rotations_between
 
     rng = np.random.default_rng(1)
     a = rng.normal(size=(50, 3))
@@ -44,7 +43,7 @@ def test_rotations_between_take_each_vector_to_its_target():
     b = rng.normal(size=(50, 3))
     b /= np.linalg.norm(b, axis=1, keepdims=True)
     b[0], b[1] = a[0], -a[1]  # parallel and antiparallel
-    r = _rotations_between(a, b)
+    r = rotations_between(a, b)
     assert np.allclose(np.einsum("kij,kj->ki", r, a), b, atol=1e-9)
     assert np.allclose(np.linalg.det(r), 1.0)
 
@@ -66,7 +65,7 @@ def test_anchored_poses_put_the_prop1_finger_on_the_part_with_the_palm_clear(pla
     points, normals, _ = sample_surface(obj, part, 2000, rng)
     collider = HandCollider(placer.hand, obj.mesh)
     order = placer.order
-    poses = placer._anchored_poses(order, collider, points, normals, rng)
+    poses = placer.palm_poses.anchored(order, collider, points, normals, rng)
     assert len(poses) > 50
     thumb = placer.finger[order[-1]]
     reach = placer.maps[order[-1]]
