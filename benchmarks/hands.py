@@ -1,7 +1,7 @@
 """Hands on objects (issue 7): the full pipeline with the ``rlg`` placer and the ``ompl`` approach for
 each hand, on generated example objects and on the real objects of ../shared (when present).
 
-    .venv/bin/python benchmarks/hands.py [--shared ../shared/data/objects] [--hands dlr rutgers] [--write]
+    .venv/bin/python benchmarks/hands.py [--shared ../shared/data/objects] [--hands dlr rutgers] [--seeds 0 1 2] [--write]
 
 Writes the paper's Tables III/IV without pictures (object, hand, fingers, ε, collision-free, times)
 and a success summary to benchmarks/RESULTS.md with --write. Success: a collision-free force-closure
@@ -37,8 +37,8 @@ HAND_PARAMS = {"parallel_jaw": {"torsion": 0.005}}
 _PIPELINES: dict = {}
 
 
-def _pipeline(hand: str):
-    if hand not in _PIPELINES:
+def _pipeline(hand: str, seed: int):
+    if (hand, seed) not in _PIPELINES:
         from gbc_framework.config import build_config
         from gbc_framework.manager import PluginManager
         from gbc_framework.pipeline import Pipeline
@@ -46,17 +46,17 @@ def _pipeline(hand: str):
         pm = PluginManager(autoload=False)
         cfg = {"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.5}},
                           "hand": {"plugin": "rlg", "params": {"hand": hand, **HAND_PARAMS.get(hand, {})}}, "approach": {"plugin": "ompl"}}}
-        _PIPELINES[hand] = Pipeline(build_config(cfg, pm), pm)
-    return _PIPELINES[hand]
+        _PIPELINES[hand, seed] = Pipeline(build_config({**cfg, "seed": seed}, pm), pm)
+    return _PIPELINES[hand, seed]
 
 
-def run_one(job: tuple[str, str, str]) -> dict:
-    hand, name, path = job
+def run_one(job: tuple[str, str, str, int]) -> dict:
+    hand, name, path, seed = job
     from gbc_framework.meshio import load_object
 
-    row = {"object": name, "hand": hand}
+    row = {"object": name, "hand": hand, "seed": seed}
     try:
-        pipeline = _pipeline(hand)
+        pipeline = _pipeline(hand, seed)
         start = time.perf_counter()
         result = pipeline.run(load_object(path))
         row["total_s"] = time.perf_counter() - start
@@ -77,6 +77,7 @@ def main(argv=None) -> int:
     ap.add_argument("--shared", default=str(HERE.parent.parent / "shared" / "data" / "objects"))
     ap.add_argument("--hands", nargs="+", default=list(HANDS))
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0], help="pipeline seeds: every object is run once per seed")
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args(argv)
     from gbc_framework.examples import EXAMPLES, make_example
@@ -92,32 +93,45 @@ def main(argv=None) -> int:
     shared = Path(args.shared)
     if shared.is_dir():
         objects += [(p.stem, str(p)) for p in sorted(shared.glob("*.ply"))]
-    jobs = [(h, n, p) for h in args.hands for n, p in objects]
+    jobs = [(h, n, p, seed) for h in args.hands for n, p in objects for seed in args.seeds]
     start = time.perf_counter()
     with mp.get_context("spawn").Pool(args.workers) as pool:
         rows = pool.map(run_one, jobs, chunksize=1)
     wall = time.perf_counter() - start
-    lines = ["| object | hand | fingers | ε | collision-free | approach | hand s | approach s | total s | note |", "|---|---|---:|---:|---|---|---:|---:|---:|---|"]
+    first = args.seeds[0]
+    ok_over = {}
     for r in rows:
+        if "error" not in r and r["fits"]:
+            k = (r["object"], r["hand"])
+            done, runs = ok_over.get(k, (0, 0))
+            ok_over[k] = (done + int(r["success_hand"] and r["approach"]), runs + 1)
+    lines = [f"| object | hand | fingers | ε | collision-free | approach | hand s | approach s | total s | ok over {len(args.seeds)} seed(s) | note |",
+             "|---|---|---:|---:|---|---|---:|---:|---:|---:|---|"]
+    for r in (r for r in rows if r["seed"] == first):
         if "error" in r:
-            lines.append(f"| {r['object']} | {r['hand']} | | | | | | | | error: {r['error'][:80]} |")
+            lines.append(f"| {r['object']} | {r['hand']} | | | | | | | | | error: {r['error'][:80]} |")
             continue
+        done, runs = ok_over.get((r["object"], r["hand"]), (0, 0))
         lines.append(f"| {r['object']} | {r['hand']} | {r['fingers']} | {r['epsilon']:.4f} | {'yes' if r['collision_free'] else 'no'} | "
-                     f"{'yes' if r['approach'] else 'no'} | {r['hand_s']:.2f} | {r['approach_s']:.2f} | {r['total_s']:.2f} | {r['reason'][:90]} |")
-    summary = ["| hand | objects | part fits | grasp found (of fitting) | with approach | median s per grasp (hand + approach) | p90 s |", "|---|---:|---:|---:|---:|---:|---:|"]
+                     f"{'yes' if r['approach'] else 'no'} | {r['hand_s']:.2f} | {r['approach_s']:.2f} | {r['total_s']:.2f} | "
+                     f"{f'{done}/{runs}' if runs else '—'} | {r['reason'][:90]} |")
+    summary = ["| hand | objects | part fits | grasp found (of fitting) | with approach | per seed (with approach) | median s per grasp (hand + approach) | p90 s |",
+               "|---|---:|---:|---:|---:|---|---:|---:|"]
     for h in args.hands:
         hr = [r for r in rows if r["hand"] == h and "error" not in r]
         fit = [r for r in hr if r["fits"]]
         ok = [r for r in fit if r["success_hand"]]
         both = [r for r in ok if r["approach"]]
+        per_seed = ", ".join(f"{sum(1 for r in both if r['seed'] == sd)}/{sum(1 for r in fit if r['seed'] == sd)}" for sd in args.seeds)
         t = np.array([r["hand_s"] + r["approach_s"] for r in both]) if both else np.zeros(1)
         errors = sum(1 for r in rows if r["hand"] == h and "error" in r)
         summary.append(f"| {h} | {len(hr) + errors} | {len(fit)} | {len(ok)}/{len(fit)} ({100 * len(ok) / max(len(fit), 1):.0f} %) | "
-                       f"{len(both)}/{len(fit)} ({100 * len(both) / max(len(fit), 1):.0f} %) | {np.median(t):.2f} | {np.percentile(t, 90):.2f} |")
+                       f"{len(both)}/{len(fit)} ({100 * len(both) / max(len(fit), 1):.0f} %) | {per_seed} | {np.median(t):.2f} | {np.percentile(t, 90):.2f} |")
     body = "\n".join(["## Hands on objects (issue 7)", "",
-                      f"`.venv/bin/python benchmarks/hands.py --write` — {len(objects)} objects ({len(GENERATED)} generated + "
+                      f"`.venv/bin/python benchmarks/hands.py {' '.join(sys.argv[1:] if argv is None else argv)}` — {len(objects)} objects ({len(GENERATED)} generated + "
                       f"{len(objects) - len(GENERATED)} from ../shared), full pipeline (curvature → superquadric → mlp → prop1 → rlg → ompl), "
-                      f"{args.workers} worker processes, one BLAS/torch thread each; wall {wall:.0f} s.", "",
+                      f"{args.workers} worker processes, one BLAS/torch thread each; seeds {', '.join(map(str, args.seeds))} "
+                      f"(counts are over object × seed runs; the per-object table shows seed {first}); wall {wall:.0f} s.", "",
                       "Success = collision-free force-closure hand grasp (exact LP with the real contacts) and an exact OMPL path. "
                       "Point contacts with friction (μ = 0.5), except the parallel-jaw gripper: soft-finger pads, torsion 5 mm.", "",
                       *summary, "", *lines])

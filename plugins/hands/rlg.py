@@ -50,7 +50,7 @@ class RlgParams(PluginParams):
     samples: int = Field(3000, ge=100, le=200_000, description="surface points sampled on the part")
     directions: int = Field(24, ge=1, le=500, description="approach directions tried around the part")
     rolls: int = Field(8, ge=1, le=72, description="rolls of the hand about each approach direction")
-    standoffs: tuple[float, ...] = Field((0.0,), description="each palm pose moved in until the palm nearly touches is also tried backed off by these distances (m)")
+    standoffs: tuple[float, ...] = Field((0.0, 0.02), description="each palm pose moved in until the palm nearly touches is also tried backed off by these distances (m)")
     anchored: int = Field(384, ge=0, le=100_000, description="more palm poses anchored on the part by the Prop-1 finger: its pad on a part point, "
                           "facing the surface, at a sampled posture facing the other fingers, rolled about the normal (0: off)")
     per_finger: int = Field(64, ge=1, le=100_000, description="reachable contact candidates kept per finger and palm pose")
