@@ -77,7 +77,7 @@ def main(argv=None) -> int:
     ap.add_argument("--shared", default=str(HERE.parent.parent / "shared" / "data" / "objects"))
     ap.add_argument("--hands", nargs="+", default=list(HANDS))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--seeds", nargs="+", type=int, default=[0], help="pipeline seeds: every object is run once per seed")
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="pipeline seeds: every object is run once per seed (a randomized search: one seed moves results by ±2 objects)")
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args(argv)
     from gbc_framework.examples import EXAMPLES, make_example
