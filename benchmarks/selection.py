@@ -89,6 +89,52 @@ def evaluate(labels_path: Path) -> list[str]:
     return summary + ["", "Per object (✓ success, ~ a part someone grasps, ✗ wrong; the labelled part(s) the chosen segment covers):", ""] + rows
 
 
+def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
+    """The whole chain on catalogue objects drawn with a seed training never used (meshed, segmented,
+    fitted, selected): right when the chosen segment lies mostly on a part people grasp."""
+    import trimesh
+
+    from gbc_framework.meshio import object_from_mesh
+    from gbc_framework.superquadric import superquadric_mesh
+    from gbc_plugins.selectors.catalogue import CATALOGUE, place_parts
+    from gbc_plugins.selectors.realistic import _face_parts
+
+    pm = PluginManager(autoload=False)
+    pipeline = Pipeline(build_config({}, pm), pm)
+    selectors = {}
+    for name in SELECTORS:
+        choice = build_config({"stages": {"selector": VARIANTS.get(name, {"plugin": name})}}, pm).stages["selector"]
+        selectors[name] = choice.plugin.spec.factory(choice.params)
+    rng = np.random.default_rng(seed)
+    right, total = Counter(), 0
+    missed: dict[str, list[str]] = {name: [] for name in SELECTORS}
+    for t in CATALOGUE:
+        for v in range(variants):
+            placed = place_parts(t, rng)
+            meshes = [superquadric_mesh(p.params, 40, 64) for p in placed]
+            mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
+            obj = object_from_mesh(mesh, source=f"{t.name}-{v}")
+            seg = pipeline.plugins["segmenter"].segment(obj, RunContext(seed, np.random.default_rng([seed, v]), "segmenter"))
+            parts = parts_from_segmentation(obj, seg)
+            prims = pipeline.plugins["primitives"].fit(obj, parts, RunContext(seed, np.random.default_rng([seed, v, 1]), "primitives"))
+            owner = _face_parts(obj.mesh, placed)
+            total += 1
+            for name, sel in selectors.items():
+                chosen = sel.select(obj, parts, prims, RunContext(seed, np.random.default_rng(seed), "selector")).part_label
+                faces = next(p.face_ids for p in parts if p.label == chosen)
+                counts = np.bincount(owner[faces], weights=obj.mesh.area_faces[faces], minlength=len(placed))
+                ok = placed[int(np.argmax(counts))].part.name in t.grasp
+                right[name] += ok
+                if not ok and f"{t.name}" not in missed[name]:
+                    missed[name].append(t.name)
+    rows = [f"Whole chain on {total} held-out catalogue objects ({variants} per template, seed {seed}; training used seed 0): "
+            "right when the chosen segment lies mostly on a part people grasp.", "",
+            "| selector | right | templates missed |", "|---|---:|---|"]
+    for name in SELECTORS:
+        rows.append(f"| `{name}` | {right[name] / max(total, 1):.0%} ({right[name]}/{total}) | {', '.join(missed[name]) or '—'} |")
+    return rows
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("labels", type=Path, nargs="?", default=HERE.parent.parent / "shared" / "data" / "objects" / "labels.json")
@@ -100,6 +146,7 @@ def main() -> int:
     started = time.perf_counter()
     body = "\n".join(["Command: `.venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json --write`. "
                       "Chain: default segmenter (`curvature`) → `superquadric` → selector.", ""] + evaluate(args.labels)
+                     + ["", "### Held-out synthetic objects", ""] + held_out_chain()
                      + ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""])
     print(body)
     if args.write:
