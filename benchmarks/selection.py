@@ -41,6 +41,15 @@ VARIANTS = {"mlp-round-robin": {"plugin": "mlp", "params": {"aggregate": "round-
 """Selector variants measured besides the registered plugins with their defaults."""
 
 
+def _selectors(pm: PluginManager) -> dict:
+    """Every measured selector (plugins and VARIANTS), built once through the config like a pipeline would."""
+    out = {}
+    for name in SELECTORS:
+        choice = build_config({"stages": {"selector": VARIANTS.get(name, {"plugin": name})}}, pm).stages["selector"]
+        out[name] = choice.plugin.spec.factory(choice.params)
+    return out
+
+
 def score(entry: dict, covered: list[str]) -> dict[str, bool]:
     """The package's Table I verdict (gbc_framework.ablation.jobs), as booleans."""
     v = selection_verdict(entry, covered)
@@ -52,11 +61,7 @@ def evaluate(labels_path: Path) -> list[str]:
     entries = [e for e in json.loads(labels_path.read_text()) if e.get("usable", True)]
     pm = PluginManager(autoload=False)
     pipeline = Pipeline(build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.2}}}}, pm), pm)
-    selectors = {}
-    for name in SELECTORS:
-        spec = VARIANTS.get(name, {"plugin": name})
-        choice = build_config({"stages": {"selector": spec}}, pm).stages["selector"]
-        selectors[name] = choice.plugin.spec.factory(choice.params)
+    selectors = _selectors(pm)
     rows = ["| object | class | parts | " + " | ".join(SELECTORS) + " |", "|---|---|---:|" + "---|" * len(SELECTORS)]
     tally = {s: Counter() for s in SELECTORS}
     counts = Counter()
@@ -101,10 +106,7 @@ def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
 
     pm = PluginManager(autoload=False)
     pipeline = Pipeline(build_config({}, pm), pm)
-    selectors = {}
-    for name in SELECTORS:
-        choice = build_config({"stages": {"selector": VARIANTS.get(name, {"plugin": name})}}, pm).stages["selector"]
-        selectors[name] = choice.plugin.spec.factory(choice.params)
+    selectors = _selectors(pm)
     rng = np.random.default_rng(seed)
     right, total = Counter(), 0
     missed: dict[str, list[str]] = {name: [] for name in SELECTORS}

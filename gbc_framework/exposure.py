@@ -8,6 +8,7 @@ from typing import Sequence
 import numpy as np
 
 from .records import ObjectModel, Part
+from .wrench import tangent_frames
 
 TILT = np.radians(45.0)
 
@@ -24,10 +25,7 @@ def exposures(obj: ObjectModel, parts: Sequence[Part], rng: np.random.Generator,
             continue
         pick = rng.choice(faces, size=min(rays_per_part, len(faces)), p=weight / weight.sum())
         n = mesh.face_normals[pick]
-        helper = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
-        a = np.cross(n, helper)
-        a /= np.linalg.norm(a, axis=1, keepdims=True)
-        b = np.cross(n, a)
+        a, b = tangent_frames(n)
         for d in (n, *(np.cos(TILT) * n + np.sin(TILT) * u for u in (a, -a, b, -b))):
             origins.append(mesh.triangles_center[pick] + d * 1e-5 * mesh.scale)
             directions.append(d)

@@ -40,6 +40,7 @@ class ObjectCollider:
         self._identity = coal.Transform3s()
         self._creq = coal.CollisionRequest()
         self._dreq = coal.DistanceRequest()
+        self._dres = coal.DistanceResult()
         self.watertight = bool(mesh.is_watertight)
 
     def check_boxes(self, names, half_extents: np.ndarray, poses: np.ndarray) -> LinkCheck:
@@ -105,12 +106,14 @@ class HandCollider:
         self._detailed = coal.CollisionRequest()
         self._detailed.num_max_contacts = 64
         self._dreq = coal.DistanceRequest()
+        self._dres = coal.DistanceResult()
         owner = {}
         depth = {}
         for f, links in hand.finger_links.items():
             for k, link in enumerate(reversed(links)):  # palm side first
                 owner[link], depth[link] = f, k
         self.owner = [owner.get(s.link, "palm") for s in hand.shapes]
+        self._palm = [i for i, s in enumerate(hand.shapes) if s.link == hand.desc.palm_link]
         distal: dict[str, set[str]] = {}
         with_shapes = {s.link for s in hand.shapes}
         for f in hand.fingers:  # the two links nearest the tip that carry geometry (e.g. the pad sphere and the last phalanx)
@@ -146,6 +149,28 @@ class HandCollider:
     def posture(self, q: np.ndarray) -> np.ndarray:
         """Palm-frame poses (S, 4, 4) of every shape at DOF vector ``q`` (one FK pass, reused by ``valid``)."""
         return self.hand.shape_poses(q, np.eye(4))
+
+    def palm_gap(self, wrist: np.ndarray) -> float:
+        """Smallest distance (m) between the palm's shapes at ``wrist`` and the object (negative: inside)."""
+        coal = self._coal
+        gap = np.inf
+        for i in self._palm:
+            shape = self.hand.shapes[i]
+            self._dres.clear()
+            coal.distance(shape.geometry, self._transform(wrist @ shape.local), self.object.bvh, self._identity, self._dreq, self._dres)
+            gap = min(gap, self._dres.min_distance)
+        return float(gap)
+
+    def palm_hits(self, wrist: np.ndarray) -> bool:
+        """The palm's shapes at ``wrist`` touch the object surface."""
+        coal = self._coal
+        res = coal.CollisionResult()
+        for i in self._palm:
+            shape = self.hand.shapes[i]
+            res.clear()
+            if coal.collide(shape.geometry, self._transform(wrist @ shape.local), self.object.bvh, self._identity, self._quick, res):
+                return True
+        return False
 
     def proximal_clear(self, finger: str, q: np.ndarray, wrist: np.ndarray) -> np.ndarray:
         """(B,) True where the finger's links other than its distal ones (which touch by design) are

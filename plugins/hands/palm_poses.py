@@ -12,7 +12,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from gbc_framework.wrench import tangent_frames
+
 from .collision import HandCollider
+from .workspace import meeting_point
 
 RANK_POINTS = 512
 """Part (and other-part) points on which palm poses are ranked by the finger spheres ..."""
@@ -41,9 +44,8 @@ def rotations_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     axis = np.cross(a, b)
     sin = np.linalg.norm(axis, axis=1)
     cos = np.einsum("kj,kj->k", a, b)
-    helper = np.where(np.abs(a[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
-    perp = np.cross(a, helper)
-    axis = np.where((sin < 1e-9)[:, None], perp / np.linalg.norm(perp, axis=1, keepdims=True), axis / np.maximum(sin, 1e-12)[:, None])
+    perp, _ = tangent_frames(a)  # any axis perpendicular to a, for the antiparallel case
+    axis = np.where((sin < 1e-9)[:, None], perp, axis / np.maximum(sin, 1e-12)[:, None])
     return Rotation.from_rotvec(axis * np.arctan2(sin, cos)[:, None]).as_matrix()
 
 
@@ -58,51 +60,41 @@ def fibonacci_directions(count: int) -> np.ndarray:
 class PalmPoses:
     """Palm-pose generation and ranking for one hand (resolved once, at ``bind``)."""
 
-    def __init__(self, hand, params, workspaces, maps, meeting: dict, centres: list):
+    def __init__(self, hand, params, workspaces, maps, orders: list[list[str]]):
         self.hand = hand
         self.params = params
         self.workspaces = workspaces
         self.maps = maps
-        self.meeting = meeting
-        self.centres = centres
+        self.meeting = {tuple(o): meeting_point(maps, o) for o in orders}  # where each finger set's tips close
+        self.centres = [np.asarray(hand.desc.approach_point, float), self.meeting[tuple(orders[0])]]  # put on the part's centre
         self.finger = {f.name: f for f in hand.fingers}
 
     def facing(self, collider: HandCollider, centre: np.ndarray, size: float, rng: np.random.Generator) -> np.ndarray:
         """Wrist poses (K, 4, 4) facing ``centre`` from many directions, moved in until the palm nearly touches."""
-        import coal
-
         p = self.params
         hand = self.hand
         toward = -fibonacci_directions(p.directions)  # the hand moves along these
         base = rotations_between(np.broadcast_to(hand.desc.approach_direction / np.linalg.norm(hand.desc.approach_direction), toward.shape), toward)
         rolls = np.linspace(0.0, 2 * np.pi, p.rolls, endpoint=False) + rng.uniform(0, 2 * np.pi / p.rolls)
         poses = []
-        palm_shapes = [s for s in hand.shapes if s.link == hand.desc.palm_link]
         start = size + 0.3  # well outside the object
-        dres, dreq = coal.DistanceResult(), coal.DistanceRequest()
-        identity = coal.Transform3s()
         for d, r0, roll, point in ((d, r0, roll, point) for d, r0 in zip(toward, base) for roll in rolls for point in self.centres):
             rot = Rotation.from_rotvec(roll * d).as_matrix() @ r0
+            pose = np.eye(4)
+            pose[:3, :3] = rot
             s = start
             for _ in range(30):  # conservative advancement along d
-                t = centre - s * d - rot @ point
-                gap = np.inf
-                for shape in palm_shapes:
-                    pose = np.eye(4)
-                    pose[:3, :3], pose[:3, 3] = rot, t
-                    world = pose @ shape.local
-                    dres.clear()
-                    coal.distance(shape.geometry, coal.Transform3s(world[:3, :3], world[:3, 3]), collider.object.bvh, identity, dreq, dres)
-                    gap = min(gap, dres.min_distance)
+                pose[:3, 3] = centre - s * d - rot @ point
+                gap = collider.palm_gap(pose)
                 if gap <= p.palm_margin + 1e-4 or s <= 0.0:
                     break
                 s = max(0.0, s - (gap - p.palm_margin))
             if gap < 0.0:
                 continue
             for back in p.standoffs:  # touching, and backed off for fingertip grasps
-                pose = np.eye(4)
-                pose[:3, :3], pose[:3, 3] = rot, centre - (s + back) * d - rot @ point
-                poses.append(pose)
+                moved = pose.copy()
+                moved[:3, 3] = centre - (s + back) * d - rot @ point
+                poses.append(moved)
         return np.array(poses).reshape(-1, 4, 4)
 
     def anchored(self, order, collider: HandCollider, points: np.ndarray, normals: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -111,8 +103,6 @@ class PalmPoses:
         surface normal, rolled about it; poses whose palm cuts into the object are dropped. A finger with
         a small workspace (a 3-DOF thumb) reaches the part from these even when no pose facing the part's
         centre gives it a point."""
-        import coal
-
         p = self.params
         if p.anchored <= 0:
             return np.zeros((0, 4, 4))
@@ -135,17 +125,7 @@ class PalmPoses:
         poses = np.tile(np.eye(4), (len(rot), 1, 1))
         poses[:, :3, :3] = rot
         poses[:, :3, 3] = pad_at - np.einsum("kij,kj->ki", rot, np.repeat(reach.positions[sample], rolls, axis=0))
-        palm_shapes = [s for s in self.hand.shapes if s.link == self.hand.desc.palm_link]
-        req, res = coal.CollisionRequest(), coal.CollisionResult()
-        identity = coal.Transform3s()
-        keep = np.ones(len(poses), dtype=bool)
-        for k, pose in enumerate(poses):
-            for shape in palm_shapes:
-                world = pose @ shape.local
-                res.clear()
-                if coal.collide(shape.geometry, coal.Transform3s(world[:3, :3], world[:3, 3]), collider.object.bvh, identity, req, res):
-                    keep[k] = False
-                    break
+        keep = np.array([not collider.palm_hits(pose) for pose in poses], dtype=bool)  # coal has no batched collide
         return poses[keep]
 
     def rank(self, order, poses, targets_all, normals, rest, ctx) -> np.ndarray:

@@ -39,7 +39,7 @@ from .collision import HandCollider
 from .hand_cache import resolve_hand
 from .ik import HandIK
 from .palm_poses import PalmPoses, in_spheres, interleave
-from .workspace import finger_workspaces, meeting_point, reach_maps
+from .workspace import finger_workspaces, reach_maps
 
 
 class RlgParams(PluginParams):
@@ -101,9 +101,7 @@ class RlgPlacer:
         self.iks = {tuple(o): HandIK(self.hand, o) for o in self.orders}
         self.workspaces = finger_workspaces(self.hand)
         self.maps = reach_maps(self.hand)
-        self.meeting = {tuple(o): meeting_point(self.maps, o) for o in self.orders}
-        self.centres = [np.asarray(self.hand.desc.approach_point, float), self.meeting[tuple(self.order)]]
-        self.palm_poses = PalmPoses(self.hand, self.params, self.workspaces, self.maps, self.meeting, self.centres)
+        self.palm_poses = PalmPoses(self.hand, self.params, self.workspaces, self.maps, self.orders)
 
     # ------------------------------------------------------------------ helpers
 
