@@ -122,6 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)")
     tr.add_argument("--variants", type=int, default=400, metavar="N", help="variants of each catalogue object")
     tr.add_argument("--epochs", type=int, default=60, metavar="N")
+    tr.add_argument("--members", type=int, default=5, metavar="N", help="MLPs trained (own draws and initialisations) whose mean decides (default 5)")
     tr.add_argument("--realistic", type=int, default=3, metavar="N",
                     help="also train on N segmented and fitted variants of every catalogue object (default 3; 0: exact descriptions only)")
     _common(tr, top=False)
@@ -474,10 +475,12 @@ def cmd_train_selector(args: argparse.Namespace) -> int:
     from gbc_plugins.selectors.mlp_model import default_weights_path, train
 
     out = Path(args.output) if args.output else default_weights_path()
-    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic)
+    if args.members < 1:
+        raise GBCError(f"train-selector: --members must be at least 1 (got {args.members})")
+    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members)
     out.parent.mkdir(parents=True, exist_ok=True)
     weights.save(out)
-    print(f"trained on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")
+    print(f"trained {weights.members} MLPs on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")
     print(f"held-back variants: pair accuracy {figures['pair_accuracy']:.1%} (clean), {figures['pair_accuracy_perturbed']:.1%} (perturbed); "
           f"object accuracy {figures['object_accuracy']:.1%}")
     print(f"-> {out}")

@@ -53,6 +53,32 @@ def test_mug_handle_is_its_own_part():
     assert area[body & (labels != labels[handle][0])].sum() > 0.95 * area[body].sum()
 
 
+def _bucket_with_wire_handle() -> trimesh.Trimesh:
+    """A 24 cm bucket whose 4 mm wire handle is 1.6 % of the surface (below ``min_part_fraction``)."""
+    body = trimesh.creation.cylinder(0.12, 0.25, sections=96)
+    wire = trimesh.creation.torus(0.115, 0.002, major_sections=128, minor_sections=16)
+    wire.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    wire.apply_translation([0, 0, 0.125])  # its lower half lies inside the body
+    return trimesh.boolean.union([body, wire], engine="manifold")
+
+
+def test_thin_long_handle_below_the_area_threshold_is_kept_and_compact_knobs_are_not():
+    obj = object_from_mesh(_bucket_with_wire_handle(), "bucket")
+    labels = _segment(obj).face_labels
+    area, z = obj.mesh.area_faces, obj.mesh.triangles_center[:, 2]
+    handle = z > 0.17
+    assert len(np.unique(labels[handle])) == 1
+    part = labels == labels[handle][0]
+    assert 0.01 < area[part].sum() / area.sum() < 0.02 and area[part & (z < 0.12)].sum() < 0.1 * area[part].sum()
+    assert _segment(obj, params=CurvatureParams(small_part_crease=1000.0)).part_count == 1  # without the rule it is absorbed
+
+    box, knob = trimesh.creation.box(extents=[0.2, 0.2, 0.2]), trimesh.creation.cylinder(0.012, 0.03, sections=48)
+    knob.apply_translation([0.05, 0.05, 0.11])
+    knobbed = object_from_mesh(trimesh.boolean.union([box, knob], engine="manifold"), "box-with-knob")
+    assert _segment(knobbed).part_count == 2  # a 2.4 cm knob spans 11 % of the box's diagonal: kept
+    assert _segment(knobbed, params=CurvatureParams(min_part_span=0.2)).part_count == 1  # not "long" at 20 %
+
+
 @pytest.mark.parametrize("mesh", [trimesh.creation.box(extents=[0.1, 0.06, 0.04]), trimesh.creation.icosphere(3, 0.05),
                                   trimesh.creation.cylinder(0.02, 0.15, sections=64)])
 def test_shapes_without_concavity_are_one_part(mesh):

@@ -1,6 +1,8 @@
 """Selectors: the MLP (features, weights, tournament, training) and the baselines."""
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -14,7 +16,7 @@ from gbc_framework.stages import RunContext
 from gbc_plugins.selectors.catalogue import CATALOGUE, TEMPLATES, catalogue_table, object_mesh, place_parts, sample_object
 from gbc_plugins.selectors.features import FEATURE_VERSION, PAIR_FEATURES, pair_features, radial_position
 from gbc_plugins.selectors.mlp import MLPParams, MLPSelector, tournament
-from gbc_plugins.selectors.mlp_model import load_weights, train, validate
+from gbc_plugins.selectors.mlp_model import load_weights, make_pairs, train, validate
 
 
 def _ctx():
@@ -51,9 +53,25 @@ def test_shipped_weights_pick_the_human_choice_on_held_back_variants():
 def test_shipped_weights_are_reproducible_from_the_seed():
     shipped = load_weights()
     again, _ = train(seed=shipped.meta["seed"], variants=shipped.meta["variants"], epochs=shipped.meta["epochs"],
-                     realistic=shipped.meta.get("realistic", 0))
+                     realistic=shipped.meta.get("realistic", 0), members=shipped.meta.get("members", 1))
+    assert again.members == shipped.members == shipped.meta["members"]
     np.testing.assert_allclose(again.w1, shipped.w1, atol=1e-6)
     np.testing.assert_allclose(again.w2, shipped.w2, atol=1e-6)
+
+
+def test_the_model_is_the_mean_of_its_member_networks(tmp_path):
+    w = load_weights()
+    assert w.members > 1
+    x = make_pairs(CATALOGUE[:4], 3, np.random.default_rng(5))[0]
+    singles = []
+    for m in range(w.members):  # each member saved as a plain one-network file (2-D w1) loads as an ensemble of one
+        path = tmp_path / f"member{m}.npz"
+        np.savez(path, w1=w.w1[m], b1=w.b1[m], w2=w.w2[m], b2=w.b2[m], mean=w.mean, scale=w.scale, meta=json.dumps(w.meta))
+        one = load_weights(path)
+        assert one.members == 1
+        singles.append(one.predict(x))
+    np.testing.assert_allclose(w.predict(x), np.mean(singles, axis=0), atol=1e-12)
+    assert np.ptp(np.array(singles), axis=0).max() > 0  # the members differ
 
 
 def test_missing_or_mismatched_weights_are_clear_errors(tmp_path):
@@ -61,7 +79,7 @@ def test_missing_or_mismatched_weights_are_clear_errors(tmp_path):
         load_weights(tmp_path / "none.npz")
     bad = tmp_path / "old.npz"
     w = load_weights()
-    np.savez(bad, w1=w.w1[:5], b1=w.b1, w2=w.w2, b2=w.b2, mean=w.mean, scale=w.scale, meta='{"feature_version": 0}')
+    np.savez(bad, w1=w.w1[:, :5], b1=w.b1, w2=w.w2, b2=w.b2, mean=w.mean, scale=w.scale, meta='{"feature_version": 0}')
     with pytest.raises(GBCError, match=f"feature version 0.*expects version {FEATURE_VERSION}"):
         load_weights(bad)
     junk = tmp_path / "junk.npz"

@@ -43,6 +43,8 @@ class CurvatureParams(PluginParams):
     merge_threshold: float = Field(1.5, ge=0.0, le=100.0, description="adjacent parts whose boundary scores less than this on average are merged")
     level_weight: float = Field(1.0, ge=0.0, le=10.0, description="how much a region's own mean score discounts the strength of its boundaries")
     min_part_fraction: float = Field(0.02, ge=0.0, lt=0.5, description="parts with less than this fraction of the area join a neighbour")
+    min_part_span: float = Field(0.1, ge=0.0, le=10.0, description="...unless they are thin handles: their bounding box's diagonal at least this fraction of the object's, their area at least a tenth of min_part_fraction...")
+    small_part_crease: float = Field(6.0, ge=0.0, le=1000.0, description="...and their boundary at least this strong (as merge_threshold)")
     resample_edge: float = Field(0.05, ge=0.0, le=1.0, description="edges longer than this fraction of the object's radius are split before segmenting (labels go back to the input faces); 0 disables")
     max_resampled_faces: int = Field(300_000, ge=1000, description="upper bound on the resampled copy's faces")
     min_seed_fraction: float = Field(0.003, ge=0.0, lt=0.5, description="smallest seed region, as a fraction of the area")
@@ -121,7 +123,7 @@ def segment_mesh(mesh, prm: CurvatureParams) -> tuple[np.ndarray, dict]:
     if (~reached).any():  # pieces without a seed of their own: their own components
         labels[~reached] = labels.max() + 1 + mask_components(mesh, ~reached)[~reached]
     labels = connected_labels(mesh, labels)
-    labels = merge_regions(mesh, labels, edge_score, prm.min_part_fraction, prm.merge_threshold, score_f, prm.level_weight)
+    labels = merge_regions(mesh, labels, edge_score, prm.min_part_fraction, prm.merge_threshold, score_f, prm.level_weight, prm.min_part_span, prm.small_part_crease)
     info.update(seeds=int(seed_label.max() + 1), parts=int(labels.max() + 1))
     return labels, info
 

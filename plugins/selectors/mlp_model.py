@@ -1,6 +1,8 @@
 """The one-hidden-layer MLP that decides, for a pair of parts, which one people grasp: training
 (torch, backpropagation) on the synthetic catalogue, and inference (numpy) from a small weights file
-shipped with the package.
+shipped with the package. The shipped model averages a few such MLPs (``members``) trained from
+different draws and initialisations: one network's choice between two close parts flipped with the
+seed on real objects, the average did not.
 
 Training data: variants of every catalogue template; each pair of parts where exactly one is a
 grasp part gives two samples (both orders). To make the model robust to real segmentations and
@@ -36,7 +38,8 @@ CONFUSIONS = {
 
 @dataclass(frozen=True)
 class MLPWeights:
-    """Weights of the pair model and what they were trained with."""
+    """Weights of the pair model (M one-hidden-layer members: w1 (M, F, H), b1 (M, H), w2 (M, H),
+    b2 (M,)) and what they were trained with."""
 
     w1: np.ndarray
     b1: np.ndarray
@@ -46,11 +49,23 @@ class MLPWeights:
     scale: np.ndarray
     meta: dict
 
+    def __post_init__(self):  # a single network (2-D w1) is an ensemble of one
+        if np.ndim(self.w1) == 2:
+            object.__setattr__(self, "w1", np.asarray(self.w1)[None])
+            object.__setattr__(self, "b1", np.asarray(self.b1)[None])
+            object.__setattr__(self, "w2", np.asarray(self.w2)[None])
+            object.__setattr__(self, "b2", np.atleast_1d(np.asarray(self.b2, dtype=float)))
+
+    @property
+    def members(self) -> int:
+        return int(self.w1.shape[0])
+
     def predict(self, features: np.ndarray) -> np.ndarray:
-        """P(first part of each pair is the grasp part), (N,)."""
+        """P(first part of each pair is the grasp part), (N,): the members' mean."""
         x = (features - self.mean) / self.scale
-        h = np.tanh(x @ self.w1 + self.b1)
-        return 1.0 / (1.0 + np.exp(-(h @ self.w2 + self.b2)))
+        h = np.tanh(np.einsum("nf,mfh->mnh", x, self.w1) + self.b1[:, None, :])
+        logits = np.einsum("mnh,mh->mn", h, self.w2) + self.b2[:, None]
+        return (1.0 / (1.0 + np.exp(-logits))).mean(axis=0)
 
     def save(self, path: str | Path) -> None:
         np.savez(path, w1=self.w1, b1=self.b1, w2=self.w2, b2=self.b2, mean=self.mean, scale=self.scale, meta=json.dumps(self.meta))
@@ -71,8 +86,8 @@ def load_weights(path: str | Path | None = None) -> MLPWeights:
         weights = MLPWeights(data["w1"], data["b1"], data["w2"], data["b2"], data["mean"], data["scale"], meta)
     except Exception as exc:
         raise GBCError(f"{p}: not a GBC selector weights file ({type(exc).__name__}: {exc})") from None
-    if meta.get("feature_version") != FEATURE_VERSION or weights.w1.shape[0] != PAIR_FEATURES:
-        raise GBCError(f"{p}: weights for feature version {meta.get('feature_version')} ({weights.w1.shape[0]} inputs); "
+    if meta.get("feature_version") != FEATURE_VERSION or weights.w1.shape[1] != PAIR_FEATURES:
+        raise GBCError(f"{p}: weights for feature version {meta.get('feature_version')} ({weights.w1.shape[1]} inputs); "
                        f"this GBC expects version {FEATURE_VERSION} ({PAIR_FEATURES} inputs): retrain with 'gbc train-selector'")
     return weights
 
@@ -119,32 +134,50 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
 
 
 def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60, log=print, realistic: int = 0,
-          realistic_weight: int = 20) -> tuple[MLPWeights, dict]:
-    """Train the pair MLP by backpropagation (torch, one CPU thread); returns weights and figures.
-    ``realistic`` > 0 adds pairs from that many segmented and fitted variants of every catalogue
-    object (:mod:`.realistic`), repeated ``realistic_weight`` times."""
+          realistic_weight: int = 20, members: int = 5) -> tuple[MLPWeights, dict]:
+    """Train ``members`` pair MLPs by backpropagation (torch, one CPU thread), each on its own draw of
+    synthetic pairs from its own initialisation; returns their weights and figures. ``realistic`` > 0
+    adds pairs from that many segmented and fitted variants of every catalogue object
+    (:mod:`.realistic`, shared by the members), repeated ``realistic_weight`` times."""
     import torch
 
     torch.set_num_threads(1)
-    torch.manual_seed(seed)
     start = time.perf_counter()
-    rng = np.random.default_rng(seed)
-    x, y, _ = make_pairs(CATALOGUE, variants, rng)
+    xr = np.zeros((0, PAIR_FEATURES))
+    yr = np.zeros(0)
     if realistic > 0:
         from .realistic import realistic_samples
 
         xr, yr, _ = realistic_samples(variants=realistic, seed=seed)
-        if len(xr):
-            x = np.concatenate([x] + [xr] * realistic_weight)
-            y = np.concatenate([y] + [yr] * realistic_weight)
-    mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-6
-    xt = torch.tensor((x - mean) / scale, dtype=torch.float32)
+        xr = xr.reshape(-1, PAIR_FEATURES)
+    draws = []
+    for m in range(members):
+        x, y, _ = make_pairs(CATALOGUE, variants, np.random.default_rng([seed, m]))
+        draws.append((np.concatenate([x] + [xr] * realistic_weight), np.concatenate([y] + [yr] * realistic_weight)))
+    x_all = np.concatenate([d[0] for d in draws])
+    mean, scale = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
+    layers = [_train_member((x - mean) / scale, y, hidden, epochs, seed * 1000 + m) for m, (x, y) in enumerate(draws)]
+    w = MLPWeights(*(np.stack([layer[i] for layer in layers]) for i in range(4)), mean, scale,
+                   {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs,
+                    "members": members, "samples": int(sum(len(d[0]) for d in draws)), "realistic": realistic})
+    figures = validate(w, seed)
+    figures["train_seconds"] = time.perf_counter() - start
+    w.meta.update({k: round(v, 4) for k, v in figures.items()})
+    return w, figures
+
+
+def _train_member(x: np.ndarray, y: np.ndarray, hidden: int, epochs: int, seed: int) -> tuple[np.ndarray, ...]:
+    """One tanh hidden layer and a logistic output, Adam on the cross-entropy; (w1, b1, w2, b2)."""
+    import torch
+
+    torch.manual_seed(seed)
+    xt = torch.tensor(x, dtype=torch.float32)
     yt = torch.tensor(y, dtype=torch.float32)
     model = torch.nn.Sequential(torch.nn.Linear(x.shape[1], hidden), torch.nn.Tanh(), torch.nn.Linear(hidden, 1))
     opt = torch.optim.Adam(model.parameters(), lr=3e-3, weight_decay=1e-4)
     loss_fn = torch.nn.BCEWithLogitsLoss()
     gen = torch.Generator().manual_seed(seed)
-    for epoch in range(epochs):
+    for _ in range(epochs):
         perm = torch.randperm(len(xt), generator=gen)
         for s in range(0, len(xt), 256):
             idx = perm[s : s + 256]
@@ -152,15 +185,8 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
             loss = loss_fn(model(xt[idx]).squeeze(1), yt[idx])
             loss.backward()
             opt.step()
-    w = MLPWeights(
-        model[0].weight.detach().numpy().T.astype(np.float64), model[0].bias.detach().numpy().astype(np.float64),
-        model[2].weight.detach().numpy().T[:, 0].astype(np.float64), float(model[2].bias.detach().numpy()[0]),
-        mean, scale, {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs, "samples": int(len(x)), "realistic": realistic},
-    )
-    figures = validate(w, seed)
-    figures["train_seconds"] = time.perf_counter() - start
-    w.meta.update({k: round(v, 4) for k, v in figures.items()})
-    return w, figures
+    return (model[0].weight.detach().numpy().T.astype(np.float64), model[0].bias.detach().numpy().astype(np.float64),
+            model[2].weight.detach().numpy().T[:, 0].astype(np.float64), float(model[2].bias.detach().numpy()[0]))
 
 
 def validate(w: MLPWeights, seed: int) -> dict:
