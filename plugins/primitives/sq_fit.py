@@ -85,9 +85,17 @@ def radial_distance(p: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return np.abs(np.linalg.norm(can, axis=-1) * (1.0 - f ** (-p[E1] / 2.0)))
 
 
+BENT_A3 = 1.2
+"""Upper bound of a bent model's a3 (half its arc length) in units of the part's bounding-box
+diagonal: a C-shaped handle's arc is longer than the box around it (a semicircle's half-arc is 0.7
+diagonals), while straight models stay within half a diagonal (0.6)."""
+
+
 def _bounds(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lo = np.array([0.004] * 3 + [EPS_RANGE[0]] * 2 + [-0.95, -0.95, 0.0, -2 * np.pi] + [-1.0] * 3 + [-2 * np.pi] * 3)
     hi = np.array([0.6] * 3 + [EPS_RANGE[1]] * 2 + [0.95, 0.95, 8.0, 2 * np.pi] + [1.0] * 3 + [2 * np.pi] * 3)
+    if np.isin(K, free).any():
+        hi[2] = BENT_A3
     return lo[free], hi[free]
 
 
@@ -164,8 +172,16 @@ def _slices(local: np.ndarray, a3: float, n: int = 9) -> tuple[np.ndarray, np.nd
     return zc[keep], np.stack([cx, cy], 1)[keep], np.stack([sx, sy], 1)[keep]
 
 
-def _bend_start(rigid: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Bending initialised from the curvature of the slice centroids along z."""
+BEND_STARTS = (None, 0.8, 1.6)
+"""Bend angles k·a3 (rad) the bent fit starts from: the slice centroids' own estimate (None), and a
+moderate and a half-circle bend in the estimated plane. The estimate alone falls short on C-shaped
+handles (a parabola through the slices is flatter than the arc) and the solver then stays near a
+straight model; started at 0.8 rad or more it finds the arc."""
+
+
+def _bend_start(rigid: np.ndarray, pts: np.ndarray, angle: float | None = None) -> np.ndarray:
+    """Bending initialised from the curvature of the slice centroids along z, or (``angle``) at that
+    bend angle in the plane of their curvature."""
     from gbc_framework.superquadric import rotation_matrices
 
     p = rigid.copy()
@@ -182,8 +198,12 @@ def _bend_start(rigid: np.ndarray, pts: np.ndarray) -> np.ndarray:
     p[ALPHA] = float(np.arctan2(c2[1], c2[0]))
     p[T] = p[T] + rot @ np.array([coef[2, 0], coef[2, 1], 0.0])
     half_chord = p[2]
-    s = min(half_chord * p[K], 0.999)
-    p[2] = min(np.arcsin(s) / p[K], 0.59)
+    if angle is not None:
+        p[K] = float(np.clip(np.sin(angle) / half_chord, 0.05, 7.99))
+        p[2] = min(angle / p[K], BENT_A3 - 0.01)
+    else:
+        s = min(half_chord * p[K], 0.999)
+        p[2] = min(np.arcsin(s) / p[K], BENT_A3 - 0.01)
     if len(spread):
         width = np.sqrt(2.0) * np.median(spread, axis=0)
         p[0:2] = np.clip(width, 0.005, p[0:2])
@@ -323,7 +343,7 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
         elongated = longest[2] > 1.5 * max(longest[0], longest[1])
         starts = [longest] if (best == 0 or elongated) else [longest, rigid]
         tap, tap_err = min((_solve(_taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
-        bent, bent_err = min((_solve(_bend_start(s, sub), BENT, sub, opt) for s in starts), key=lambda f: f[1])
+        bent, bent_err = min((_solve(_bend_start(s, sub, a), BENT, sub, opt) for s in starts for a in BEND_STARTS), key=lambda f: f[1])
         tap_gain = 1.0 - tap_err / max(rigid_err, 1e-12)
         bend_gain = 1.0 - bent_err / max(rigid_err, 1e-12)
         taper_mag = float(max(abs(tap[KX]), abs(tap[KY])))
