@@ -151,8 +151,14 @@ def _spow(v: np.ndarray, e: float) -> np.ndarray:
 
 
 def _arc_uniform(e: float, sx: float, sy: float, lo: float, hi: float, n: int, closed: bool) -> np.ndarray:
-    """Angles θ in [lo, hi] at which the superellipse (sx·C(θ)^e, sy·S(θ)^e) is sampled evenly in arc length."""
-    dense = np.linspace(lo, hi, 4097)
+    """Angles θ in [lo, hi] at which the superellipse (sx·C(θ)^e, sy·S(θ)^e) is sampled evenly in arc length.
+
+    The arc is measured on a dense grid even in the direction t of the point (tan θ = |tan t|^(1/e)
+    per quadrant), not in θ: for a boxy profile (small e) S(θ)^e leaps from 0 to ~0.5 within the
+    first θ step, and a θ grid left the middle of a long flat side without samples."""
+    t = np.linspace(lo, hi, 4097)
+    dense = np.arctan2(_spow(np.sin(t), 1.0 / e), _spow(np.cos(t), 1.0 / e))
+    dense = dense + 2.0 * np.pi * np.round((t - dense) / (2.0 * np.pi))  # the same turn as t
     curve = np.stack([sx * _spow(np.cos(dense), e), sy * _spow(np.sin(dense), e)], axis=1)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))])
     targets = np.linspace(0.0, arc[-1], n + 1 if closed else n)
