@@ -67,6 +67,20 @@ def test_surface_points_have_f_equal_one_and_the_mesh_is_closed():
     assert box.volume == pytest.approx(8 * 0.02 * 0.03 * 0.08, rel=0.03)
 
 
+@pytest.mark.parametrize("e1", [0.1, 0.3, 1.0])
+def test_long_boxy_and_bent_models_are_sampled_along_their_whole_length(e1):
+    """A handle-like bent box: the mesh follows the arc (no face spans the bend as a chord)."""
+    p = np.array([0.004, 0.006, 0.05, e1, 0.3] + [0.0] * 10)
+    verts, _ = canonical_surface(p, 40, 64)
+    z = np.unique(np.round(verts[:, 2], 12))
+    assert np.diff(z).max() < 0.25 * 0.05  # no gap along the long side
+    p[7] = 1.5 / 0.05  # bend k: 1.5 rad over the half-length
+    mesh = superquadric_mesh(p, 40, 64)
+    assert mesh.edges_unique_length.max() < 0.01
+    middle = mesh.vertices[np.abs(mesh.vertices[:, 1]) < 0.002]  # the arc's crown lies on the bend circle
+    assert len(middle) and np.abs(np.hypot(middle[:, 0] - 1 / p[7], middle[:, 2]) - 1 / p[7]).max() < 0.007
+
+
 def test_rotation_matrices_match_scipy():
     r = np.random.default_rng(0).normal(size=(20, 3))
     np.testing.assert_allclose(rotation_matrices(r), Rotation.from_rotvec(r).as_matrix(), atol=1e-12)
