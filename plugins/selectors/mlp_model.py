@@ -97,13 +97,35 @@ CONFUSION_RATE = {"bent_box": 0.5, "bent_cylinder": 0.5}
 real parts): bent classes are swapped more often than the others (0.15)."""
 
 
-def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: float) -> tuple[str, np.ndarray]:
+def plain_fit_sizes(params: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Semi-axes a straight (plain) model takes when fitted to a bent part: it spans the arc's chord,
+    the arc's depth or more (a box or ellipsoid whose side passes along the C, as real fits of mug
+    handles do: 53 × 55 × 15 mm for a 61 × 30 × 15 mm handle), and the cross-section across the bend."""
+    a1, a2, a3, k, alpha = (float(params[i]) for i in (0, 1, 2, 7, 8))
+    if k <= 0:
+        return np.array([a1, a2, a3])
+    rho, theta = 1.0 / k, min(k * a3, np.pi)
+    w_in = np.hypot(a1 * np.cos(alpha), a2 * np.sin(alpha))
+    w_out = np.hypot(a1 * np.sin(alpha), a2 * np.cos(alpha))
+    half_chord = (rho + w_in) * np.sin(min(theta, np.pi / 2))
+    half_depth = 0.5 * ((rho + w_in) - (rho - w_in) * np.cos(theta))
+    return np.array([half_chord, rng.uniform(half_depth, max(half_depth, half_chord)), w_out])
+
+
+PLAIN_FIT_SHARE = 0.5
+"""Share of a bent part's confusions with a plain class that also take the plain fit's sizes."""
+
+
+def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: float, params: np.ndarray | None = None) -> tuple[str, np.ndarray]:
     sizes = sizes * np.exp(rng.normal(0.0, 0.15 * noise, 3))
     r = rng.random()
     if r < 0.03 * noise:
         return "unknown", sizes
     if r < (0.03 + CONFUSION_RATE.get(kind, 0.15)) * noise:
-        return str(rng.choice(CONFUSIONS[kind])), sizes
+        confused = str(rng.choice(CONFUSIONS[kind]))
+        if params is not None and kind.startswith("bent") and not confused.startswith("bent") and rng.random() < PLAIN_FIT_SHARE:
+            sizes = plain_fit_sizes(params, rng) * np.exp(rng.normal(0.0, 0.15 * noise, 3))
+        return confused, sizes
     return kind, sizes
 
 
@@ -117,8 +139,8 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
                 for j, b in enumerate(placed):
                     if i == j or (a.part.name in t.grasp) == (b.part.name in t.grasp):
                         continue
-                    k1, s1 = _perturb(a.part.kind, a.part.sizes, rng, noise)
-                    k2, s2 = _perturb(b.part.kind, b.part.sizes, rng, noise)
+                    k1, s1 = _perturb(a.part.kind, a.part.sizes, rng, noise, a.params)
+                    k2, s2 = _perturb(b.part.kind, b.part.sizes, rng, noise, b.params)
                     ka.append(k1); sa.append(s1); kb.append(k2); sb.append(s2)
                     ca.append(a.centroid); cb.append(b.centroid); pa.append(a.params); pb.append(b.params)
                     y.append(1.0 if a.part.name in t.grasp else 0.0)
