@@ -74,6 +74,24 @@ def test_the_model_is_the_mean_of_its_member_networks(tmp_path):
     assert np.ptp(np.array(singles), axis=0).max() > 0  # the members differ
 
 
+def test_plain_fit_sizes_span_the_bent_part():
+    """The sizes a plain fit of a bent handle takes: its chord and depth (or more) and its thickness."""
+    from gbc_framework.parts import principal_extents
+    from gbc_framework.superquadric import superquadric_mesh
+    from gbc_plugins.selectors.mlp_model import plain_fit_sizes
+
+    for name in ("mug", "bucket", "pot"):
+        bent = [p for p in place_parts(TEMPLATES[name], np.random.default_rng(4)) if p.part.kind.startswith("bent")][0]
+        box = np.sort(principal_extents(superquadric_mesh(bent.params, 30, 48).vertices) / 2)[::-1]
+        sizes = [plain_fit_sizes(bent.params, np.random.default_rng(s)) for s in range(20)]
+        for got in sizes:
+            assert got[0] == pytest.approx(box[0], rel=0.05) and got[2] == pytest.approx(box[2], rel=0.05)
+            assert box[1] * 0.95 <= got[1] <= got[0] * 1.0001  # from the arc's depth up to its half-chord
+        assert np.ptp([g[1] for g in sizes]) > 0
+    straight = np.array([0.01, 0.02, 0.05] + [0.0] * 12)
+    np.testing.assert_allclose(plain_fit_sizes(straight, np.random.default_rng(0)), [0.01, 0.02, 0.05])
+
+
 def test_missing_or_mismatched_weights_are_clear_errors(tmp_path):
     with pytest.raises(GBCError, match="selector weights not found"):
         load_weights(tmp_path / "none.npz")
