@@ -137,6 +137,34 @@ def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
     return rows
 
 
+def held_out_templates(folds: int = 5, members: int = 5) -> list[str]:
+    """Generalisation to object types never seen in training: the catalogue split into ``folds``
+    groups of templates; a model trained (``members`` MLPs, exact descriptions, seed 0) on the
+    others is scored on each group's variants, as the shipped model is on all templates."""
+    from gbc_plugins.selectors.catalogue import CATALOGUE
+    from gbc_plugins.selectors.mlp_model import train, validate
+
+    rows = ["Each fold's templates are left out of training (exact catalogue descriptions, `--realistic 0`, "
+            f"{members} members, seed 0) and scored on 40 variants each: the tournament's object accuracy, and pair accuracy "
+            "on clean and perturbed descriptions. 'Seen' is the same model on its own training templates' new variants.", "",
+            "| fold | unseen templates | object accuracy (unseen) | pair accuracy clean / perturbed (unseen) | object accuracy (seen) | missed (share of variants) |",
+            "|---:|---|---:|---:|---:|---|"]
+    hits = total = 0
+    for f in range(folds):
+        unseen = tuple(t for i, t in enumerate(CATALOGUE) if i % folds == f)
+        seen = tuple(t for i, t in enumerate(CATALOGUE) if i % folds != f)
+        w, _ = train(seed=0, realistic=0, members=members, templates=seen, log=lambda *a: None)
+        out = validate(w, 0, unseen)
+        per = {t.name: validate(w, 0, (t,), objects=40)["object_accuracy"] for t in unseen}
+        missed = ", ".join(f"{n} ({1 - a:.0%})" for n, a in per.items() if a < 0.5) or "—"
+        hits += out["object_accuracy"] * len(unseen)
+        total += len(unseen)
+        rows.append(f"| {f + 1} | {', '.join(t.name for t in unseen)} | {out['object_accuracy']:.0%} | "
+                    f"{out['pair_accuracy']:.0%} / {out['pair_accuracy_perturbed']:.0%} | {validate(w, 0, seen, objects=10)['object_accuracy']:.0%} | {missed} |")
+    rows += ["", f"Mean object accuracy on unseen templates: **{hits / max(total, 1):.0%}** (templates missed in at least half their variants are listed)."]
+    return rows
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("labels", type=Path, nargs="?", default=HERE.parent.parent / "shared" / "data" / "objects" / "labels.json")
@@ -149,6 +177,7 @@ def main() -> int:
     body = "\n".join(["Command: `.venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json --write`. "
                       "Chain: default segmenter (`curvature`) → `superquadric` → selector.", ""] + evaluate(args.labels)
                      + ["", "### Held-out synthetic objects", ""] + held_out_chain()
+                     + ["", "### Unseen templates (leave templates out)", ""] + held_out_templates()
                      + ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""])
     print(body)
     if args.write:

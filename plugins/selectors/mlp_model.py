@@ -156,11 +156,12 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
 
 
 def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60, log=print, realistic: int = 0,
-          realistic_weight: int = 20, members: int = 5) -> tuple[MLPWeights, dict]:
+          realistic_weight: int = 20, members: int = 5, templates: tuple[Template, ...] = CATALOGUE) -> tuple[MLPWeights, dict]:
     """Train ``members`` pair MLPs by backpropagation (torch, one CPU thread), each on its own draw of
     synthetic pairs from its own initialisation; returns their weights and figures. ``realistic`` > 0
     adds pairs from that many segmented and fitted variants of every catalogue object
-    (:mod:`.realistic`, shared by the members), repeated ``realistic_weight`` times."""
+    (:mod:`.realistic`, shared by the members), repeated ``realistic_weight`` times. ``templates``:
+    the catalogue entries to learn from (a subset measures generalisation to unseen templates)."""
     import torch
 
     torch.set_num_threads(1)
@@ -170,11 +171,11 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
     if realistic > 0:
         from .realistic import realistic_samples
 
-        xr, yr, _ = realistic_samples(variants=realistic, seed=seed)
+        xr, yr, _ = realistic_samples(templates, variants=realistic, seed=seed)
         xr = xr.reshape(-1, PAIR_FEATURES)
     draws = []
     for m in range(members):
-        x, y, _ = make_pairs(CATALOGUE, variants, np.random.default_rng([seed, m]))
+        x, y, _ = make_pairs(templates, variants, np.random.default_rng([seed, m]))
         draws.append((np.concatenate([x] + [xr] * realistic_weight), np.concatenate([y] + [yr] * realistic_weight)))
     x_all = np.concatenate([d[0] for d in draws])
     mean, scale = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
@@ -182,7 +183,7 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
     w = MLPWeights(*(np.stack([layer[i] for layer in layers]) for i in range(4)), mean, scale,
                    {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs,
                     "members": members, "samples": int(sum(len(d[0]) for d in draws)), "realistic": realistic})
-    figures = validate(w, seed)
+    figures = validate(w, seed, templates)
     figures["train_seconds"] = time.perf_counter() - start
     w.meta.update({k: round(v, 4) for k, v in figures.items()})
     return w, figures
@@ -211,19 +212,19 @@ def _train_member(x: np.ndarray, y: np.ndarray, hidden: int, epochs: int, seed: 
             model[2].weight.detach().numpy().T[:, 0].astype(np.float64), float(model[2].bias.detach().numpy()[0]))
 
 
-def validate(w: MLPWeights, seed: int) -> dict:
+def validate(w: MLPWeights, seed: int, templates: tuple[Template, ...] = CATALOGUE, objects: int = 40) -> dict:
     """Held-back variants of every template (new draws, another seed): pair accuracy with and
     without perturbation, and object accuracy of the tournament on clean descriptions."""
     rng = np.random.default_rng(seed + 10_000)
-    x, y, _ = make_pairs(CATALOGUE, 100, rng, noise=0.0)
+    x, y, _ = make_pairs(templates, 100, rng, noise=0.0)
     clean = float(((w.predict(x) > 0.5) == (y > 0.5)).mean())
-    xn, yn, _ = make_pairs(CATALOGUE, 100, rng, noise=1.0)
+    xn, yn, _ = make_pairs(templates, 100, rng, noise=1.0)
     noisy = float(((w.predict(xn) > 0.5) == (yn > 0.5)).mean())
     hits = total = 0
     from .mlp import tournament
 
-    for t in CATALOGUE:
-        for _ in range(40):
+    for t in templates:
+        for _ in range(objects):
             placed = place_parts(t, rng)
             winner, _ = tournament([p.part.kind for p in placed], np.array([p.part.sizes for p in placed]), w,
                                    centroids=np.array([p.centroid for p in placed]), params=np.array([p.params for p in placed]))
