@@ -480,7 +480,7 @@ def cmd_train_selector(args: argparse.Namespace) -> int:
     weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members)
     out.parent.mkdir(parents=True, exist_ok=True)
     weights.save(out)
-    print(f"trained {weights.members} MLPs on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")
+    print(f"trained {weights.members} MLP{'s' if weights.members > 1 else ''} on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")
     print(f"held-back variants: pair accuracy {figures['pair_accuracy']:.1%} (clean), {figures['pair_accuracy_perturbed']:.1%} (perturbed); "
           f"object accuracy {figures['object_accuracy']:.1%}")
     print(f"-> {out}")
