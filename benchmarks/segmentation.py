@@ -31,13 +31,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from closure import write_section  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-SEGMENTERS = ("curvature", "spectral", "components", "whole")
+SEGMENTERS = ("curvature", "curvature+fit-merge", "spectral", "components", "whole")
+VARIANTS = {"curvature+fit-merge": {"plugin": "curvature", "params": {"fit_merge": 0.03}}}
+"""Segmenter variants measured besides the registered plugins with their defaults."""
 
 
 def segmenters(pm: PluginManager) -> dict[str, object]:
     out = {}
     for name in SEGMENTERS:
-        choice = build_config({"stages": {"segmenter": {"plugin": name}}}, pm).stages["segmenter"]
+        choice = build_config({"stages": {"segmenter": VARIANTS.get(name, {"plugin": name})}}, pm).stages["segmenter"]
         out[name] = choice.plugin.spec.factory(choice.params)
     return out
 

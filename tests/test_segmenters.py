@@ -123,16 +123,48 @@ def test_spectral_segmenter_finds_the_mug_handle_and_is_deterministic():
     assert _one_region_per_label(obj, a)
 
 
-def test_curvature_segmenter_meets_the_benchmark_target():
-    """Mean Rand error ≤ 0.18 on the shared benchmark meshes, no category above 0.25."""
+def _axial_pieces(mesh: trimesh.Trimesh, cuts: int) -> np.ndarray:
+    """Labels cutting a mesh into ``cuts`` + 1 slabs along z (connected pieces of a straight part)."""
+    z = mesh.triangles_center[:, 2]
+    return np.digitize(z, np.linspace(z.min(), z.max(), cuts + 2)[1:-1])
+
+
+def test_fit_merge_joins_pieces_of_one_shaft_and_keeps_a_neck_and_a_handle_apart():
+    from gbc_plugins.segmenters.curvature_fields import object_radius
+    from gbc_plugins.segmenters.fit_merge import merge_by_fit
+
+    shaft = trimesh.creation.cylinder(0.004, 0.12, sections=48)
+    shaft = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(shaft.vertices, shaft.faces, 0.004))
+    labels, merges = merge_by_fit(shaft, _axial_pieces(shaft, 3), 0.03 * object_radius(shaft), 1.5)
+    assert merges == 3 and labels.max() == 0
+
+    body = trimesh.creation.cylinder(0.035, 0.16, sections=64)
+    neck = trimesh.creation.cylinder(0.012, 0.05, sections=64)
+    neck.apply_translation([0, 0, 0.1])
+    bottle = trimesh.boolean.union([body, neck], engine="manifold")
+    bottle = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(bottle.vertices, bottle.faces, 0.006))
+    two = (bottle.triangles_center[:, 2] > 0.0801).astype(np.int64)
+    labels, merges = merge_by_fit(bottle, two, 0.03 * object_radius(bottle), 1.5)
+    assert merges == 0 and np.array_equal(labels, two)
+
+    mug = object_from_mesh(make_example("mug"), "mug")
+    plain = _segment(mug).face_labels
+    checked = _segment(mug, params=CurvatureParams(fit_merge=0.03))
+    assert np.array_equal(checked.face_labels, plain) and checked.info["fit_merges"] == 0
+
+
+@pytest.mark.parametrize("params", [{}, {"fit_merge": 0.03}], ids=["default", "fit-merge"])
+def test_curvature_segmenter_meets_the_benchmark_target(params):
+    """Mean Rand error ≤ 0.18 on the shared benchmark meshes, no category above 0.25; the fit check
+    (benchmarks/RESULTS.md: 0.132 → 0.119) does not make it worse."""
     root = shared_path("data", "psb")
     ref = json.loads((root / "reference_scores.json").read_text())
     per_cat: dict[str, list[float]] = {}
     for mid, entry in ref.items():
         obj = load_object(root / "off" / f"{mid}.off")
-        labels = _segment(obj).face_labels
+        labels = _segment(obj, params=CurvatureParams(**params)).face_labels
         humans = [read_seg(p) for p in sorted((root / "seg" / mid).glob("*.seg"))]
         per_cat.setdefault(entry["category"], []).append(score_against_humans(labels, humans, MeshGeometry.of(obj.mesh))["RI"])
     scores = [s for v in per_cat.values() for s in v]
-    assert np.mean(scores) <= 0.18
+    assert np.mean(scores) <= (0.18 if not params else 0.13)
     assert max(np.mean(v) for v in per_cat.values()) <= 0.25

@@ -11,6 +11,9 @@
 3. Clean-up: adjacent regions whose shared boundary is weak on average are merged, regions below a
    fraction of the area join the neighbour they share most boundary with, and every label is one
    connected set of faces.
+4. Optional fit check (``fit_merge`` > 0, off by default): adjacent parts that one superellipsoid
+   fits nearly as well as each of them are merged (:mod:`.fit_merge`): a noisy scan's long shaft
+   cut by ripples becomes one part.
 
 All thresholds are dimensionless (curvature × object radius, areas as fractions), so the defaults
 hold from a 600-vertex CAD spoon to a 200k-vertex scan.
@@ -28,6 +31,7 @@ from gbc_framework.records import ObjectModel, Segmentation
 from gbc_framework.stages import RunContext
 
 from .curvature_fields import curvature_fields, object_radius
+from .fit_merge import merge_by_fit
 from .regions import connected_labels, mask_components, merge_regions
 
 
@@ -47,6 +51,8 @@ class CurvatureParams(PluginParams):
     small_part_crease: float = Field(6.0, ge=0.0, le=1000.0, description="...and their boundary at least this strong (as merge_threshold)")
     resample_edge: float = Field(0.05, ge=0.0, le=1.0, description="edges longer than this fraction of the object's radius are split before segmenting (labels go back to the input faces); 0 disables")
     max_resampled_faces: int = Field(300_000, ge=1000, description="upper bound on the resampled copy's faces")
+    fit_merge: float = Field(0.0, ge=0.0, le=1.0, description="adjacent parts whose union one superellipsoid fits within this mean distance (fraction of the object's radius; 0.03 suggested)...; 0 disables")
+    fit_merge_ratio: float = Field(1.5, ge=1.0, le=100.0, description="...and within this many times the parts' own mean distance are merged")
     min_seed_fraction: float = Field(0.003, ge=0.0, lt=0.5, description="smallest seed region, as a fraction of the area")
 
 
@@ -58,6 +64,10 @@ class CurvatureSegmenter:
 
     def segment(self, obj: ObjectModel, ctx: RunContext) -> Segmentation:
         labels, info = segment_resampled(obj.mesh, self.params)
+        if self.params.fit_merge > 0 and labels.max() > 0:
+            tolerance = self.params.fit_merge * object_radius(obj.mesh)
+            labels, merges = merge_by_fit(obj.mesh, labels, tolerance, self.params.fit_merge_ratio)
+            info.update(fit_merges=merges, parts=int(labels.max()) + 1)
         return Segmentation(labels, method="curvature", info=info)
 
 

@@ -1,0 +1,85 @@
+"""Merging of adjacent segments that one superellipsoid fits nearly as well as it fits each of them.
+
+Concavity alone cuts a long part of a noisy scan wherever ripples look like creases (a screwdriver's
+shaft came out in four pieces); a cut between pieces that a single primitive explains is undone.
+Two segments merge when the superellipsoid fitted to their union lies within ``tolerance`` (mean
+distance, m) of its points and within ``ratio`` × the pieces' own mean distance (area-weighted,
+at least NOISE_FLOOR × ``tolerance``): a
+body and its handle, or two coaxial cylinders of different radii, fail one test or the other. Fits
+are rigid (no tapering or bending): three times faster, and a bent part's pieces are left apart
+rather than risk merging a handle into its body.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric
+
+NOISE_FLOOR = 0.1
+"""The pieces' own mean distance counts as at least this fraction of the tolerance: near-perfect
+fits (a clean CAD cylinder's slices) make any ratio meaningless."""
+MAX_POINTS = 2000
+"""Points of a segment used for a fit (a fixed random subset of its vertices above this)."""
+
+
+def region_points(mesh, faces: np.ndarray) -> np.ndarray:
+    """The segment's vertices (with face centroids when it has few), at most MAX_POINTS of them."""
+    pts = mesh.vertices[np.unique(mesh.faces[faces])]
+    if len(pts) < 200:
+        pts = np.vstack([pts, mesh.triangles_center[faces]])
+    if len(pts) > MAX_POINTS:
+        pts = pts[np.random.default_rng(0).choice(len(pts), MAX_POINTS, replace=False)]
+    return pts
+
+
+def fit_distance(mesh, faces: np.ndarray, options: FitOptions) -> float:
+    """Mean radial distance (m) from the segment's points to the superquadric fitted to them; inf
+    when they define no solid (too few, planar)."""
+    pts = region_points(mesh, faces)
+    try:
+        fit = fit_superquadric(pts, options, np.random.default_rng(0))
+    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        return float("inf")
+    return float(fit.chamfer_rel * np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+
+
+def merge_by_fit(mesh, labels: np.ndarray, tolerance: float, ratio: float, options: FitOptions | None = None) -> tuple[np.ndarray, int]:
+    """Greedy merging, best-fitting union first; returns the labels (0..k−1) and the merge count.
+
+    Every label must be one connected set of faces (the union of two adjacent ones then is too)."""
+    options = options or FitOptions(deformable=False)
+    labels = np.asarray(labels, dtype=np.int64).copy()
+    adj = mesh.face_adjacency
+    areas = mesh.area_faces
+    own: dict[int, float] = {}
+    union: dict[tuple[int, int], float] = {}
+    merges = 0
+    while True:
+        la, lb = labels[adj[:, 0]], labels[adj[:, 1]]
+        cut = la != lb
+        if not cut.any():
+            break
+        pairs = np.unique(np.stack([np.minimum(la[cut], lb[cut]), np.maximum(la[cut], lb[cut])], axis=1), axis=0)
+        best, best_d = None, np.inf
+        for a, b in pairs.tolist():
+            for r in (a, b):
+                if r not in own:
+                    own[r] = fit_distance(mesh, np.flatnonzero(labels == r), options)
+            wa, wb = float(areas[labels == a].sum()), float(areas[labels == b].sum())
+            pieces = (wa * own[a] + wb * own[b]) / (wa + wb)
+            if not pieces <= tolerance:  # a union is fitted no better than its pieces: no need to try
+                continue
+            if (a, b) not in union:
+                union[(a, b)] = fit_distance(mesh, np.flatnonzero((labels == a) | (labels == b)), options)
+            d = union[(a, b)]
+            if d <= tolerance and d <= ratio * max(pieces, NOISE_FLOOR * tolerance) and d < best_d:
+                best, best_d = (a, b), d
+        if best is None:
+            break
+        a, b = best
+        labels[labels == b] = a
+        merges += 1
+        own.pop(a, None)
+        own.pop(b, None)
+        union = {k: v for k, v in union.items() if a not in k and b not in k}
+    return np.unique(labels, return_inverse=True)[1].astype(np.int64), merges
