@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import trimesh
 import pytest
 
 from gbc_framework.config import build_config
@@ -178,6 +179,25 @@ def test_axial_position_tells_a_neck_from_a_handle():
     neck = axial_position(bottle[1].centroid[None], bottle[0].params[None])[0]
     assert neck > 0.95 and handle < 0.3
     assert axial_position(np.zeros((1, 3)), np.full((1, 15), np.nan))[0] == 0.0
+
+
+def test_axial_position_follows_a_box_along_its_length_whichever_axis_the_fit_calls_z():
+    """A screwdriver's rod-shaped handle fitted as a box 43 × 16 × 16 mm with its length along the
+    model's x: the shaft on its end is on its axis, a knob on its side is not (feature version 4)."""
+    from gbc_framework.superquadric import model_parameters
+    from gbc_plugins.selectors.features import axial_position, symmetry_axes
+
+    tilt = np.eye(4)
+    tilt[:3, :3] = trimesh.transformations.rotation_matrix(0.4, [0, 0, 1])[:3, :3]
+    rod_x = model_parameters(np.array([0.043, 0.016, 0.016]), (0.77, 0.5), (0.0, 0.0), (0.0, 0.0), tilt)
+    length = tilt[:3, 0]
+    np.testing.assert_allclose(np.abs(symmetry_axes(rod_x[None])[0] @ length), 1.0, atol=1e-9)
+    shaft, knob = 0.09 * length, 0.03 * tilt[:3, 1]
+    on_end, on_side = axial_position(np.array([shaft, knob]), np.array([rod_x, rod_x]))
+    assert on_end > 0.99 and on_side < 0.01
+    # a cylinder's axis is its z, even when it is short and wide (a can's body, a dish)
+    dish = model_parameters(np.array([0.1, 0.1, 0.02]), (0.1, 1.0), (0.0, 0.0), (0.0, 0.0), np.eye(4))
+    np.testing.assert_allclose(symmetry_axes(dish[None])[0], [0.0, 0.0, 1.0], atol=1e-9)
 
 
 def test_realistic_pairs_come_from_segmented_and_fitted_meshes():

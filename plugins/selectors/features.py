@@ -12,9 +12,12 @@ larger of the two parts' longest semi-axes:
   ±3), and the same for B in A. A handle's centroid lies outside the body; a rim's, like a lid's
   ring, lies inside it, although both are thin bent parts.
 
-* along which axis (version 3): |cos| of the angle between the other part's symmetry (z) axis and
+* along which axis (version 3): |cos| of the angle between the other part's symmetry axis and
   the line from its centre to this part's centroid, for A in B and B in A: a neck sits on the
   body's axis (≈ 1), a handle beside it (≈ 0), even when both are fitted as plain cylinders.
+  The symmetry axis (version 4, :func:`symmetry_axes`) is z for cylinders and deformed models, and
+  the axis of the most distinct semi-axis for boxes and ellipsoids, whose fitted z may be any of
+  their axes (a rod-shaped handle fitted as a box with its length along x).
 
 Only ratios and angles enter, so the features do not depend on the object's scale or pose.
 """
@@ -24,7 +27,7 @@ import numpy as np
 
 from gbc_framework.records import PRIMITIVE_KINDS
 
-FEATURE_VERSION = 3
+FEATURE_VERSION = 4
 PART_FEATURES = len(PRIMITIVE_KINDS) + 5
 PAIR_FEATURES = 2 * PART_FEATURES + 7
 KIND_INDEX = {k: i for i, k in enumerate(PRIMITIVE_KINDS)}
@@ -57,17 +60,35 @@ def radial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
     return out
 
 
-def axial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
-    """|cos| of the angle between each model's z axis and the line from its centre to the centroid
-    (N,); NaN rows of ``params`` or a centroid at the centre give 0."""
+ROUND = 0.6
+"""Squareness at which the fitter's classes change (``gbc_plugins.primitives.sq_fit.classify``)."""
+
+
+def symmetry_axes(params: np.ndarray) -> np.ndarray:
+    """Unit symmetry axis of each model (N, 15) → (N, 3), in object coordinates: z for tapered or
+    bent models and for cylinders (round cross-section, flat profile: z by construction), else the
+    axis whose semi-axis differs most (log ratio to the other two's geometric mean) from the others."""
     from gbc_framework.superquadric import rotation_matrices
 
+    p = np.asarray(params, dtype=float).reshape(-1, 15)
+    rot = rotation_matrices(p[:, 12:15])
+    la = np.log(np.maximum(p[:, :3], 1e-12))
+    pick = np.argmax(np.abs(la - 0.5 * (la.sum(axis=1, keepdims=True) - la)), axis=1)
+    deformed = (np.abs(p[:, 5]) + np.abs(p[:, 6]) > 0) | (p[:, 7] > 0)
+    cylinder = (p[:, 4] >= ROUND) & (p[:, 3] < ROUND)
+    pick = np.where(deformed | cylinder, 2, pick)
+    return rot[np.arange(len(p)), :, pick]
+
+
+def axial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """|cos| of the angle between each model's symmetry axis and the line from its centre to the
+    centroid (N,); NaN rows of ``params`` or a centroid at the centre give 0."""
     c = np.asarray(centroids, dtype=float).reshape(-1, 3)
     p = np.asarray(params, dtype=float).reshape(-1, 15)
     ok = np.isfinite(p).all(axis=1)
     out = np.zeros(len(p))
     if ok.any():
-        axis = rotation_matrices(p[ok, 12:15])[:, :, 2]
+        axis = symmetry_axes(p[ok])
         d = c[ok] - p[ok, 9:12]
         n = np.linalg.norm(d, axis=1)
         out[ok] = np.where(n > 1e-12, np.abs(np.einsum("ij,ij->i", d, axis)) / np.maximum(n, 1e-12), 0.0)
