@@ -195,9 +195,11 @@ def test_axial_position_follows_a_box_along_its_length_whichever_axis_the_fit_ca
     shaft, knob = 0.09 * length, 0.03 * tilt[:3, 1]
     on_end, on_side = axial_position(np.array([shaft, knob]), np.array([rod_x, rod_x]))
     assert on_end > 0.99 and on_side < 0.01
-    # a cylinder's axis is its z, even when it is short and wide (a can's body, a dish)
+    # a cylinder's axis is its z, even when it is short and wide (a can's body, a dish), and so is
+    # a box's that is not rod-shaped
     dish = model_parameters(np.array([0.1, 0.1, 0.02]), (0.1, 1.0), (0.0, 0.0), (0.0, 0.0), np.eye(4))
-    np.testing.assert_allclose(symmetry_axes(dish[None])[0], [0.0, 0.0, 1.0], atol=1e-9)
+    plate = model_parameters(np.array([0.05, 0.04, 0.005]), (0.1, 0.1), (0.0, 0.0), (0.0, 0.0), np.eye(4))
+    np.testing.assert_allclose(symmetry_axes(np.array([dish, plate])), [[0.0, 0.0, 1.0]] * 2, atol=1e-9)
 
 
 def test_realistic_pairs_come_from_segmented_and_fitted_meshes():

@@ -15,9 +15,9 @@ larger of the two parts' longest semi-axes:
 * along which axis (version 3): |cos| of the angle between the other part's symmetry axis and
   the line from its centre to this part's centroid, for A in B and B in A: a neck sits on the
   body's axis (≈ 1), a handle beside it (≈ 0), even when both are fitted as plain cylinders.
-  The symmetry axis (version 4, :func:`symmetry_axes`) is z for cylinders and deformed models, and
-  the axis of the most distinct semi-axis for boxes and ellipsoids, whose fitted z may be any of
-  their axes (a rod-shaped handle fitted as a box with its length along x).
+  The symmetry axis (version 4, :func:`symmetry_axes`) is z, except for rod-shaped boxes and
+  ellipsoids, whose fitted z may be any of their axes: their longest axis (a screwdriver's handle
+  fitted as a box with its length along x).
 
 Only ratios and angles enter, so the features do not depend on the object's scale or pose.
 """
@@ -62,21 +62,25 @@ def radial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
 
 ROUND = 0.6
 """Squareness at which the fitter's classes change (``gbc_plugins.primitives.sq_fit.classify``)."""
+ROD = 1.5
+"""A box or ellipsoid is rod-shaped when its longest semi-axis is at least this many times the next."""
 
 
 def symmetry_axes(params: np.ndarray) -> np.ndarray:
     """Unit symmetry axis of each model (N, 15) → (N, 3), in object coordinates: z for tapered or
-    bent models and for cylinders (round cross-section, flat profile: z by construction), else the
-    axis whose semi-axis differs most (log ratio to the other two's geometric mean) from the others."""
+    bent models and for cylinders (round cross-section, flat profile: z by construction), and for
+    boxes and ellipsoids too unless they are rod-shaped (ROD): then their longest axis."""
     from gbc_framework.superquadric import rotation_matrices
 
     p = np.asarray(params, dtype=float).reshape(-1, 15)
     rot = rotation_matrices(p[:, 12:15])
-    la = np.log(np.maximum(p[:, :3], 1e-12))
-    pick = np.argmax(np.abs(la - 0.5 * (la.sum(axis=1, keepdims=True) - la)), axis=1)
+    a = p[:, :3]
+    longest = np.argmax(a, axis=1)
+    ordered = np.sort(a, axis=1)
+    rod = ordered[:, 2] >= ROD * ordered[:, 1]
     deformed = (np.abs(p[:, 5]) + np.abs(p[:, 6]) > 0) | (p[:, 7] > 0)
     cylinder = (p[:, 4] >= ROUND) & (p[:, 3] < ROUND)
-    pick = np.where(deformed | cylinder, 2, pick)
+    pick = np.where(rod & ~(deformed | cylinder), longest, 2)
     return rot[np.arange(len(p)), :, pick]
 
 
