@@ -21,6 +21,11 @@ def readme_commands() -> list[str]:
     return [line.strip() for b in blocks for line in b.splitlines() if line.strip().startswith(".venv/bin/")]
 
 
+RUN_ELSEWHERE = {"train-selector": "test_selectors.py::test_the_readme_training_command_reproduces_the_shipped_weights"}
+"""README commands another test runs as written and checks more closely (the training command takes
+about two minutes: run once, not twice)."""
+
+
 def test_readme_documents_every_cli_command():
     from gbc_framework.cli import COMMANDS
 
@@ -50,7 +55,9 @@ def test_readme_commands_run_as_written(tmp_path):
             continue
         if argv[0] != ".venv/bin/gbc":
             pytest.fail(f"README command with an unknown program: {command}")
+        if argv[1] in RUN_ELSEWHERE:
+            continue
         proc = subprocess.run([GBC, *argv[1:]], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, f"{command}\n{proc.stdout}\n{proc.stderr}"
         ran += 1
-    assert ran == sum(c.startswith(".venv/bin/gbc ") for c in readme_commands())
+    assert ran == sum(c.startswith(".venv/bin/gbc ") and shlex.split(c)[1] not in RUN_ELSEWHERE for c in readme_commands())

@@ -51,13 +51,26 @@ def test_shipped_weights_pick_the_human_choice_on_held_back_variants():
     assert figures["pair_accuracy"] >= 0.97 and figures["object_accuracy"] >= 0.97
 
 
-def test_shipped_weights_are_reproducible_from_the_seed():
+def test_the_readme_training_command_reproduces_the_shipped_weights(tmp_path):
+    """The README's `gbc train-selector` command, run as written (test_readme leaves it to this
+    test), writes the weights the package ships."""
+    import shlex
+    import subprocess
+
+    from test_cli import GBC
+    from test_readme import readme_commands
+
+    (command,) = [c for c in readme_commands() if c.startswith(".venv/bin/gbc train-selector")]
+    argv = shlex.split(command)
+    run = subprocess.run([GBC, *argv[1:]], cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stderr
     shipped = load_weights()
-    again, _ = train(seed=shipped.meta["seed"], variants=shipped.meta["variants"], epochs=shipped.meta["epochs"],
-                     realistic=shipped.meta.get("realistic", 0), members=shipped.meta.get("members", 1))
+    again = load_weights(tmp_path / argv[argv.index("-o") + 1])
     assert again.members == shipped.members == shipped.meta["members"]
-    np.testing.assert_allclose(again.w1, shipped.w1, atol=1e-6)
-    np.testing.assert_allclose(again.w2, shipped.w2, atol=1e-6)
+    assert {k: again.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")} == \
+        {k: shipped.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")}
+    for name in ("w1", "b1", "w2", "b2", "mean", "scale"):
+        np.testing.assert_allclose(getattr(again, name), getattr(shipped, name), atol=1e-6, err_msg=name)
 
 
 def test_the_model_is_the_mean_of_its_member_networks(tmp_path):
