@@ -86,10 +86,14 @@ class SuperquadricFitter:
 
 def part_points(obj: ObjectModel, part: Part, max_points: int, rng: np.random.Generator) -> np.ndarray:
     """The part's vertices (or face centroids and vertices when it has few), at most ``max_points``."""
-    faces = obj.mesh.faces[part.face_ids]
-    pts = obj.mesh.vertices[np.unique(faces)]
+    return face_points(obj.mesh, part.face_ids, max_points, rng)
+
+
+def face_points(mesh, face_ids: np.ndarray, max_points: int, rng: np.random.Generator) -> np.ndarray:
+    """The vertices of these faces (with the faces' centroids when there are few), at most ``max_points``."""
+    pts = mesh.vertices[np.unique(mesh.faces[face_ids])]
     if len(pts) < 200:  # coarse CAD parts: add face centroids so the fit sees the faces, not only corners
-        pts = np.vstack([pts, obj.mesh.triangles_center[part.face_ids]])
+        pts = np.vstack([pts, mesh.triangles_center[face_ids]])
     if len(pts) > max_points:
         pts = pts[rng.choice(len(pts), max_points, replace=False)]
     return pts

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric
+from gbc_plugins.primitives.superquadric import face_points
 
 NOISE_FLOOR = 0.1
 """The pieces' own mean distance counts as at least this fraction of the tolerance: near-perfect
@@ -22,20 +23,10 @@ MAX_POINTS = 2000
 """Points of a segment used for a fit (a fixed random subset of its vertices above this)."""
 
 
-def region_points(mesh, faces: np.ndarray) -> np.ndarray:
-    """The segment's vertices (with face centroids when it has few), at most MAX_POINTS of them."""
-    pts = mesh.vertices[np.unique(mesh.faces[faces])]
-    if len(pts) < 200:
-        pts = np.vstack([pts, mesh.triangles_center[faces]])
-    if len(pts) > MAX_POINTS:
-        pts = pts[np.random.default_rng(0).choice(len(pts), MAX_POINTS, replace=False)]
-    return pts
-
-
 def fit_distance(mesh, faces: np.ndarray, options: FitOptions) -> float:
     """Mean radial distance (m) from the segment's points to the superquadric fitted to them; inf
     when they define no solid (too few, planar)."""
-    pts = region_points(mesh, faces)
+    pts = face_points(mesh, faces, MAX_POINTS, np.random.default_rng(0))
     try:
         fit = fit_superquadric(pts, options, np.random.default_rng(0))
     except (ValueError, np.linalg.LinAlgError, FloatingPointError):
@@ -60,12 +51,15 @@ def merge_by_fit(mesh, labels: np.ndarray, tolerance: float, ratio: float, optio
         if not cut.any():
             break
         pairs = np.unique(np.stack([np.minimum(la[cut], lb[cut]), np.maximum(la[cut], lb[cut])], axis=1), axis=0)
+        region_area = np.bincount(labels, areas)
         best, best_d = None, np.inf
         for a, b in pairs.tolist():
             for r in (a, b):
                 if r not in own:
                     own[r] = fit_distance(mesh, np.flatnonzero(labels == r), options)
-            wa, wb = float(areas[labels == a].sum()), float(areas[labels == b].sum())
+            if not (np.isfinite(own[a]) and np.isfinite(own[b])):  # a piece without a solid
+                continue
+            wa, wb = region_area[a], region_area[b]
             pieces = (wa * own[a] + wb * own[b]) / (wa + wb)
             if not pieces <= tolerance:  # a union is fitted no better than its pieces: no need to try
                 continue

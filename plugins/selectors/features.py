@@ -60,8 +60,6 @@ def radial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
     return out
 
 
-ROUND = 0.6
-"""Squareness at which the fitter's classes change (``gbc_plugins.primitives.sq_fit.classify``)."""
 ROD = 1.5
 """A box or ellipsoid is rod-shaped when its longest semi-axis is at least this many times the next."""
 
@@ -70,16 +68,17 @@ def symmetry_axes(params: np.ndarray) -> np.ndarray:
     """Unit symmetry axis of each model (N, 15) → (N, 3), in object coordinates: z for tapered or
     bent models and for cylinders (round cross-section, flat profile: z by construction), and for
     boxes and ellipsoids too unless they are rod-shaped (ROD): then their longest axis."""
-    from gbc_framework.superquadric import rotation_matrices
+    from gbc_framework.superquadric import A, E1, E2, K, KX, KY, R, rotation_matrices
+    from gbc_plugins.primitives.sq_fit import ROUND  # the fitter's class cut
 
     p = np.asarray(params, dtype=float).reshape(-1, 15)
-    rot = rotation_matrices(p[:, 12:15])
-    a = p[:, :3]
+    rot = rotation_matrices(p[:, R])
+    a = p[:, A]
     longest = np.argmax(a, axis=1)
     ordered = np.sort(a, axis=1)
     rod = ordered[:, 2] >= ROD * ordered[:, 1]
-    deformed = (np.abs(p[:, 5]) + np.abs(p[:, 6]) > 0) | (p[:, 7] > 0)
-    cylinder = (p[:, 4] >= ROUND) & (p[:, 3] < ROUND)
+    deformed = (np.abs(p[:, KX]) + np.abs(p[:, KY]) > 0) | (p[:, K] > 0)
+    cylinder = (p[:, E2] >= ROUND) & (p[:, E1] < ROUND)
     pick = np.where(rod & ~(deformed | cylinder), longest, 2)
     return rot[np.arange(len(p)), :, pick]
 
