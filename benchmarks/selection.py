@@ -56,42 +56,56 @@ def score(entry: dict, covered: list[str]) -> dict[str, bool]:
     return {"AO": bool(v["selection_ao"]), "MP": bool(v["selection_mp"]), "ALO": bool(v["selection_alo"])}
 
 
-def evaluate(labels_path: Path) -> list[str]:
+def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2)) -> list[str]:
+    """Table I over pipeline seeds: each seed's segmenter, fitter and selectors get the contexts a
+    ``gbc run --seed N`` gives them (the fitter's random subsets differ, so do borderline choices)."""
     root = labels_path.parent
     entries = [e for e in json.loads(labels_path.read_text()) if e.get("usable", True)]
     pm = PluginManager(autoload=False)
-    pipeline = Pipeline(build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.2}}}}, pm), pm)
     selectors = _selectors(pm)
+    pipelines = [Pipeline(build_config({"seed": seed}, pm), pm) for seed in seeds]
     rows = ["| object | class | parts | " + " | ".join(SELECTORS) + " |", "|---|---|---:|" + "---|" * len(SELECTORS)]
-    tally = {s: Counter() for s in SELECTORS}
+    tally = {s: [Counter() for _ in seeds] for s in SELECTORS}
     counts = Counter()
     for e in entries:
         obj = load_object(root / e["file"])
-        ctx = RunContext(0, np.random.default_rng(0), "segmenter")
-        seg = pipeline.plugins["segmenter"].segment(obj, ctx)
-        parts = parts_from_segmentation(obj, seg)
-        prims = pipeline.plugins["primitives"].fit(obj, parts, RunContext(0, np.random.default_rng(0), "primitives"))
         counts[e["class"]] += 1
-        cells = []
-        for name, sel in selectors.items():
-            choice = sel.select(obj, parts, prims, RunContext(0, np.random.default_rng(0), "selector"))
-            covered = chosen_parts(e, seg.face_labels, choice.part_label)
-            s = score(e, covered)
-            if e["class"] == "AO":
-                tally[name]["AO"] += s["AO"]
-            else:
-                tally[name]["MP"] += s["MP"]
-                tally[name]["ALO"] += s["ALO"]
-            mark = "✓" if (s["AO"] if e["class"] == "AO" else s["MP"]) else ("~" if s["ALO"] else "✗")
-            cells.append(f"{mark} {'+'.join(covered) or '(none)'}")
-        rows.append(f"| {e['name']} | {e['class']} | {len(parts)} | " + " | ".join(cells) + " |")
+        marks: dict[str, list[str]] = {name: [] for name in SELECTORS}
+        covers: dict[str, Counter] = {name: Counter() for name in SELECTORS}
+        n_parts = []
+        for k, pipeline in enumerate(pipelines):
+            seg = pipeline.segment(obj)
+            parts = parts_from_segmentation(obj, seg)
+            n_parts.append(len(parts))
+            prims = pipeline.plugins["primitives"].fit(obj, parts, pipeline.context("primitives"))
+            for name, sel in selectors.items():
+                choice = sel.select(obj, parts, prims, pipeline.context("selector"))
+                covered = chosen_parts(e, seg.face_labels, choice.part_label)
+                s = score(e, covered)
+                if e["class"] == "AO":
+                    tally[name][k]["AO"] += s["AO"]
+                else:
+                    tally[name][k]["MP"] += s["MP"]
+                    tally[name][k]["ALO"] += s["ALO"]
+                marks[name].append("✓" if (s["AO"] if e["class"] == "AO" else s["MP"]) else ("~" if s["ALO"] else "✗"))
+                covers[name]["+".join(covered) or "(none)"] += 1
+        parts_cell = str(n_parts[0]) if len(set(n_parts)) == 1 else "/".join(map(str, n_parts))
+        cells = [f"{''.join(marks[name])} {', '.join(c for c, _ in covers[name].most_common())}" for name in SELECTORS]
+        rows.append(f"| {e['name']} | {e['class']} | {parts_cell} | " + " | ".join(cells) + " |")
     ao, co = counts["AO"], counts["CO"]
-    summary = ["| selector | AO success | CO most people | CO at least one |", "|---|---:|---:|---:|"]
+    n = len(seeds)
+
+    def rate(name: str, key: str, of: int) -> str:
+        per = [t[key] for t in tally[name]]
+        return f"{sum(per) / max(of * n, 1):.0%} ({sum(per)}/{of * n}; {'/'.join(map(str, per))})"
+
+    summary = [f"Pipeline seeds {', '.join(map(str, seeds))} (each object run once per seed; in brackets: total, then per seed).", "",
+               "| selector | AO success | CO most people | CO at least one |", "|---|---:|---:|---:|"]
     for name in SELECTORS:
-        t = tally[name]
-        summary.append(f"| `{name}` | {t['AO'] / max(ao, 1):.0%} ({t['AO']}/{ao}) | {t['MP'] / max(co, 1):.0%} ({t['MP']}/{co}) | {t['ALO'] / max(co, 1):.0%} ({t['ALO']}/{co}) |")
+        summary.append(f"| `{name}` | {rate(name, 'AO', ao)} | {rate(name, 'MP', co)} | {rate(name, 'ALO', co)} |")
     summary.append("| paper (its own 54 objects) | 81% | 55% | 85% |")
-    return summary + ["", "Per object (✓ success, ~ a part someone grasps, ✗ wrong; the labelled part(s) the chosen segment covers):", ""] + rows
+    return summary + ["", "Per object, one mark per seed (✓ success, ~ a part someone grasps, ✗ wrong), then the labelled part(s) "
+                      "the chosen segment covers (most frequent first):", ""] + rows
 
 
 def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
@@ -168,6 +182,7 @@ def held_out_templates(folds: int = 5, members: int = 5) -> list[str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("labels", type=Path, nargs="?", default=HERE.parent.parent / "shared" / "data" / "objects" / "labels.json")
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="pipeline seeds for Table I")
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args()
     if not args.labels.exists():
@@ -175,7 +190,7 @@ def main() -> int:
         return 2
     started = time.perf_counter()
     body = "\n".join(["Command: `.venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json --write`. "
-                      "Chain: default segmenter (`curvature`) → `superquadric` → selector.", ""] + evaluate(args.labels)
+                      "Chain: default segmenter (`curvature`) → `superquadric` → selector.", ""] + evaluate(args.labels, tuple(args.seeds))
                      + ["", "### Held-out synthetic objects", ""] + held_out_chain()
                      + ["", "### Unseen templates (leave templates out)", ""] + held_out_templates()
                      + ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""])

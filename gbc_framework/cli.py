@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -123,6 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--variants", type=int, default=400, metavar="N", help="variants of each catalogue object")
     tr.add_argument("--epochs", type=int, default=60, metavar="N")
     tr.add_argument("--members", type=int, default=5, metavar="N", help="MLPs trained (own draws and initialisations) whose mean decides (default 5)")
+    tr.add_argument("--workers", type=int, default=min(os.cpu_count() or 1, 8), metavar="N",
+                    help="processes sharing the work (default: one per CPU); the weights do not depend on it")
     tr.add_argument("--realistic", type=int, default=3, metavar="N",
                     help="also train on N segmented and fitted variants of every catalogue object (default 3; 0: exact descriptions only)")
     _common(tr, top=False)
@@ -477,7 +480,9 @@ def cmd_train_selector(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else default_weights_path()
     if args.members < 1:
         raise GBCError(f"train-selector: --members must be at least 1 (got {args.members})")
-    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members)
+    if args.workers < 1:
+        raise GBCError(f"train-selector: --workers must be at least 1 (got {args.workers})")
+    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members, workers=args.workers)
     out.parent.mkdir(parents=True, exist_ok=True)
     weights.save(out)
     print(f"trained {weights.members} MLP{'s' if weights.members > 1 else ''} on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")

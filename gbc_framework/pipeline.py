@@ -71,14 +71,16 @@ class Pipeline:
 
     # ------------------------------------------------------------------ helpers
 
-    def _context(self, stage: str) -> RunContext:
+    def context(self, stage: str) -> RunContext:
+        """A fresh context for one stage, seeded from (seed, stage): a stage run alone with it sees
+        what it sees inside :meth:`run` (benchmarks that score one stage use it)."""
         seq = np.random.SeedSequence([self.config.seed, STAGES.index(stage)])
         return RunContext(seed=self.config.seed, rng=np.random.default_rng(seq), stage=stage)
 
     def _run_stage(self, stage: str, obj: ObjectModel, call: Callable[[RunContext], Any], warnings: list[str], timings: dict[str, float]) -> Any:
         name = self.config.stages[stage].plugin.name
         warnings.extend(self.manager.notify("gbc_before_stage", stage=stage, plugin=name, obj=obj))
-        ctx = self._context(stage)
+        ctx = self.context(stage)
         start = time.perf_counter()
         try:
             output = call(ctx)

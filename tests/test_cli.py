@@ -169,6 +169,7 @@ def test_train_selector_writes_weights_a_pipeline_can_use(tmp_path, demo):
     assert run.returncode == 0, run.stderr
     assert "trained 2 MLPs" in run.stdout and "held-back variants" in run.stdout and weights.exists()
     assert "--members must be at least 1" in _one_line_error(gbc("train-selector", "--members", "0", "-o", str(tmp_path / "none.npz")))
+    assert "--workers must be at least 1" in _one_line_error(gbc("train-selector", "--workers", "0", "-o", str(tmp_path / "none.npz")))
     pipeline = tmp_path / "p.yaml"
     pipeline.write_text(f"stages:\n  selector: {{plugin: mlp, params: {{weights: {weights}}}}}\n")
     assert gbc("grasp", str(d / "mug.ply"), "-p", str(pipeline), "-o", str(tmp_path / "o")).returncode == 0

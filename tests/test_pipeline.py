@@ -44,6 +44,20 @@ def test_runs_are_deterministic_for_a_seed(mug):
     assert not np.array_equal(a.closure.best.points, c.closure.best.points)
 
 
+def test_a_stage_run_alone_with_the_pipelines_context_sees_what_run_gives_it(mug):
+    from gbc_framework.parts import parts_from_segmentation
+
+    pm = PluginManager(autoload=False)
+    pipeline = Pipeline(build_config({"seed": 7, "stages": FAST}, pm), pm)
+    whole = pipeline.run(mug)
+    parts = parts_from_segmentation(mug, pipeline.segment(mug))
+    prims = pipeline.plugins["primitives"].fit(mug, parts, pipeline.context("primitives"))
+    np.testing.assert_array_equal([p.parameters() for p in prims], [p.parameters() for p in whole.primitives])
+    assert pipeline.plugins["selector"].select(mug, parts, prims, pipeline.context("selector")).part_label == whole.selection.part_label
+    other = Pipeline(build_config({"seed": 8, "stages": FAST}, pm), pm)
+    assert not np.array_equal(pipeline.context("primitives").rng.random(4), other.context("primitives").rng.random(4))
+
+
 def test_grasps_are_ranked_by_epsilon(mug):
     result = _run(mug)
     eps = [g.epsilon for g in result.closure.grasps]

@@ -73,6 +73,17 @@ def test_the_readme_training_command_reproduces_the_shipped_weights(tmp_path):
         np.testing.assert_allclose(getattr(again, name), getattr(shipped, name), atol=1e-6, err_msg=name)
 
 
+def test_training_gives_the_same_weights_whatever_the_worker_count():
+    """Every piece of the training (a template's meshes, a member's draw and network) has its own
+    seed: spread over two processes it gives the weights one process does."""
+    kwargs = dict(seed=3, variants=20, epochs=3, realistic=1, members=2, templates=CATALOGUE[:4], log=None)
+    one, _ = train(workers=1, **kwargs)
+    two, _ = train(workers=2, **kwargs)
+    for name in ("w1", "b1", "w2", "b2", "mean", "scale"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(two, name))
+    assert one.meta["samples"] == two.meta["samples"] > 2 * 20 * 4
+
+
 def test_the_model_is_the_mean_of_its_member_networks(tmp_path):
     w = load_weights()
     assert w.members > 1

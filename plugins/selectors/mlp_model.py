@@ -12,7 +12,9 @@ swapped for one a fit commonly confuses it with, or dropped (``unknown``).
 from __future__ import annotations
 
 import json
+import os
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -156,30 +158,32 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
 
 
 def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60, log=print, realistic: int = 0,
-          realistic_weight: int = 20, members: int = 5, templates: tuple[Template, ...] = CATALOGUE) -> tuple[MLPWeights, dict]:
+          realistic_weight: int = 20, members: int = 5, templates: tuple[Template, ...] = CATALOGUE,
+          workers: int = 1) -> tuple[MLPWeights, dict]:
     """Train ``members`` pair MLPs by backpropagation (torch, one CPU thread), each on its own draw of
     synthetic pairs from its own initialisation; returns their weights and figures. ``realistic`` > 0
     adds pairs from that many segmented and fitted variants of every catalogue object
     (:mod:`.realistic`, shared by the members), repeated ``realistic_weight`` times. ``templates``:
-    the catalogue entries to learn from (a subset measures generalisation to unseen templates)."""
+    the catalogue entries to learn from (a subset measures generalisation to unseen templates).
+    ``workers`` processes share the work (templates' meshes, members' draws and training); every
+    piece has its own seed, so the weights do not depend on the worker count."""
     import torch
 
     torch.set_num_threads(1)
     start = time.perf_counter()
-    xr = np.zeros((0, PAIR_FEATURES))
-    yr = np.zeros(0)
-    if realistic > 0:
-        from .realistic import realistic_samples
+    with worker_pool(workers) as run:
+        xr = np.zeros((0, PAIR_FEATURES))
+        yr = np.zeros(0)
+        if realistic > 0:
+            from .realistic import realistic_samples
 
-        xr, yr, _ = realistic_samples(templates, variants=realistic, seed=seed)
-        xr = xr.reshape(-1, PAIR_FEATURES)
-    draws = []
-    for m in range(members):
-        x, y, _ = make_pairs(templates, variants, np.random.default_rng([seed, m]))
-        draws.append((np.concatenate([x] + [xr] * realistic_weight), np.concatenate([y] + [yr] * realistic_weight)))
-    x_all = np.concatenate([d[0] for d in draws])
-    mean, scale = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
-    layers = [_train_member((x - mean) / scale, y, hidden, epochs, seed * 1000 + m) for m, (x, y) in enumerate(draws)]
+            xr, yr, _ = realistic_samples(templates, variants=realistic, seed=seed, run=run)
+            xr = xr.reshape(-1, PAIR_FEATURES)
+        pairs = run(_member_pairs, [(templates, variants, seed, m) for m in range(members)])
+        draws = [(np.concatenate([x] + [xr] * realistic_weight), np.concatenate([y] + [yr] * realistic_weight)) for x, y in pairs]
+        x_all = np.concatenate([d[0] for d in draws])
+        mean, scale = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
+        layers = run(_train_job, [((x - mean) / scale, y, hidden, epochs, seed * 1000 + m) for m, (x, y) in enumerate(draws)])
     w = MLPWeights(*(np.stack([layer[i] for layer in layers]) for i in range(4)), mean, scale,
                    {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs,
                     "members": members, "samples": int(sum(len(d[0]) for d in draws)), "realistic": realistic})
@@ -187,6 +191,37 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
     figures["train_seconds"] = time.perf_counter() - start
     w.meta.update({k: round(v, 4) for k, v in figures.items()})
     return w, figures
+
+
+@contextmanager
+def worker_pool(workers: int):
+    """A ``run(fn, jobs) -> results`` (in job order) over ``workers`` spawned processes (one torch
+    and BLAS thread each), or in this process when ``workers`` ≤ 1."""
+    if workers <= 1:
+        yield lambda fn, jobs: [fn(j) for j in jobs]
+        return
+    import multiprocessing as mp
+
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    with mp.get_context("spawn").Pool(workers, initializer=_one_thread) as pool:
+        yield lambda fn, jobs: pool.map(fn, jobs, chunksize=1) if len(jobs) > 1 else [fn(j) for j in jobs]
+
+
+def _one_thread() -> None:
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _member_pairs(job: tuple) -> tuple[np.ndarray, np.ndarray]:
+    templates, variants, seed, member = job
+    x, y, _ = make_pairs(templates, variants, np.random.default_rng([seed, member]))
+    return x, y
+
+
+def _train_job(job: tuple) -> tuple[np.ndarray, ...]:
+    return _train_member(*job)
 
 
 def _train_member(x: np.ndarray, y: np.ndarray, hidden: int, epochs: int, seed: int) -> tuple[np.ndarray, ...]:
@@ -222,7 +257,6 @@ def validate(w: MLPWeights, seed: int, templates: tuple[Template, ...] = CATALOG
     noisy = float(((w.predict(xn) > 0.5) == (yn > 0.5)).mean())
     hits = total = 0
     from .mlp import tournament
-
     for t in templates:
         for _ in range(objects):
             placed = place_parts(t, rng)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from .catalogue import CATALOGUE, Template, place_parts
-from .features import pair_features, position_features
+from .features import PAIR_FEATURES, pair_features, position_features
 
 
 def _face_parts(mesh, placed) -> np.ndarray:
@@ -24,57 +24,72 @@ def _face_parts(mesh, placed) -> np.ndarray:
     return np.argmin(np.array(scores), axis=0)
 
 
-def realistic_samples(templates: tuple[Template, ...] = CATALOGUE, variants: int = 3, seed: int = 0, min_area_fraction: float = 0.01):
-    """(features, labels, template index) of pairs from segmented and fitted catalogue meshes."""
+def realistic_samples(templates: tuple[Template, ...] = CATALOGUE, variants: int = 3, seed: int = 0, min_area_fraction: float = 0.01, run=None):
+    """(features, labels, template index) of pairs from segmented and fitted catalogue meshes. Each
+    template has its own seed ([seed, template index]); ``run(fn, jobs)`` may map the templates
+    over worker processes (:func:`.mlp_model.worker_pool`)."""
+    jobs = [(t, ti, variants, seed, min_area_fraction) for ti, t in enumerate(templates)]
+    out = (run or (lambda fn, js: [fn(j) for j in js]))(template_samples, jobs)
+    return np.concatenate([f for f, _, _ in out]), np.concatenate([y for _, y, _ in out]), np.concatenate([t for _, _, t in out]).astype(int)
+
+
+_STAGES: dict = {}
+
+
+def _stages():
+    """The default segmenter and fitter, built once per process."""
+    if not _STAGES:
+        from gbc_framework.config import build_config
+        from gbc_framework.manager import PluginManager
+
+        cfg = build_config({}, PluginManager(autoload=False))
+        _STAGES["segmenter"] = cfg.stages["segmenter"].plugin.spec.factory(cfg.stages["segmenter"].params)
+        _STAGES["primitives"] = cfg.stages["primitives"].plugin.spec.factory(cfg.stages["primitives"].params)
+    return _STAGES["segmenter"], _STAGES["primitives"]
+
+
+def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pairs of one template's ``variants`` meshed, segmented and fitted variants."""
     import trimesh
 
-    from gbc_framework.config import build_config
-    from gbc_framework.manager import PluginManager
-    from gbc_framework.parts import parts_from_segmentation
     from gbc_framework.meshio import object_from_mesh
+    from gbc_framework.parts import parts_from_segmentation
     from gbc_framework.stages import RunContext
     from gbc_framework.superquadric import superquadric_mesh
 
     from .mlp import _model_or_nan, part_description
 
-    pm = PluginManager(autoload=False)
-    cfg = build_config({}, pm)
-    segmenter = cfg.stages["segmenter"].plugin.spec.factory(cfg.stages["segmenter"].params)
-    fitter = cfg.stages["primitives"].plugin.spec.factory(cfg.stages["primitives"].params)
-    rng = np.random.default_rng(seed)
-    feats, labels, tids = [], [], []
-    for ti, t in enumerate(templates):
-        for v in range(variants):
-            placed = place_parts(t, rng)
-            meshes = [superquadric_mesh(p.params, 40, 64) for p in placed]
-            mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
-            obj = object_from_mesh(mesh, source=f"{t.name}-{v}")
-            ctx = RunContext(seed, np.random.default_rng([seed, ti, v]), "segmenter")
-            seg = segmenter.segment(obj, ctx)
-            parts = parts_from_segmentation(obj, seg)
-            prims = fitter.fit(obj, parts, RunContext(seed, np.random.default_rng([seed, ti, v, 1]), "primitives"))
-            owner = _face_parts(obj.mesh, placed)
-            total = sum(p.area for p in parts)
-            keep = [p for p in parts if p.area >= min_area_fraction * total]
-            by_label = {p.part_label: p for p in prims}
-            grasp = []
-            for p in keep:
-                counts = np.bincount(owner[p.face_ids], weights=obj.mesh.area_faces[p.face_ids], minlength=len(placed))
-                grasp.append(placed[int(np.argmax(counts))].part.name in t.grasp)
-            if not any(grasp) or all(grasp):
-                continue
-            desc = [part_description(p, by_label.get(p.label)) for p in keep]
-            cent = np.array([p.centroid for p in keep])
-            params = np.array([_model_or_nan(by_label.get(p.label)) for p in keep])
-            for i in range(len(keep)):
-                for j in range(len(keep)):
-                    if i == j or grasp[i] == grasp[j]:
-                        continue
-                    pos = position_features(cent[i:i + 1], params[i:i + 1], cent[j:j + 1], params[j:j + 1])
-                    x = pair_features(np.array([desc[i][0]]), desc[i][1][None], np.array([desc[j][0]]), desc[j][1][None], *pos)
-                    feats.append(x[0])
-                    labels.append(1.0 if grasp[i] else 0.0)
-                    tids.append(ti)
-    if not feats:
-        return np.zeros((0, 0)), np.zeros(0), np.zeros(0, dtype=int)
-    return np.array(feats), np.array(labels), np.array(tids)
+    t, ti, variants, seed, min_area_fraction = job
+    segmenter, fitter = _stages()
+    rng = np.random.default_rng([seed, ti])
+    feats, labels = [], []
+    for v in range(variants):
+        placed = place_parts(t, rng)
+        meshes = [superquadric_mesh(p.params, 40, 64) for p in placed]
+        mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
+        obj = object_from_mesh(mesh, source=f"{t.name}-{v}")
+        seg = segmenter.segment(obj, RunContext(seed, np.random.default_rng([seed, ti, v]), "segmenter"))
+        parts = parts_from_segmentation(obj, seg)
+        prims = fitter.fit(obj, parts, RunContext(seed, np.random.default_rng([seed, ti, v, 1]), "primitives"))
+        owner = _face_parts(obj.mesh, placed)
+        total = sum(p.area for p in parts)
+        keep = [p for p in parts if p.area >= min_area_fraction * total]
+        by_label = {p.part_label: p for p in prims}
+        grasp = []
+        for p in keep:
+            counts = np.bincount(owner[p.face_ids], weights=obj.mesh.area_faces[p.face_ids], minlength=len(placed))
+            grasp.append(placed[int(np.argmax(counts))].part.name in t.grasp)
+        if not any(grasp) or all(grasp):
+            continue
+        desc = [part_description(p, by_label.get(p.label)) for p in keep]
+        cent = np.array([p.centroid for p in keep])
+        params = np.array([_model_or_nan(by_label.get(p.label)) for p in keep])
+        for i in range(len(keep)):
+            for j in range(len(keep)):
+                if i == j or grasp[i] == grasp[j]:
+                    continue
+                pos = position_features(cent[i:i + 1], params[i:i + 1], cent[j:j + 1], params[j:j + 1])
+                x = pair_features(np.array([desc[i][0]]), desc[i][1][None], np.array([desc[j][0]]), desc[j][1][None], *pos)
+                feats.append(x[0])
+                labels.append(1.0 if grasp[i] else 0.0)
+    return np.array(feats).reshape(len(feats), PAIR_FEATURES), np.array(labels), np.full(len(labels), ti)
