@@ -198,14 +198,19 @@ def worker_pool(workers: int):
     """A ``run(fn, jobs) -> results`` (in job order) over ``workers`` spawned processes (one torch
     and BLAS thread each), or in this process when ``workers`` ≤ 1."""
     if workers <= 1:
-        yield lambda fn, jobs: [fn(j) for j in jobs]
+        yield run_here
         return
     import multiprocessing as mp
 
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     with mp.get_context("spawn").Pool(workers, initializer=_one_thread) as pool:
-        yield lambda fn, jobs: pool.map(fn, jobs, chunksize=1) if len(jobs) > 1 else [fn(j) for j in jobs]
+        yield lambda fn, jobs: pool.map(fn, jobs, chunksize=1) if len(jobs) > 1 else run_here(fn, jobs)
+
+
+def run_here(fn, jobs: list) -> list:
+    """``fn`` of every job in this process, in order (the one-worker ``run``)."""
+    return [fn(j) for j in jobs]
 
 
 def _one_thread() -> None:
@@ -257,6 +262,7 @@ def validate(w: MLPWeights, seed: int, templates: tuple[Template, ...] = CATALOG
     noisy = float(((w.predict(xn) > 0.5) == (yn > 0.5)).mean())
     hits = total = 0
     from .mlp import tournament
+
     for t in templates:
         for _ in range(objects):
             placed = place_parts(t, rng)

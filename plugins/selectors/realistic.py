@@ -29,7 +29,9 @@ def realistic_samples(templates: tuple[Template, ...] = CATALOGUE, variants: int
     template has its own seed ([seed, template index]); ``run(fn, jobs)`` may map the templates
     over worker processes (:func:`.mlp_model.worker_pool`)."""
     jobs = [(t, ti, variants, seed, min_area_fraction) for ti, t in enumerate(templates)]
-    out = (run or (lambda fn, js: [fn(j) for j in js]))(template_samples, jobs)
+    from .mlp_model import run_here
+
+    out = (run or run_here)(template_samples, jobs)
     return np.concatenate([f for f, _, _ in out]), np.concatenate([y for _, y, _ in out]), np.concatenate([t for _, _, t in out]).astype(int)
 
 
