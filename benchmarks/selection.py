@@ -179,6 +179,55 @@ def held_out_templates(folds: int = 5, members: int = 5) -> list[str]:
     return rows
 
 
+SPREAD_FIGURES = {"epsilon": ("e1", "e2"), "gain": ("taper_gain", "bend_gain"), "taper": ("taper",), "bend": ("bend_angle",)}
+"""The fitter's decision quantities, grouped as :class:`FitSpread` holds their spreads."""
+SPREAD_WINDOW = {"e1": (0.0, 2.0), "e2": (0.0, 2.0), "taper_gain": (-0.25, 0.75), "bend_gain": (-0.25, 0.75), "taper": (0.0, 0.6), "bend_angle": (0.0, 1.0)}
+"""Values are clipped to these windows around the fitter's cuts (gains 0.25, |K| 0.2, bend 0.3 rad)
+before their spread is taken: only the spread near a cut matters, and a gain far below it can be
+any negative number (a near-perfect rigid fit), a ring's bend angle anything up to π."""
+
+
+def fit_spread(seeds: int = 5, noise: float = 3e-4, variants: int = 1) -> tuple[list[str], dict[str, float]]:
+    """Seed-to-seed spread of the fitter's decision quantities (ε1, ε2, taper and bend gains and
+    sizes) on catalogue meshes with scan-like noise (σ = ``noise`` m along the normals): each part
+    is fitted with ``seeds`` pipeline seeds; the pooled standard deviation over parts (the root
+    mean of each part's variance) is what :mod:`class_uncertainty` softens the class cuts by."""
+    from gbc_framework.meshio import object_from_mesh
+    from gbc_framework.superquadric import superquadric_mesh
+    from gbc_plugins.selectors.catalogue import CATALOGUE, place_parts
+    from gbc_plugins.selectors.class_uncertainty import SPREAD
+    import trimesh
+
+    pm = PluginManager(autoload=False)
+    pipelines = [Pipeline(build_config({"seed": seed}, pm), pm) for seed in range(seeds)]
+    variances: dict[str, list[float]] = {k: [] for group in SPREAD_FIGURES.values() for k in group}
+    for ti, t in enumerate(CATALOGUE):
+        rng = np.random.default_rng([7, ti])
+        for _ in range(variants):
+            meshes = [superquadric_mesh(p.params, 40, 64) for p in place_parts(t, rng)]
+            mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
+            mesh = trimesh.Trimesh(mesh.vertices + mesh.vertex_normals * rng.normal(0.0, noise, (len(mesh.vertices), 1)), mesh.faces)
+            obj = object_from_mesh(mesh, source=t.name)
+            seg = pipelines[0].segment(obj)
+            parts = parts_from_segmentation(obj, seg)
+            fits = [pipe.plugins["primitives"].fit(obj, parts, pipe.context("primitives")) for pipe in pipelines]
+            for k in range(len(parts)):
+                runs = [f[k] for f in fits]
+                if any(r.kind == "unknown" for r in runs):
+                    continue
+                values = {"e1": [r.epsilon[0] for r in runs], "e2": [r.epsilon[1] for r in runs]}
+                values.update({q: [r.margins[q] for r in runs] for q in ("taper_gain", "bend_gain", "taper", "bend_angle")})
+                for q, v in values.items():
+                    lo, hi = SPREAD_WINDOW[q]
+                    variances[q].append(float(np.var(np.clip(v, lo, hi), ddof=1)))
+    measured = {name: float(np.sqrt(np.mean([x for q in group for x in variances[q]]))) for name, group in SPREAD_FIGURES.items()}
+    rows = [f"Catalogue meshes ({len(CATALOGUE)} templates × {variants}, normal noise σ = {noise * 1000:.1f} mm), "
+            f"{len(variances['e1'])} parts, each fitted with pipeline seeds 0–{seeds - 1}; pooled standard deviation (values clipped to a window around each cut):", "",
+            "| quantity | measured spread | used (`class_uncertainty.SPREAD`) |", "|---|---:|---:|"]
+    rows += [f"| {name} ({', '.join(SPREAD_FIGURES[name])}) | {measured[name]:.3f} | {getattr(SPREAD, name):.3f} |" for name in SPREAD_FIGURES]
+    return rows, measured
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("labels", type=Path, nargs="?", default=HERE.parent.parent / "shared" / "data" / "objects" / "labels.json")
@@ -193,6 +242,7 @@ def main() -> int:
                       "Chain: default segmenter (`curvature`) → `superquadric` → selector.", ""] + evaluate(args.labels, tuple(args.seeds))
                      + ["", "### Held-out synthetic objects", ""] + held_out_chain()
                      + ["", "### Unseen templates (leave templates out)", ""] + held_out_templates()
+                     + ["", "### The fitter's seed-to-seed spread (the `mlp` selector's class uncertainty)", ""] + fit_spread()[0]
                      + ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""])
     print(body)
     if args.write:

@@ -279,3 +279,59 @@ def test_round_robin_takes_the_part_with_the_best_mean_score():
     rr = MLPSelector(MLPParams(aggregate="round-robin", min_exposure=0.0)).select(obj, parts, prims, _ctx())
     assert rr.part_label == max(rr.scores, key=rr.scores.get)
     assert rr.info["aggregate"] == "round-robin"
+
+
+def _margins(taper_gain=-0.2, taper=-0.1, bend_gain=-0.2, bend=-0.2):
+    return {"taper_gain_margin": taper_gain, "taper_margin": taper, "bend_gain_margin": bend_gain, "bend_margin": bend}
+
+
+def test_a_clear_fit_keeps_its_class_and_a_doubtful_one_spreads_over_its_neighbours():
+    from gbc_plugins.selectors.class_uncertainty import SPREAD, class_distribution
+
+    assert class_distribution("cylinder", (0.1, 1.0), _margins()) == [("cylinder", 1.0)]
+    assert class_distribution("box", (0.1, 0.1), _margins()) == [("box", 1.0)]
+    # ε2 at the cut: half box, half cylinder
+    d = dict(class_distribution("cylinder", (0.1, 0.6), _margins()))
+    assert d.keys() == {"box", "cylinder"} and d["box"] == pytest.approx(0.5)
+    # a taper kept by a hair: tapered cylinder or cylinder, about evenly
+    d = dict(class_distribution("tapered_cylinder", (0.3, 0.9), _margins(taper_gain=0.01, taper=0.5)))
+    assert d.keys() == {"tapered_cylinder", "cylinder"} and 0.5 < d["tapered_cylinder"] < 0.5 + 0.5 * 0.01 / SPREAD.gain + 1e-9
+    # both decisions doubtful: every combination, the fitted class the likeliest
+    d = class_distribution("tapered_box", (0.3, 0.58), _margins(taper_gain=0.02, taper=0.3))
+    assert d[0][0] == "tapered_box" and {k for k, _ in d} == {"tapered_box", "tapered_cylinder", "box", "cylinder"}
+    assert sum(p for _, p in d) == pytest.approx(1.0)
+    # fits without the fitter's decision figures (another fitter) and failed fits keep their class
+    assert class_distribution("sphere", (0.6, 0.6), {}) == [("sphere", 1.0)]
+    assert class_distribution("unknown", (1.0, 1.0), _margins()) == [("unknown", 1.0)]
+
+
+def test_the_fitters_recorded_margins_give_back_its_class():
+    from gbc_framework.records import PRIMITIVE_KINDS
+    from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric
+    from gbc_plugins.primitives.sq_synthetic import random_model, synthetic_points
+    from gbc_plugins.selectors.class_uncertainty import class_distribution
+
+    rng = np.random.default_rng(4)
+    for kind in PRIMITIVE_KINDS:
+        fit = fit_superquadric(synthetic_points(random_model(kind, rng), 1500, rng, noise=0.004), FitOptions(), rng)
+        m = fit.margins
+        taper, bend = m["taper_gain_margin"] > 0 and m["taper_margin"] > 0, m["bend_gain_margin"] > 0 and m["bend_margin"] > 0
+        tapered = taper and (not bend or m["taper_gain"] >= m["bend_gain"])
+        assert fit.kind.startswith("tapered") == tapered, (kind, fit.kind, m)
+        assert fit.kind.startswith("bent") == (bend and not tapered), (kind, fit.kind, m)
+        assert class_distribution(fit.kind, (fit.params[3], fit.params[4]), m)[0][0] == fit.kind, (kind, fit.kind, m)
+
+
+def test_the_selector_averages_pair_probabilities_over_a_doubtful_fits_classes():
+    from gbc_plugins.selectors.class_uncertainty import class_distribution
+    from gbc_plugins.selectors.mlp import beats
+
+    w = load_weights()
+    kinds = ["tapered_cylinder", "sphere"]
+    sizes = np.array([[0.013, 0.009, 0.057], [0.036, 0.008, 0.006]])
+    classes = [class_distribution("tapered_cylinder", (0.31, 0.88), _margins(taper_gain=0.02, taper=0.01)), [("sphere", 1.0)]]
+    assert len(classes[0]) == 2
+    mixed = beats(kinds, sizes, np.array([0]), np.array([1]), w, classes=classes)[0]
+    alone = {k: beats([k, "sphere"], sizes, np.array([0]), np.array([1]), w)[0] for k, _ in classes[0]}
+    assert mixed == pytest.approx(sum(p * alone[k] for k, p in classes[0]))
+    assert beats(kinds, sizes, np.array([0]), np.array([1]), w, classes=[[(k, 1.0)] for k in kinds])[0] == pytest.approx(alone["tapered_cylinder"])

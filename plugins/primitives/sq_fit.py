@@ -348,7 +348,9 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
         bend_gain = 1.0 - bent_err / max(rigid_err, 1e-12)
         taper_mag = float(max(abs(tap[KX]), abs(tap[KY])))
         bend_angle = float(bent[K] * bent[2])
-        figures.update(taper_gain=tap_gain, bend_gain=bend_gain, taper=taper_mag, bend_angle=bend_angle)
+        figures.update(taper_gain=tap_gain, bend_gain=bend_gain, taper=taper_mag, bend_angle=bend_angle,
+                       taper_gain_margin=tap_gain - opt.deformation_gain, taper_margin=taper_mag - opt.min_taper,
+                       bend_gain_margin=bend_gain - opt.deformation_gain, bend_margin=bend_angle - opt.min_bend)
         options = []
         if tap_gain > opt.deformation_gain and taper_mag >= opt.min_taper:
             options.append((tap_gain, tap, tap_err, "tapered"))

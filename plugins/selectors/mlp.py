@@ -21,6 +21,7 @@ from gbc_framework.exposure import exposures
 from gbc_framework.records import ObjectModel, Part, Primitive, Selection
 from gbc_framework.stages import RunContext
 
+from .class_uncertainty import class_distribution
 from .features import pair_features, position_features
 from .mlp_model import MLPWeights, load_weights
 
@@ -29,24 +30,39 @@ class MLPParams(PluginParams):
     weights: str | None = Field(None, description="weights file (.npz from 'gbc train-selector'); default: the shipped weights")
     min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete")
     aggregate: Literal["tournament", "round-robin"] = Field("tournament", description="round-robin: the part with the highest mean probability of beating every other; tournament: the paper's knockout (the winner meets the next part, in decreasing area)")
+    class_uncertainty: bool = Field(True, description="average each pair's probability over the classes a doubtful fit could have had (fits near a class threshold flip with the fitter's seed); false: the fitted class only")
     min_exposure: float = Field(0.5, ge=0.0, le=1.0, description="parts a hand reaches less than this fraction of from outside (escaping rays) do not compete: a cup's inner wall; 0 disables")
 
 
 def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray, w: MLPWeights,
-          centroids: np.ndarray | None = None, params: np.ndarray | None = None) -> np.ndarray:
+          centroids: np.ndarray | None = None, params: np.ndarray | None = None,
+          classes: Sequence[Sequence[tuple[str, float]]] | None = None) -> np.ndarray:
     """P(part i is grasped rather than part j), symmetrised over the pair order. ``centroids``
-    (n, 3) and ``params`` (n, 15; NaN rows for parts without a model) give the position features."""
-    k = np.asarray(kinds)
+    (n, 3) and ``params`` (n, 15; NaN rows for parts without a model) give the position features;
+    ``classes`` (per part, (class, probability) pairs, :func:`.class_uncertainty.class_distribution`)
+    averages the probability over the classes a doubtful fit could have had instead of ``kinds``."""
+    i, j = np.asarray(i, dtype=int), np.asarray(j, dtype=int)
+    if classes is None:
+        classes = [[(k, 1.0)] for k in kinds]
+    # one row per (pair, class of i, class of j), weighted by the two classes' probabilities
+    rows, ki, kj, weight = [], [], [], []
+    for r, (a, b) in enumerate(zip(i.tolist(), j.tolist())):
+        for ka, pa in classes[a]:
+            for kb, pb in classes[b]:
+                rows.append(r); ki.append(ka); kj.append(kb); weight.append(pa * pb)
+    rows, ii, jj = np.asarray(rows), i[rows], j[rows]
+    ki, kj = np.asarray(ki), np.asarray(kj)
     rij = rji = aij = aji = None
     if centroids is not None and params is not None:
-        rij, rji, aij, aji = position_features(centroids[i], params[i], centroids[j], params[j])
-    ab = w.predict(pair_features(k[i], sizes[i], k[j], sizes[j], rij, rji, aij, aji))
-    ba = w.predict(pair_features(k[j], sizes[j], k[i], sizes[i], rji, rij, aji, aij))
-    return 0.5 * (ab + 1.0 - ba)
+        rij, rji, aij, aji = position_features(centroids[ii], params[ii], centroids[jj], params[jj])
+    ab = w.predict(pair_features(ki, sizes[ii], kj, sizes[jj], rij, rji, aij, aji))
+    ba = w.predict(pair_features(kj, sizes[jj], ki, sizes[ii], rji, rij, aji, aij))
+    return np.bincount(rows, np.asarray(weight) * 0.5 * (ab + 1.0 - ba), minlength=len(i))
 
 
 def tournament(kinds: Sequence[str], sizes: np.ndarray, w: MLPWeights, order: Sequence[int] | None = None,
-               centroids: np.ndarray | None = None, params: np.ndarray | None = None) -> tuple[int, np.ndarray]:
+               centroids: np.ndarray | None = None, params: np.ndarray | None = None,
+               classes: Sequence[Sequence[tuple[str, float]]] | None = None) -> tuple[int, np.ndarray]:
     """Winner index and the round-robin score of every part."""
     n = len(kinds)
     if n == 1:
@@ -55,7 +71,7 @@ def tournament(kinds: Sequence[str], sizes: np.ndarray, w: MLPWeights, order: Se
     ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     off = ii != jj
     p = np.full((n, n), 0.5)
-    p[off] = beats(kinds, sizes, ii[off], jj[off], w, centroids, params)
+    p[off] = beats(kinds, sizes, ii[off], jj[off], w, centroids, params, classes)
     winner = order[0]
     for challenger in order[1:]:
         if p[challenger, winner] > 0.5:
@@ -94,7 +110,9 @@ class MLPSelector:
         sizes = np.array([d[1] for d in desc])
         centroids = np.array([p.centroid for p in competing])
         params = np.array([_model_or_nan(by_label.get(p.label)) for p in competing])
-        winner, scores = tournament(kinds, sizes, self.weights, centroids=centroids, params=params)
+        classes = [class_distribution(k, by_label[p.label].epsilon, by_label[p.label].margins) if self.params.class_uncertainty and k != "unknown" else [(k, 1.0)]
+                   for p, k in zip(competing, kinds)]
+        winner, scores = tournament(kinds, sizes, self.weights, centroids=centroids, params=params, classes=classes)
         if self.params.aggregate == "round-robin":
             winner = int(np.argmax(scores))
         table = {p.label: 0.0 for p in parts}
