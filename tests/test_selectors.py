@@ -327,11 +327,35 @@ def test_the_selector_averages_pair_probabilities_over_a_doubtful_fits_classes()
     from gbc_plugins.selectors.mlp import beats
 
     w = load_weights()
-    kinds = ["tapered_cylinder", "sphere"]
-    sizes = np.array([[0.013, 0.009, 0.057], [0.036, 0.008, 0.006]])
-    classes = [class_distribution("tapered_cylinder", (0.31, 0.88), _margins(taper_gain=0.02, taper=0.01)), [("sphere", 1.0)]]
-    assert len(classes[0]) == 2
-    mixed = beats(kinds, sizes, np.array([0]), np.array([1]), w, classes=classes)[0]
-    alone = {k: beats([k, "sphere"], sizes, np.array([0]), np.array([1]), w)[0] for k, _ in classes[0]}
-    assert mixed == pytest.approx(sum(p * alone[k] for k, p in classes[0]))
-    assert beats(kinds, sizes, np.array([0]), np.array([1]), w, classes=[[(k, 1.0)] for k in kinds])[0] == pytest.approx(alone["tapered_cylinder"])
+    kinds = ["tapered_cylinder", "sphere", "box"]
+    sizes = np.array([[0.013, 0.009, 0.057], [0.036, 0.008, 0.006], [0.01, 0.004, 0.05]])
+    classes = [class_distribution("tapered_cylinder", (0.31, 0.88), _margins(taper_gain=0.02, taper=0.01)), [("sphere", 1.0)],
+               class_distribution("box", (0.3, 0.55), _margins())]
+    assert len(classes[0]) == 2 and len(classes[2]) == 2
+    i, j = np.array([0, 0, 1, 1, 2, 2]), np.array([1, 2, 0, 2, 0, 1])
+    mixed = beats(kinds, sizes, i, j, w, classes=classes)
+
+    def alone(ka, kb, a, b):
+        return beats([ka, kb], sizes[[a, b]], np.array([0]), np.array([1]), w)[0]
+
+    expected = [sum(pa * pb * alone(ka, kb, a, b) for ka, pa in classes[a] for kb, pb in classes[b]) for a, b in zip(i, j)]
+    assert mixed == pytest.approx(expected)
+    hard = beats(kinds, sizes, i, j, w, classes=[[(k, 1.0)] for k in kinds])
+    assert hard == pytest.approx(beats(kinds, sizes, i, j, w))
+    assert hard[0] == pytest.approx(alone("tapered_cylinder", "sphere", 0, 1))
+
+
+def test_the_classes_each_part_competed_with_are_in_the_selection_info():
+    obj, parts = _tube_parts()
+    prims = [Primitive(parts[0].label, "cylinder", [0.03, 0.03, 0.05], np.eye(4), epsilon=(0.1, 1.0), margins=_margins()),
+             Primitive(parts[1].label, "tapered_cylinder", [0.035, 0.035, 0.05], np.eye(4), epsilon=(0.3, 0.62),
+                       margins=_margins(taper_gain=0.01, taper=0.2)),
+             Primitive(parts[2].label, "box", [0.035, 0.035, 0.002], np.eye(4))]  # no fitter figures: its class stands
+    sure = MLPSelector(MLPParams(min_exposure=0.0)).select(obj, parts, prims, _ctx())
+    classes = {label: dict(c) for label, c in sure.info["classes"].items()}
+    assert classes[parts[0].label] == {"cylinder": 1.0} and classes[parts[2].label] == {"box": 1.0}
+    assert set(classes[parts[1].label]) == {"tapered_cylinder", "cylinder", "tapered_box", "box"}
+    json.dumps(sure.info)
+    hard = MLPSelector(MLPParams(min_exposure=0.0, class_uncertainty=False)).select(obj, parts, prims, _ctx())
+    assert all(len(c) == 1 for c in hard.info["classes"].values())
+    assert hard.scores != sure.scores

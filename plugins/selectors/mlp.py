@@ -45,19 +45,22 @@ def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray,
     if classes is None:
         classes = [[(k, 1.0)] for k in kinds]
     # one row per (pair, class of i, class of j), weighted by the two classes' probabilities
-    rows, ki, kj, weight = [], [], [], []
-    for r, (a, b) in enumerate(zip(i.tolist(), j.tolist())):
-        for ka, pa in classes[a]:
-            for kb, pb in classes[b]:
-                rows.append(r); ki.append(ka); kj.append(kb); weight.append(pa * pb)
-    rows, ii, jj = np.asarray(rows), i[rows], j[rows]
-    ki, kj = np.asarray(ki), np.asarray(kj)
+    count = np.array([len(c) for c in classes])
+    first = np.r_[0, np.cumsum(count)[:-1]]
+    flat_kind = np.array([k for c in classes for k, _ in c])
+    flat_prob = np.array([p for c in classes for _, p in c], dtype=float)
+    block = count[i] * count[j]
+    rows = np.repeat(np.arange(len(i)), block)
+    t = np.arange(len(rows)) - np.repeat(np.cumsum(block) - block, block)
+    ca = first[i[rows]] + t // count[j[rows]]
+    cb = first[j[rows]] + t % count[j[rows]]
+    ii, jj, ki, kj, weight = i[rows], j[rows], flat_kind[ca], flat_kind[cb], flat_prob[ca] * flat_prob[cb]
     rij = rji = aij = aji = None
     if centroids is not None and params is not None:
         rij, rji, aij, aji = position_features(centroids[ii], params[ii], centroids[jj], params[jj])
     ab = w.predict(pair_features(ki, sizes[ii], kj, sizes[jj], rij, rji, aij, aji))
     ba = w.predict(pair_features(kj, sizes[jj], ki, sizes[ii], rji, rij, aji, aij))
-    return np.bincount(rows, np.asarray(weight) * 0.5 * (ab + 1.0 - ba), minlength=len(i))
+    return np.bincount(rows, weight * 0.5 * (ab + 1.0 - ba), minlength=len(i))
 
 
 def tournament(kinds: Sequence[str], sizes: np.ndarray, w: MLPWeights, order: Sequence[int] | None = None,
@@ -117,7 +120,8 @@ class MLPSelector:
             winner = int(np.argmax(scores))
         table = {p.label: 0.0 for p in parts}
         table.update({p.label: float(s) for p, s in zip(competing, scores)})
-        info = {"competing": [p.label for p in competing], "kinds": kinds, "order": "decreasing area", "aggregate": self.params.aggregate, "exposure": exposure}
+        info = {"competing": [p.label for p in competing], "kinds": kinds, "order": "decreasing area", "aggregate": self.params.aggregate, "exposure": exposure,
+                "classes": {p.label: [[k, round(float(q), 4)] for k, q in c] for p, c in zip(competing, classes)}}
         return Selection(competing[winner].label, table, method="mlp", info=info)
 
 
