@@ -35,8 +35,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from closure import write_section  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-SELECTORS = ("mlp", "mlp-round-robin", "mlp-all-parts", "largest", "smallest", "most-elongated", "random")
-VARIANTS = {"mlp-round-robin": {"plugin": "mlp", "params": {"aggregate": "round-robin"}},
+SELECTORS = ("mlp", "mlp-fitted-class", "mlp-round-robin", "mlp-all-parts", "largest", "smallest", "most-elongated", "random")
+VARIANTS = {"mlp-fitted-class": {"plugin": "mlp", "params": {"class_uncertainty": False}},
+            "mlp-round-robin": {"plugin": "mlp", "params": {"aggregate": "round-robin"}},
             "mlp-all-parts": {"plugin": "mlp", "params": {"min_exposure": 0.0}}}
 """Selector variants measured besides the registered plugins with their defaults."""
 
