@@ -66,9 +66,6 @@ def class_distribution(kind: str, epsilon: tuple[float, float], margins: Mapping
         else:
             probs["cylinder"] = pd * (1.0 - p_box) * (1.0 - p_sphere)
             probs["sphere"] = pd * (1.0 - p_box) * p_sphere
-    kept = {k: p for k, p in probs.items() if p >= MIN_PROBABILITY}
-    kept.setdefault(kind, 0.0)
+    kept = {k: p for k, p in probs.items() if p >= MIN_PROBABILITY}  # never empty: 12 classes at most
     total = sum(kept.values())
-    if total <= 0:
-        return [(kind, 1.0)]
-    return sorted(((k, p / total) for k, p in kept.items() if p > 0), key=lambda kp: -kp[1])
+    return sorted(((k, p / total) for k, p in kept.items()), key=lambda kp: -kp[1])
