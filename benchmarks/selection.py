@@ -112,11 +112,8 @@ def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2)) -> list[str]
 def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
     """The whole chain on catalogue objects drawn with a seed training never used (meshed, segmented,
     fitted, selected): right when the chosen segment lies mostly on a part people grasp."""
-    import trimesh
-
     from gbc_framework.meshio import object_from_mesh
-    from gbc_framework.superquadric import superquadric_mesh
-    from gbc_plugins.selectors.catalogue import CATALOGUE, place_parts
+    from gbc_plugins.selectors.catalogue import CATALOGUE, place_parts, placed_mesh
     from gbc_plugins.selectors.realistic import _face_parts
 
     pm = PluginManager(autoload=False)
@@ -128,9 +125,7 @@ def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
     for t in CATALOGUE:
         for v in range(variants):
             placed = place_parts(t, rng)
-            meshes = [superquadric_mesh(p.params, 40, 64) for p in placed]
-            mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
-            obj = object_from_mesh(mesh, source=f"{t.name}-{v}")
+            obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"{t.name}-{v}")
             seg = pipeline.plugins["segmenter"].segment(obj, RunContext(seed, np.random.default_rng([seed, v]), "segmenter"))
             parts = parts_from_segmentation(obj, seg)
             prims = pipeline.plugins["primitives"].fit(obj, parts, RunContext(seed, np.random.default_rng([seed, v, 1]), "primitives"))
@@ -194,8 +189,7 @@ def fit_spread(seeds: int = 5, noise: float = 3e-4, variants: int = 1) -> tuple[
     is fitted with ``seeds`` pipeline seeds; the pooled standard deviation over parts (the root
     mean of each part's variance) is what :mod:`class_uncertainty` softens the class cuts by."""
     from gbc_framework.meshio import object_from_mesh
-    from gbc_framework.superquadric import superquadric_mesh
-    from gbc_plugins.selectors.catalogue import CATALOGUE, place_parts
+    from gbc_plugins.selectors.catalogue import CATALOGUE, place_parts, placed_mesh
     from gbc_plugins.selectors.class_uncertainty import SPREAD
     import trimesh
 
@@ -205,8 +199,7 @@ def fit_spread(seeds: int = 5, noise: float = 3e-4, variants: int = 1) -> tuple[
     for ti, t in enumerate(CATALOGUE):
         rng = np.random.default_rng([7, ti])
         for _ in range(variants):
-            meshes = [superquadric_mesh(p.params, 40, 64) for p in place_parts(t, rng)]
-            mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
+            mesh = placed_mesh(place_parts(t, rng), 40, 64)
             mesh = trimesh.Trimesh(mesh.vertices + mesh.vertex_normals * rng.normal(0.0, noise, (len(mesh.vertices), 1)), mesh.faces)
             obj = object_from_mesh(mesh, source=t.name)
             seg = pipelines[0].segment(obj)

@@ -200,12 +200,16 @@ def place_parts(template: Template, rng: np.random.Generator) -> list[PlacedPart
     return placed
 
 
+def placed_mesh(placed: list[PlacedPart], n_eta: int = 60, n_omega: int = 96) -> trimesh.Trimesh:
+    """One surface of the placed parts: their superquadric meshes (``n_eta`` × ``n_omega``) united."""
+    meshes = [superquadric_mesh(p.params, n_eta, n_omega) for p in placed]
+    return trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
+
+
 def object_mesh(template: Template, rng: np.random.Generator) -> tuple[trimesh.Trimesh, list[PartInstance]]:
     """A mesh of one variant (the parts' union)."""
     placed = place_parts(template, rng)
-    meshes = [superquadric_mesh(p.params) for p in placed]
-    mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
-    return mesh, [p.part for p in placed]
+    return placed_mesh(placed), [p.part for p in placed]
 
 
 def catalogue_table() -> str:

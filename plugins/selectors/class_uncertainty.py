@@ -60,7 +60,7 @@ def class_distribution(kind: str, epsilon: tuple[float, float], margins: Mapping
     p_sphere = _sure(e1 - ROUND, spread.epsilon)
     probs: dict[str, float] = {}
     for prefix, pd in deformations.items():
-        probs[prefix + "box"] = probs.get(prefix + "box", 0.0) + pd * p_box
+        probs[prefix + "box"] = pd * p_box
         if prefix:
             probs[prefix + "cylinder"] = pd * (1.0 - p_box)
         else:

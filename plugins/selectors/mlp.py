@@ -108,13 +108,14 @@ class MLPSelector:
             exposure = dict(zip((p.label for p in competing), exposures(obj, competing, ctx.rng).tolist()))
             competing = [p for p in competing if exposure[p.label] >= self.params.min_exposure] or [max(competing, key=lambda p: exposure[p.label])]
         competing.sort(key=lambda p: -p.area)
-        desc = [part_description(p, by_label.get(p.label)) for p in competing]
+        fits = [by_label.get(p.label) for p in competing]
+        desc = [part_description(p, f) for p, f in zip(competing, fits)]
         kinds = [d[0] for d in desc]
         sizes = np.array([d[1] for d in desc])
         centroids = np.array([p.centroid for p in competing])
-        params = np.array([_model_or_nan(by_label.get(p.label)) for p in competing])
-        classes = [class_distribution(k, by_label[p.label].epsilon, by_label[p.label].margins) if self.params.class_uncertainty and k != "unknown" else [(k, 1.0)]
-                   for p, k in zip(competing, kinds)]
+        params = np.array([_model_or_nan(f) for f in fits])
+        classes = [class_distribution(k, f.epsilon, f.margins) if self.params.class_uncertainty and f is not None else [(k, 1.0)]
+                   for f, k in zip(fits, kinds)]
         winner, scores = tournament(kinds, sizes, self.weights, centroids=centroids, params=params, classes=classes)
         if self.params.aggregate == "round-robin":
             winner = int(np.argmax(scores))

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .catalogue import CATALOGUE, Template, place_parts
+from .catalogue import CATALOGUE, Template, place_parts, placed_mesh
 from .features import PAIR_FEATURES, pair_features, position_features
 
 
@@ -52,12 +52,9 @@ def _stages():
 
 def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pairs of one template's ``variants`` meshed, segmented and fitted variants."""
-    import trimesh
-
     from gbc_framework.meshio import object_from_mesh
     from gbc_framework.parts import parts_from_segmentation
     from gbc_framework.stages import RunContext
-    from gbc_framework.superquadric import superquadric_mesh
 
     from .mlp import _model_or_nan, part_description
 
@@ -67,9 +64,7 @@ def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     feats, labels = [], []
     for v in range(variants):
         placed = place_parts(t, rng)
-        meshes = [superquadric_mesh(p.params, 40, 64) for p in placed]
-        mesh = trimesh.boolean.union(meshes, engine="manifold") if len(meshes) > 1 else meshes[0]
-        obj = object_from_mesh(mesh, source=f"{t.name}-{v}")
+        obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"{t.name}-{v}")
         seg = segmenter.segment(obj, RunContext(seed, np.random.default_rng([seed, ti, v]), "segmenter"))
         parts = parts_from_segmentation(obj, seg)
         prims = fitter.fit(obj, parts, RunContext(seed, np.random.default_rng([seed, ti, v, 1]), "primitives"))
@@ -86,12 +81,12 @@ def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         desc = [part_description(p, by_label.get(p.label)) for p in keep]
         cent = np.array([p.centroid for p in keep])
         params = np.array([_model_or_nan(by_label.get(p.label)) for p in keep])
-        for i in range(len(keep)):
-            for j in range(len(keep)):
-                if i == j or grasp[i] == grasp[j]:
-                    continue
-                pos = position_features(cent[i:i + 1], params[i:i + 1], cent[j:j + 1], params[j:j + 1])
-                x = pair_features(np.array([desc[i][0]]), desc[i][1][None], np.array([desc[j][0]]), desc[j][1][None], *pos)
-                feats.append(x[0])
-                labels.append(1.0 if grasp[i] else 0.0)
-    return np.array(feats).reshape(len(feats), PAIR_FEATURES), np.array(labels), np.full(len(labels), ti)
+        g = np.array(grasp)
+        i, j = np.nonzero(g[:, None] != g[None, :])  # every ordered (grasp, other) and (other, grasp) pair
+        kinds, sizes = np.array([d[0] for d in desc]), np.array([d[1] for d in desc])
+        pos = position_features(cent[i], params[i], cent[j], params[j])
+        feats.append(pair_features(kinds[i], sizes[i], kinds[j], sizes[j], *pos))
+        labels.append(g[i].astype(float))
+    x = np.concatenate(feats) if feats else np.zeros((0, PAIR_FEATURES))
+    y = np.concatenate(labels) if labels else np.zeros(0)
+    return x, y, np.full(len(y), ti)
