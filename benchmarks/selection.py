@@ -17,6 +17,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -40,13 +41,36 @@ VARIANTS = {"mlp-fitted-class": {"plugin": "mlp", "params": {"class_uncertainty"
             "mlp-round-robin": {"plugin": "mlp", "params": {"aggregate": "round-robin"}},
             "mlp-all-parts": {"plugin": "mlp", "params": {"min_exposure": 0.0}}}
 """Selector variants measured besides the registered plugins with their defaults."""
+TRAINING_SEEDS = (1, 2)
+"""The shipped weights are trained with seed 0; the same training with these seeds shows how much
+Table I owes to the draw of synthetic pairs and initial weights."""
 
 
-def _selectors(pm: PluginManager) -> dict:
-    """Every measured selector (plugins and VARIANTS), built once through the config like a pipeline would."""
+def measured_selectors(trained: dict[str, dict] | None = None) -> dict[str, dict]:
+    """Name → selector config of everything measured: SELECTORS (plugins and VARIANTS), then ``trained``."""
+    return {name: VARIANTS.get(name, {"plugin": name}) for name in SELECTORS} | (trained or {})
+
+
+def train_with_seeds(directory: Path, seeds: tuple[int, ...] = TRAINING_SEEDS) -> dict[str, dict]:
+    """``gbc train-selector --seed N`` (its defaults) for each seed, into ``directory``; the mlp configs using them."""
+    from gbc_framework.cli import build_parser
+    from gbc_plugins.selectors.mlp_model import train
+
     out = {}
-    for name in SELECTORS:
-        choice = build_config({"stages": {"selector": VARIANTS.get(name, {"plugin": name})}}, pm).stages["selector"]
+    for seed in seeds:
+        args = build_parser().parse_args(["train-selector", "--seed", str(seed)])
+        weights, _ = train(seed=seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members, workers=args.workers)
+        path = directory / f"mlp_seed{seed}.npz"
+        weights.save(path)
+        out[f"mlp-trained-{seed}"] = {"plugin": "mlp", "params": {"weights": str(path)}}
+    return out
+
+
+def _selectors(pm: PluginManager, configs: dict[str, dict]) -> dict:
+    """Every measured selector, built once through the config like a pipeline would."""
+    out = {}
+    for name, config in configs.items():
+        choice = build_config({"stages": {"selector": config}}, pm).stages["selector"]
         out[name] = choice.plugin.spec.factory(choice.params)
     return out
 
@@ -57,22 +81,23 @@ def score(entry: dict, covered: list[str]) -> dict[str, bool]:
     return {"AO": bool(v["selection_ao"]), "MP": bool(v["selection_mp"]), "ALO": bool(v["selection_alo"])}
 
 
-def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2)) -> list[str]:
+def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2), configs: dict[str, dict] | None = None) -> list[str]:
     """Table I over pipeline seeds: each seed's segmenter, fitter and selectors get the contexts a
     ``gbc run --seed N`` gives them (the fitter's random subsets differ, so do borderline choices)."""
     root = labels_path.parent
     entries = [e for e in json.loads(labels_path.read_text()) if e.get("usable", True)]
     pm = PluginManager(autoload=False)
-    selectors = _selectors(pm)
+    selectors = _selectors(pm, configs or measured_selectors())
+    names = tuple(selectors)
     pipelines = [Pipeline(build_config({"seed": seed}, pm), pm) for seed in seeds]
-    rows = ["| object | class | parts | " + " | ".join(SELECTORS) + " |", "|---|---|---:|" + "---|" * len(SELECTORS)]
-    tally = {s: [Counter() for _ in seeds] for s in SELECTORS}
+    rows = ["| object | class | parts | " + " | ".join(names) + " |", "|---|---|---:|" + "---|" * len(names)]
+    tally = {s: [Counter() for _ in seeds] for s in names}
     counts = Counter()
     for e in entries:
         obj = load_object(root / e["file"])
         counts[e["class"]] += 1
-        marks: dict[str, list[str]] = {name: [] for name in SELECTORS}
-        covers: dict[str, Counter] = {name: Counter() for name in SELECTORS}
+        marks: dict[str, list[str]] = {name: [] for name in names}
+        covers: dict[str, Counter] = {name: Counter() for name in names}
         n_parts = []
         for k, pipeline in enumerate(pipelines):
             seg = pipeline.segment(obj)
@@ -91,7 +116,7 @@ def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2)) -> list[str]
                 marks[name].append("✓" if (s["AO"] if e["class"] == "AO" else s["MP"]) else ("~" if s["ALO"] else "✗"))
                 covers[name]["+".join(covered) or "(none)"] += 1
         parts_cell = str(n_parts[0]) if len(set(n_parts)) == 1 else "/".join(map(str, n_parts))
-        cells = [f"{''.join(marks[name])} {', '.join(c for c, _ in covers[name].most_common())}" for name in SELECTORS]
+        cells = [f"{''.join(marks[name])} {', '.join(c for c, _ in covers[name].most_common())}" for name in names]
         rows.append(f"| {e['name']} | {e['class']} | {parts_cell} | " + " | ".join(cells) + " |")
     ao, co = counts["AO"], counts["CO"]
     n = len(seeds)
@@ -102,14 +127,23 @@ def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2)) -> list[str]
 
     summary = [f"Pipeline seeds {', '.join(map(str, seeds))} (each object run once per seed; in brackets: total, then per seed).", "",
                "| selector | AO success | CO most people | CO at least one |", "|---|---:|---:|---:|"]
-    for name in SELECTORS:
+    for name in names:
         summary.append(f"| `{name}` | {rate(name, 'AO', ao)} | {rate(name, 'MP', co)} | {rate(name, 'ALO', co)} |")
+    trained = ["mlp"] + [name for name in names if name.startswith("mlp-trained-")]
+    if len(trained) > 1:  # the shipped training over its seeds: one figure per training seed, then their mean
+
+        def over_training(key: str, of: int) -> str:
+            per = [sum(t[key] for t in tally[name]) for name in trained]
+            return f"{sum(per) / max(of * n * len(per), 1):.0%} ({'/'.join(map(str, per))} of {of * n})"
+
+        summary.append(f"| `mlp`, training seeds 0{''.join(', ' + name.rsplit('-', 1)[1] for name in trained[1:])} | "
+                       f"{over_training('AO', ao)} | {over_training('MP', co)} | {over_training('ALO', co)} |")
     summary.append("| paper (its own 54 objects) | 81% | 55% | 85% |")
     return summary + ["", "Per object, one mark per seed (✓ success, ~ a part someone grasps, ✗ wrong), then the labelled part(s) "
                       "the chosen segment covers (most frequent first):", ""] + rows
 
 
-def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
+def held_out_chain(variants: int = 2, seed: int = 1000, configs: dict[str, dict] | None = None) -> list[str]:
     """The whole chain on catalogue objects drawn with a seed training never used (meshed, segmented,
     fitted, selected): right when the chosen segment lies mostly on a part people grasp."""
     from gbc_framework.meshio import object_from_mesh
@@ -118,10 +152,11 @@ def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
 
     pm = PluginManager(autoload=False)
     pipeline = Pipeline(build_config({}, pm), pm)
-    selectors = _selectors(pm)
+    selectors = _selectors(pm, configs or measured_selectors())
+    names = tuple(selectors)
     rng = np.random.default_rng(seed)
     right, total = Counter(), 0
-    missed: dict[str, list[str]] = {name: [] for name in SELECTORS}
+    missed: dict[str, list[str]] = {name: [] for name in names}
     for t in CATALOGUE:
         for v in range(variants):
             placed = place_parts(t, rng)
@@ -140,9 +175,10 @@ def held_out_chain(variants: int = 2, seed: int = 1000) -> list[str]:
                 if not ok and f"{t.name}" not in missed[name]:
                     missed[name].append(t.name)
     rows = [f"Whole chain on {total} held-out catalogue objects ({variants} per template, seed {seed}; training used seed 0): "
-            "right when the chosen segment lies mostly on a part people grasp.", "",
+            "right when the chosen segment lies mostly on a part people grasp (`mlp-trained-N`: the same training as the shipped "
+            "weights with seed N).", "",
             "| selector | right | templates missed |", "|---|---:|---|"]
-    for name in SELECTORS:
+    for name in names:
         rows.append(f"| `{name}` | {right[name] / max(total, 1):.0%} ({right[name]}/{total}) | {', '.join(missed[name]) or '—'} |")
     return rows
 
@@ -232,9 +268,14 @@ def main() -> int:
         print(f"{args.labels}: not found")
         return 2
     started = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        configs = measured_selectors(train_with_seeds(Path(tmp)))
+        table = evaluate(args.labels, tuple(args.seeds), configs)
+        held_out = held_out_chain(configs=configs)
     body = "\n".join(["Command: `.venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json --write`. "
-                      "Chain: default segmenter (`curvature`) → `superquadric` → selector.", ""] + evaluate(args.labels, tuple(args.seeds))
-                     + ["", "### Held-out synthetic objects", ""] + held_out_chain()
+                      "Chain: default segmenter (`curvature`) → `superquadric` → selector. `mlp-trained-N`: the shipped training "
+                      "(`gbc train-selector --seed N`, its defaults) with another seed; the shipped weights use seed 0.", ""] + table
+                     + ["", "### Held-out synthetic objects", ""] + held_out
                      + ["", "### Unseen templates (leave templates out)", ""] + held_out_templates()
                      + ["", "### The fitter's seed-to-seed spread (the `mlp` selector's class uncertainty)", ""] + fit_spread()[0]
                      + ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""])
