@@ -171,15 +171,20 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
 
     torch.set_num_threads(1)
     start = time.perf_counter()
-    with worker_pool(workers) as run:
-        xr = np.zeros((0, PAIR_FEATURES))
-        yr = np.zeros(0)
-        if realistic > 0:
-            from .realistic import realistic_samples
+    from .realistic import combine_samples, realistic_jobs, template_samples
 
-            xr, yr, _ = realistic_samples(templates, variants=realistic, seed=seed, run=run)
+    with worker_pool(workers) as run:
+        # the members' draws (the longest jobs) and the realistic templates share one map, so no
+        # worker idles at the end of either
+        tasks = [(_member_pairs, (templates, variants, seed, m)) for m in range(members)]
+        if realistic > 0:
+            tasks += [(template_samples, job) for job in realistic_jobs(templates, realistic, seed)]
+        done = run(_call, tasks)
+        pairs = done[:members]
+        xr, yr = np.zeros((0, PAIR_FEATURES)), np.zeros(0)
+        if realistic > 0:
+            xr, yr, _ = combine_samples(done[members:])
             xr = xr.reshape(-1, PAIR_FEATURES)
-        pairs = run(_member_pairs, [(templates, variants, seed, m) for m in range(members)])
         draws = [(np.concatenate([x] + [xr] * realistic_weight), np.concatenate([y] + [yr] * realistic_weight)) for x, y in pairs]
         x_all = np.concatenate([d[0] for d in draws])
         mean, scale = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
@@ -217,6 +222,12 @@ def _one_thread() -> None:
     import torch
 
     torch.set_num_threads(1)
+
+
+def _call(task: tuple):
+    """``fn(job)`` of a (fn, job) task: lets one map run different kinds of job."""
+    fn, job = task
+    return fn(job)
 
 
 def _member_pairs(job: tuple) -> tuple[np.ndarray, np.ndarray]:

@@ -28,10 +28,18 @@ def realistic_samples(templates: tuple[Template, ...] = CATALOGUE, variants: int
     """(features, labels, template index) of pairs from segmented and fitted catalogue meshes. Each
     template has its own seed ([seed, template index]); ``run(fn, jobs)`` may map the templates
     over worker processes (:func:`.mlp_model.worker_pool`)."""
-    jobs = [(t, ti, variants, seed, min_area_fraction) for ti, t in enumerate(templates)]
     from .mlp_model import run_here
 
-    out = (run or run_here)(template_samples, jobs)
+    return combine_samples((run or run_here)(template_samples, realistic_jobs(templates, variants, seed, min_area_fraction)))
+
+
+def realistic_jobs(templates: tuple[Template, ...], variants: int, seed: int, min_area_fraction: float = 0.01) -> list[tuple]:
+    """One :func:`template_samples` job per template (each with its own seed)."""
+    return [(t, ti, variants, seed, min_area_fraction) for ti, t in enumerate(templates)]
+
+
+def combine_samples(out: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The templates' (features, labels, template index) joined, in job order."""
     return np.concatenate([f for f, _, _ in out]), np.concatenate([y for _, y, _ in out]), np.concatenate([t for _, _, t in out]).astype(int)
 
 
