@@ -52,16 +52,15 @@ def measured_selectors(trained: dict[str, dict] | None = None) -> dict[str, dict
 
 
 def train_with_seeds(directory: Path, seeds: tuple[int, ...] = TRAINING_SEEDS) -> dict[str, dict]:
-    """``gbc train-selector --seed N`` (its defaults) for each seed, into ``directory``; the mlp configs using them."""
-    from gbc_framework.cli import build_parser
-    from gbc_plugins.selectors.mlp_model import train
+    """``gbc train-selector --seed N -o directory/...`` (the documented command, its defaults) for each
+    seed; the mlp configs using those weights."""
+    from gbc_framework.cli import main as gbc
 
     out = {}
     for seed in seeds:
-        args = build_parser().parse_args(["train-selector", "--seed", str(seed)])
-        weights, _ = train(seed=seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members, workers=args.workers)
         path = directory / f"mlp_seed{seed}.npz"
-        weights.save(path)
+        if gbc(["train-selector", "--seed", str(seed), "-o", str(path)]) != 0:
+            raise RuntimeError(f"gbc train-selector --seed {seed} failed")
         out[f"mlp-trained-{seed}"] = {"plugin": "mlp", "params": {"weights": str(path)}}
     return out
 
@@ -136,7 +135,7 @@ def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2), configs: dic
             per = [sum(t[key] for t in tally[name]) for name in trained]
             return f"{sum(per) / max(of * n * len(per), 1):.0%} ({'/'.join(map(str, per))} of {of * n})"
 
-        summary.append(f"| `mlp`, training seeds 0{''.join(', ' + name.rsplit('-', 1)[1] for name in trained[1:])} | "
+        summary.append(f"| {', '.join(f'`{name}`' for name in trained)} together | "
                        f"{over_training('AO', ao)} | {over_training('MP', co)} | {over_training('ALO', co)} |")
     summary.append("| paper (its own 54 objects) | 81% | 55% | 85% |")
     return summary + ["", "Per object, one mark per seed (✓ success, ~ a part someone grasps, ✗ wrong), then the labelled part(s) "
