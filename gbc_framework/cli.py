@@ -128,6 +128,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="processes sharing the work (default: one per CPU); the weights do not depend on it")
     tr.add_argument("--realistic", type=int, default=3, metavar="N",
                     help="also train on N segmented and fitted variants of every catalogue object (default 3; 0: exact descriptions only)")
+    tr.add_argument("--fragments", type=float, default=None, metavar="P",
+                    help="probability that a long part people do not grasp (shaft, blade) is cut into 2-4 pieces in a variant, "
+                         "as real segmentations cut them (default 0.25; 0: whole parts only)")
     _common(tr, top=False)
     return parser
 
@@ -475,6 +478,7 @@ def cmd_ablate(args: argparse.Namespace) -> int:
 
 
 def cmd_train_selector(args: argparse.Namespace) -> int:
+    from gbc_plugins.selectors.fragments import FRAGMENT_RATE
     from gbc_plugins.selectors.mlp_model import default_weights_path, train
 
     out = Path(args.output) if args.output else default_weights_path()
@@ -482,7 +486,11 @@ def cmd_train_selector(args: argparse.Namespace) -> int:
         raise GBCError(f"train-selector: --members must be at least 1 (got {args.members})")
     if args.workers < 1:
         raise GBCError(f"train-selector: --workers must be at least 1 (got {args.workers})")
-    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members, workers=args.workers)
+    fragments = FRAGMENT_RATE if args.fragments is None else args.fragments
+    if not 0.0 <= fragments <= 1.0:
+        raise GBCError(f"train-selector: --fragments must be a probability between 0 and 1 (got {fragments})")
+    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members,
+                             workers=args.workers, fragments=fragments)
     out.parent.mkdir(parents=True, exist_ok=True)
     weights.save(out)
     print(f"trained {weights.members} MLP{'s' if weights.members > 1 else ''} on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")

@@ -7,7 +7,8 @@ seed on real objects, the average did not.
 Training data: variants of every catalogue template; each pair of parts where exactly one is a
 grasp part gives two samples (both orders). To make the model robust to real segmentations and
 fits, part descriptions are perturbed: sizes jittered, and with some probability the class is
-swapped for one a fit commonly confuses it with, or dropped (``unknown``).
+swapped for one a fit commonly confuses it with, or dropped (``unknown``); and some long parts
+people do not grasp are cut into pieces, as real segmentations cut them (:mod:`.fragments`).
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ import numpy as np
 from gbc_framework.errors import GBCError
 
 from .catalogue import CATALOGUE, Template, place_parts
+from .fragments import FRAGMENT_RATE, fragment_parts
 from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, position_features
 
 WEIGHTS_NAME = "mlp_selector.npz"
@@ -131,12 +133,13 @@ def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: floa
     return kind, sizes
 
 
-def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Generator, noise: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Generator, noise: float = 1.0,
+               fragment_rate: float = FRAGMENT_RATE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features, labels (1: first part is grasped) and template index of training pairs."""
     ka, sa, kb, sb, y, tid, ca, cb, pa, pb = [], [], [], [], [], [], [], [], [], []
     for ti, t in enumerate(templates):
         for _ in range(variants):
-            placed = place_parts(t, rng)
+            placed = fragment_parts(place_parts(t, rng), t.grasp, rng, fragment_rate)
             for i, a in enumerate(placed):
                 for j, b in enumerate(placed):
                     if i == j or (a.part.name in t.grasp) == (b.part.name in t.grasp):
@@ -159,12 +162,13 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
 
 def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60, log=print, realistic: int = 0,
           realistic_weight: int = 20, members: int = 5, templates: tuple[Template, ...] = CATALOGUE,
-          workers: int = 1) -> tuple[MLPWeights, dict]:
+          workers: int = 1, fragments: float = FRAGMENT_RATE) -> tuple[MLPWeights, dict]:
     """Train ``members`` pair MLPs by backpropagation (torch, one CPU thread), each on its own draw of
     synthetic pairs from its own initialisation; returns their weights and figures. ``realistic`` > 0
     adds pairs from that many segmented and fitted variants of every catalogue object
     (:mod:`.realistic`, shared by the members), repeated ``realistic_weight`` times. ``templates``:
     the catalogue entries to learn from (a subset measures generalisation to unseen templates).
+    ``fragments``: probability that a long non-grasp part of a variant is cut into pieces.
     ``workers`` processes share the work (templates' meshes, members' draws and training); every
     piece has its own seed, so the weights do not depend on the worker count."""
     import torch
@@ -176,7 +180,7 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
     with worker_pool(workers) as run:
         # the members' draws (the longest jobs) and the realistic templates share one map, so no
         # worker idles at the end of either
-        tasks = [(_member_pairs, (templates, variants, seed, m)) for m in range(members)]
+        tasks = [(_member_pairs, (templates, variants, seed, m, fragments)) for m in range(members)]
         if realistic > 0:
             tasks += [(template_samples, job) for job in realistic_jobs(templates, realistic, seed)]
         done = run(_call, tasks)
@@ -191,7 +195,8 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
         layers = run(_train_job, [((x - mean) / scale, y, hidden, epochs, seed * 1000 + m) for m, (x, y) in enumerate(draws)])
     w = MLPWeights(*(np.stack([layer[i] for layer in layers]) for i in range(4)), mean, scale,
                    {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs,
-                    "members": members, "samples": int(sum(len(d[0]) for d in draws)), "realistic": realistic})
+                    "members": members, "samples": int(sum(len(d[0]) for d in draws)), "realistic": realistic,
+                    "fragments": fragments})
     figures = validate(w, seed, templates)
     figures["train_seconds"] = time.perf_counter() - start
     w.meta.update({k: round(v, 4) for k, v in figures.items()})
@@ -231,8 +236,8 @@ def _call(task: tuple):
 
 
 def _member_pairs(job: tuple) -> tuple[np.ndarray, np.ndarray]:
-    templates, variants, seed, member = job
-    x, y, _ = make_pairs(templates, variants, np.random.default_rng([seed, member]))
+    templates, variants, seed, member, fragments = job
+    x, y, _ = make_pairs(templates, variants, np.random.default_rng([seed, member]), fragment_rate=fragments)
     return x, y
 
 
