@@ -165,9 +165,13 @@ def test_shipped_pipeline_files_validate():
 def test_train_selector_writes_weights_a_pipeline_can_use(tmp_path, demo):
     d, _ = demo
     weights = tmp_path / "w.npz"
-    run = gbc("train-selector", "--seed", "1", "--variants", "20", "--epochs", "2", "--members", "2", "--realistic", "0", "-o", str(weights))
+    run = gbc("train-selector", "--seed", "1", "--variants", "20", "--epochs", "2", "--members", "2", "--realistic", "0", "--fragments", "0.5", "-o", str(weights))
     assert run.returncode == 0, run.stderr
     assert "trained 2 MLPs" in run.stdout and "held-back variants" in run.stdout and weights.exists()
+    from gbc_plugins.selectors.mlp_model import load_weights
+
+    assert load_weights(weights).meta["fragments"] == 0.5
+    assert "--fragments must be a probability" in _one_line_error(gbc("train-selector", "--fragments", "1.5", "-o", str(tmp_path / "none.npz")))
     assert "--members must be at least 1" in _one_line_error(gbc("train-selector", "--members", "0", "-o", str(tmp_path / "none.npz")))
     assert "--workers must be at least 1" in _one_line_error(gbc("train-selector", "--workers", "0", "-o", str(tmp_path / "none.npz")))
     pipeline = tmp_path / "p.yaml"

@@ -84,6 +84,51 @@ def test_training_gives_the_same_weights_whatever_the_worker_count():
     assert one.meta["samples"] == two.meta["samples"] > 2 * 20 * 4
 
 
+def test_fragments_cut_a_long_non_grasp_part_into_pieces_that_tile_it():
+    """A screwdriver's shaft cut as a segmentation cuts it: collinear pieces of the same class and
+    cross-section, end to end over the shaft's length; the handle (grasped) stays whole."""
+    from gbc_framework.superquadric import rotation_matrices
+    from gbc_plugins.selectors.fragments import fragment_parts
+
+    t = TEMPLATES["screwdriver"]
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        placed = place_parts(t, rng)
+        handle, shaft = placed
+        out = fragment_parts(placed, t.grasp, rng, rate=1.0)
+        assert out[0] is handle
+        pieces = out[1:]
+        assert 2 <= len(pieces) <= 4 and all(p.part.name.startswith("shaft#") and p.part.kind == shaft.part.kind for p in pieces)
+        axis = rotation_matrices(shaft.params[12:15][None])[0][:, 2]
+        halves = np.array([p.part.sizes[2] for p in pieces])
+        np.testing.assert_allclose(halves.sum(), shaft.part.sizes[2])
+        np.testing.assert_allclose([p.part.sizes[:2] for p in pieces], np.tile(shaft.part.sizes[:2], (len(pieces), 1)))
+        along = np.array([(p.centroid - shaft.centroid) @ axis for p in pieces])
+        np.testing.assert_allclose(along[:-1] + halves[:-1], along[1:] - halves[1:], atol=1e-12)  # end to end
+        np.testing.assert_allclose([along[0] - halves[0], along[-1] + halves[-1]], [-shaft.part.sizes[2], shaft.part.sizes[2]], atol=1e-12)
+        off_axis = np.array([p.centroid - shaft.centroid for p in pieces]) - along[:, None] * axis
+        assert np.abs(off_axis).max() < 1e-12
+        np.testing.assert_allclose([p.params[9:12] for p in pieces], [p.centroid for p in pieces])
+    assert fragment_parts(placed, t.grasp, rng, rate=0.0) == placed
+
+
+def test_fragments_leave_short_and_grasped_parts_whole():
+    from gbc_plugins.selectors.fragments import fragment_parts
+
+    rng = np.random.default_rng(4)
+    for name in ("mug", "can", "wine_glass", "ladle"):  # short bodies and feet, grasped stems and handles
+        t = TEMPLATES[name]
+        placed = place_parts(t, rng)
+        assert fragment_parts(placed, t.grasp, rng, rate=1.0) == placed, name
+
+
+def test_training_pairs_meet_the_pieces_of_a_cut_part():
+    t = TEMPLATES["screwdriver"]
+    whole = make_pairs((t,), 20, np.random.default_rng(0), fragment_rate=0.0)[0]
+    cut = make_pairs((t,), 20, np.random.default_rng(0), fragment_rate=1.0)[0]
+    assert len(whole) == 2 * 20 and 2 * 2 * 20 <= len(cut) <= 2 * 4 * 20
+
+
 def test_the_model_is_the_mean_of_its_member_networks(tmp_path):
     w = load_weights()
     assert w.members > 1

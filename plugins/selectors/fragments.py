@@ -12,6 +12,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from gbc_framework.superquadric import rotation_matrices
+
 from .catalogue import PlacedPart
 
 FRAGMENT_RATE = 0.25
@@ -30,8 +32,6 @@ def fragment_parts(placed: list[PlacedPart], grasp: tuple[str, ...], rng: np.ran
                    rate: float = FRAGMENT_RATE) -> list[PlacedPart]:
     """The variant's parts with some long non-grasp parts replaced by pieces along their longest
     axis (names ``name#i``, same class, pose and cross-section)."""
-    from gbc_framework.superquadric import rotation_matrices
-
     out: list[PlacedPart] = []
     for p in placed:
         sizes = p.part.sizes
