@@ -4,10 +4,7 @@ Scan ripples cut a screwdriver's shaft into four pieces and a blade's tip comes 
 then meets the grasped part in the tournament as a short part that no catalogue object has, and a
 model trained on whole parts has no reason to let it lose. Training variants therefore sometimes
 replace a long part that people do not grasp (a shaft, a blade, a hammer's head) by 2–4 collinear
-pieces along its length. A grasp part may be cut too (``grasp_rate``): any of its pieces beats the
-parts people do not grasp, and of two of its pieces the larger is taken — a hand closes on the
-part, and the larger piece is more of it (a side patch of a screwdriver's handle is not where
-people hold it).
+pieces along its length. Grasp parts are left whole: when one is cut, any of its pieces is right.
 """
 from __future__ import annotations
 
@@ -20,9 +17,7 @@ from gbc_framework.superquadric import rotation_matrices
 from .catalogue import PlacedPart
 
 FRAGMENT_RATE = 0.25
-"""Probability that an eligible part people do not grasp is cut into pieces in a training variant."""
-GRASP_FRAGMENT_RATE = 0.0
-"""The same for an eligible grasp part."""
+"""Probability that an eligible part of a training variant is cut into pieces."""
 LONG = 2.0
 """A part is long when its longest semi-axis is at least this many times the next."""
 FRAGMENT_KINDS = ("box", "cylinder", "sphere")
@@ -33,23 +28,16 @@ SHARE_CONCENTRATION = 2.0
 """Dirichlet concentration of the pieces' length shares (2: uneven, rarely a sliver)."""
 
 
-def whole_name(name: str) -> str:
-    """The catalogue part a piece (``name#i``) was cut from."""
-    return name.split("#", 1)[0]
-
-
 def fragment_parts(placed: list[PlacedPart], grasp: tuple[str, ...], rng: np.random.Generator,
-                   rate: float = FRAGMENT_RATE, grasp_rate: float = GRASP_FRAGMENT_RATE) -> list[PlacedPart]:
-    """The variant's parts with some long parts replaced by pieces along their longest axis (names
-    ``name#i``, same class, pose and cross-section): non-grasp parts with probability ``rate``,
-    grasp parts with ``grasp_rate``. A rate of 0 draws nothing from ``rng`` for those parts."""
+                   rate: float = FRAGMENT_RATE) -> list[PlacedPart]:
+    """The variant's parts with some long non-grasp parts replaced by pieces along their longest
+    axis (names ``name#i``, same class, pose and cross-section)."""
     out: list[PlacedPart] = []
     for p in placed:
         sizes = p.part.sizes
         ordered = np.sort(sizes)
-        chance = grasp_rate if p.part.name in grasp else rate
-        if (chance <= 0 or p.part.kind not in FRAGMENT_KINDS or ordered[2] < LONG * ordered[1]
-                or rng.random() >= chance):
+        if (p.part.name in grasp or p.part.kind not in FRAGMENT_KINDS or ordered[2] < LONG * ordered[1]
+                or rng.random() >= rate):
             out.append(p)
             continue
         axis = int(np.argmax(sizes))

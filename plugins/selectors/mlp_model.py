@@ -25,7 +25,7 @@ import numpy as np
 from gbc_framework.errors import GBCError
 
 from .catalogue import CATALOGUE, Template, place_parts
-from .fragments import FRAGMENT_RATE, GRASP_FRAGMENT_RATE, fragment_parts, whole_name
+from .fragments import FRAGMENT_RATE, fragment_parts
 from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, position_features
 
 WEIGHTS_NAME = "mlp_selector.npz"
@@ -134,29 +134,21 @@ def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: floa
 
 
 def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Generator, noise: float = 1.0,
-               fragment_rate: float = FRAGMENT_RATE, grasp_fragment_rate: float = GRASP_FRAGMENT_RATE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+               fragment_rate: float = FRAGMENT_RATE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features, labels (1: first part is grasped) and template index of training pairs."""
     ka, sa, kb, sb, y, tid, ca, cb, pa, pb = [], [], [], [], [], [], [], [], [], []
     for ti, t in enumerate(templates):
         for _ in range(variants):
-            placed = fragment_parts(place_parts(t, rng), t.grasp, rng, fragment_rate, grasp_fragment_rate)
+            placed = fragment_parts(place_parts(t, rng), t.grasp, rng, fragment_rate)
             for i, a in enumerate(placed):
                 for j, b in enumerate(placed):
-                    if i == j:
-                        continue
-                    name_a, name_b = whole_name(a.part.name), whole_name(b.part.name)
-                    grasped_a = name_a in t.grasp
-                    if grasped_a != (name_b in t.grasp):
-                        first = grasped_a
-                    elif grasped_a and name_a == name_b:  # two pieces of one grasp part: the larger
-                        first = bool(np.prod(a.part.sizes) > np.prod(b.part.sizes))
-                    else:
+                    if i == j or (a.part.name in t.grasp) == (b.part.name in t.grasp):
                         continue
                     k1, s1 = _perturb(a.part.kind, a.part.sizes, rng, noise, a.params)
                     k2, s2 = _perturb(b.part.kind, b.part.sizes, rng, noise, b.params)
                     ka.append(k1); sa.append(s1); kb.append(k2); sb.append(s2)
                     ca.append(a.centroid); cb.append(b.centroid); pa.append(a.params); pb.append(b.params)
-                    y.append(1.0 if first else 0.0)
+                    y.append(1.0 if a.part.name in t.grasp else 0.0)
                     tid.append(ti)
     rel_ab, rel_ba, ax_ab, ax_ba = position_features(np.array(ca), np.array(pa), np.array(cb), np.array(pb))
     if noise > 0:  # fitted models and segment centroids are not exact
