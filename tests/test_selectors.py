@@ -109,7 +109,9 @@ def test_fragments_cut_a_long_non_grasp_part_into_pieces_that_tile_it():
         off_axis = np.array([p.centroid - shaft.centroid for p in pieces]) - along[:, None] * axis
         assert np.abs(off_axis).max() < 1e-12
         np.testing.assert_allclose([p.params[9:12] for p in pieces], [p.centroid for p in pieces])
+    state = rng.bit_generator.state
     assert fragment_parts(placed, t.grasp, rng, rate=0.0) == placed
+    assert rng.bit_generator.state == state  # --fragments 0 trains on the same draws as before cut parts
 
 
 def test_fragments_leave_short_and_grasped_parts_whole():

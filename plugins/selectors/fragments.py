@@ -31,7 +31,10 @@ SHARE_CONCENTRATION = 2.0
 def fragment_parts(placed: list[PlacedPart], grasp: tuple[str, ...], rng: np.random.Generator,
                    rate: float = FRAGMENT_RATE) -> list[PlacedPart]:
     """The variant's parts with some long non-grasp parts replaced by pieces along their longest
-    axis (names ``name#i``, same class, pose and cross-section)."""
+    axis (names ``name#i``, same class, pose and cross-section). ``rate`` 0 draws nothing from
+    ``rng``: the training pairs are then those of the catalogue's whole parts."""
+    if rate <= 0:
+        return list(placed)
     out: list[PlacedPart] = []
     for p in placed:
         sizes = p.part.sizes
