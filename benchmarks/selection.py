@@ -23,6 +23,7 @@ from collections import Counter  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 from gbc_framework.ablation.jobs import chosen_parts, selection_verdict  # noqa: E402
 from gbc_framework.config import build_config  # noqa: E402
@@ -36,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from closure import write_section  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
+FIT_MERGE_PIPELINE = HERE.parent / "examples" / "pipelines" / "fit-merge.yaml"
 SELECTORS = ("mlp", "mlp-fitted-class", "mlp-round-robin", "mlp-all-parts", "largest", "smallest", "most-elongated", "random")
 VARIANTS = {"mlp-fitted-class": {"plugin": "mlp", "params": {"class_uncertainty": False}},
             "mlp-round-robin": {"plugin": "mlp", "params": {"aggregate": "round-robin"}},
@@ -80,15 +82,17 @@ def score(entry: dict, covered: list[str]) -> dict[str, bool]:
     return {"AO": bool(v["selection_ao"]), "MP": bool(v["selection_mp"]), "ALO": bool(v["selection_alo"])}
 
 
-def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2), configs: dict[str, dict] | None = None) -> list[str]:
+def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2), configs: dict[str, dict] | None = None,
+             pipeline: dict | None = None) -> list[str]:
     """Table I over pipeline seeds: each seed's segmenter, fitter and selectors get the contexts a
-    ``gbc run --seed N`` gives them (the fitter's random subsets differ, so do borderline choices)."""
+    ``gbc run --seed N`` gives them (the fitter's random subsets differ, so do borderline choices).
+    ``pipeline``: a pipeline file's settings for the segmenter and fitter (default: the defaults)."""
     root = labels_path.parent
     entries = [e for e in json.loads(labels_path.read_text()) if e.get("usable", True)]
     pm = PluginManager(autoload=False)
     selectors = _selectors(pm, configs or measured_selectors())
     names = tuple(selectors)
-    pipelines = [Pipeline(build_config({"seed": seed}, pm), pm) for seed in seeds]
+    pipelines = [Pipeline(build_config({**(pipeline or {}), "seed": seed}, pm), pm) for seed in seeds]
     rows = ["| object | class | parts | " + " | ".join(names) + " |", "|---|---|---:|" + "---|" * len(names)]
     tally = {s: [Counter() for _ in seeds] for s in names}
     counts = Counter()
@@ -270,10 +274,16 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         configs = measured_selectors(train_with_seeds(Path(tmp)))
         table = evaluate(args.labels, tuple(args.seeds), configs)
+        trained = {name: config for name, config in configs.items() if name == "mlp" or name.startswith("mlp-trained-")}
+        fit_merge = evaluate(args.labels, tuple(args.seeds), trained, yaml.safe_load(FIT_MERGE_PIPELINE.read_text()))
         held_out = held_out_chain(configs=configs)
     body = "\n".join(["Command: `.venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json --write`. "
                       "Chain: default segmenter (`curvature`) → `superquadric` → selector. `mlp-trained-N`: the shipped training "
                       "(`gbc train-selector --seed N`, its defaults) with another seed; the shipped weights use seed 0.", ""] + table
+                     + ["", "### With the segmenter's fit check (`examples/pipelines/fit-merge.yaml`)", "",
+                        "The same objects and seeds through `gbc grasp -p examples/pipelines/fit-merge.yaml` (`fit_merge: 0.03`: "
+                        "adjacent segments one superellipsoid fits nearly as well are merged; the selectors were trained with the "
+                        "default segmenter):", ""] + fit_merge
                      + ["", "### Held-out synthetic objects", ""] + held_out
                      + ["", "### Unseen templates (leave templates out)", ""] + held_out_templates()
                      + ["", "### The fitter's seed-to-seed spread (the `mlp` selector's class uncertainty)", ""] + fit_spread()[0]
