@@ -21,7 +21,8 @@ FRAGMENT_RATE = 0.25
 LONG = 2.0
 """A part is long when its longest semi-axis is at least this many times the next."""
 FRAGMENT_KINDS = ("box", "cylinder", "sphere")
-"""Classes whose pieces are the same class (a tapered or bent part's pieces are not)."""
+"""Plain classes, whose pieces keep the class (an ellipsoid's, roughly); a tapered or bent part's
+pieces would be of another class, so those parts stay whole."""
 PIECES = (2, 5)
 """Range of the piece count (upper bound excluded)."""
 SHARE_CONCENTRATION = 2.0
