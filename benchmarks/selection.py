@@ -23,10 +23,9 @@ from collections import Counter  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 
 from gbc_framework.ablation.jobs import chosen_parts, selection_verdict  # noqa: E402
-from gbc_framework.config import build_config  # noqa: E402
+from gbc_framework.config import build_config, read_yaml  # noqa: E402
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.meshio import load_object  # noqa: E402
 from gbc_framework.parts import parts_from_segmentation  # noqa: E402
@@ -275,7 +274,7 @@ def main() -> int:
         configs = measured_selectors(train_with_seeds(Path(tmp)))
         table = evaluate(args.labels, tuple(args.seeds), configs)
         trained = {name: config for name, config in configs.items() if name == "mlp" or name.startswith("mlp-trained-")}
-        fit_merge = evaluate(args.labels, tuple(args.seeds), trained, yaml.safe_load(FIT_MERGE_PIPELINE.read_text()))
+        fit_merge = evaluate(args.labels, tuple(args.seeds), trained, read_yaml(FIT_MERGE_PIPELINE))
         held_out = held_out_chain(configs=configs)
     body = "\n".join(["Command: `.venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json --write`. "
                       "Chain: default segmenter (`curvature`) → `superquadric` → selector. `mlp-trained-N`: the shipped training "
