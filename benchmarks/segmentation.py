@@ -31,8 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from closure import write_section  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-SEGMENTERS = ("curvature", "curvature+fit-merge", "spectral", "components", "whole")
-VARIANTS = {"curvature+fit-merge": {"plugin": "curvature", "params": {"fit_merge": 0.03}}}
+SEGMENTERS = ("curvature", "curvature-no-fit-check", "spectral", "components", "whole")
+VARIANTS = {"curvature-no-fit-check": {"plugin": "curvature", "params": {"fit_merge": 0.0}}}
 """Segmenter variants measured besides the registered plugins with their defaults."""
 
 

@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from closure import write_section  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-FIT_MERGE_PIPELINE = HERE.parent / "examples" / "pipelines" / "fit-merge.yaml"
+NO_FIT_CHECK_PIPELINE = HERE.parent / "examples" / "pipelines" / "no-fit-check.yaml"
 SELECTORS = ("mlp", "mlp-fitted-class", "mlp-round-robin", "mlp-all-parts", "largest", "smallest", "most-elongated", "random")
 VARIANTS = {"mlp-fitted-class": {"plugin": "mlp", "params": {"class_uncertainty": False}},
             "mlp-round-robin": {"plugin": "mlp", "params": {"aggregate": "round-robin"}},
@@ -274,15 +274,15 @@ def main() -> int:
         configs = measured_selectors(train_with_seeds(Path(tmp)))
         table = evaluate(args.labels, tuple(args.seeds), configs)
         trained = {name: config for name, config in configs.items() if name == "mlp" or name.startswith("mlp-trained-")}
-        fit_merge = evaluate(args.labels, tuple(args.seeds), trained, read_yaml(FIT_MERGE_PIPELINE))
+        no_fit_check = evaluate(args.labels, tuple(args.seeds), trained, read_yaml(NO_FIT_CHECK_PIPELINE))
         held_out = held_out_chain(configs=configs)
     body = "\n".join(["Command: `.venv/bin/python benchmarks/selection.py ../shared/data/objects/labels.json --write`. "
                       "Chain: default segmenter (`curvature`) → `superquadric` → selector. `mlp-trained-N`: the shipped training "
                       "(`gbc train-selector --seed N`, its defaults) with another seed; the shipped weights use seed 0.", ""] + table
-                     + ["", "### With the segmenter's fit check (`examples/pipelines/fit-merge.yaml`)", "",
-                        "The same objects and seeds through `gbc grasp -p examples/pipelines/fit-merge.yaml` (`fit_merge: 0.03`: "
-                        "adjacent segments one superellipsoid fits nearly as well are merged; the selectors were trained with the "
-                        "default segmenter):", ""] + fit_merge
+                     + ["", "### Without the segmenter's fit check (`examples/pipelines/no-fit-check.yaml`)", "",
+                        "The same objects, seeds and selectors through `gbc grasp -p examples/pipelines/no-fit-check.yaml` "
+                        "(`fit_merge: 0`: parts cut at concavities only; the selectors were trained with the default segmenter, "
+                        "fit check on):", ""] + no_fit_check
                      + ["", "### Held-out synthetic objects", ""] + held_out
                      + ["", "### Unseen templates (leave templates out)", ""] + held_out_templates()
                      + ["", "### The fitter's seed-to-seed spread (the `mlp` selector's class uncertainty)", ""] + fit_spread()[0]

@@ -148,15 +148,50 @@ def test_fit_merge_joins_pieces_of_one_shaft_and_keeps_a_neck_and_a_handle_apart
     assert merges == 0 and np.array_equal(labels, two)
 
     mug = object_from_mesh(make_example("mug"), "mug")
-    plain = _segment(mug).face_labels
-    checked = _segment(mug, params=CurvatureParams(fit_merge=0.03))
+    plain = _segment(mug, params=CurvatureParams(fit_merge=0)).face_labels
+    checked = _segment(mug)
     assert np.array_equal(checked.face_labels, plain) and checked.info["fit_merges"] == 0
 
 
-@pytest.mark.parametrize("params", [{}, {"fit_merge": 0.03}], ids=["default", "fit-merge"])
+def _fluted_screwdriver() -> tuple[trimesh.Trimesh, np.ndarray]:
+    """A fluted handle (8 flutes, ±10 % of its radius) with a thin shaft on top, and labels: 0 the
+    handle, 1 a side patch of the handle, 2 the shaft."""
+    handle = trimesh.creation.cylinder(0.016, 0.09, sections=96)
+    handle = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(handle.vertices, handle.faces, 0.003))
+    theta = np.arctan2(handle.vertices[:, 1], handle.vertices[:, 0])
+    handle.vertices[:, :2] *= (1.0 + 0.1 * np.cos(8.0 * theta))[:, None]
+    shaft = trimesh.creation.cylinder(0.003, 0.08, sections=32)
+    shaft.apply_translation([0, 0, 0.083])
+    tool = trimesh.boolean.union([handle, shaft], engine="manifold")
+    tool = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(tool.vertices, tool.faces, 0.003))
+    c = tool.triangles_center
+    labels = np.where(c[:, 2] > 0.0451, 2, 0)
+    side = (labels == 0) & (np.abs(c[:, 2]) < 0.02) & (np.abs(np.arctan2(c[:, 1], c[:, 0])) < 0.7) & (np.hypot(c[:, 0], c[:, 1]) > 0.012)
+    labels[side] = 1
+    return tool, labels
+
+
+def test_fit_merge_lets_a_fluted_handle_absorb_its_side_patch_but_not_its_shaft():
+    """The handle alone is fitted worse than the tolerance (its flutes); a patch cut from its side is
+    absorbed, since the union is fitted no worse than the handle, while the shaft stays apart."""
+    from gbc_plugins.segmenters.curvature_fields import object_radius
+    from gbc_plugins.segmenters.fit_merge import ABSORB_LIMIT, fit_distance, merge_by_fit
+    from gbc_plugins.primitives.sq_fit import FitOptions
+
+    tool, labels = _fluted_screwdriver()
+    tolerance = 0.03 * object_radius(tool)
+    handle_fit = fit_distance(tool, np.flatnonzero(labels == 0), FitOptions(deformable=False))
+    assert tolerance < handle_fit < ABSORB_LIMIT * tolerance  # the case the absorb rule is for
+    merged, merges = merge_by_fit(tool, labels, tolerance, 1.5)
+    assert merges == 1 and merged.max() == 1
+    assert len(np.unique(merged[labels < 2])) == 1 and np.unique(merged[labels == 2]).size == 1
+    assert merged[labels == 2][0] != merged[labels == 0][0]
+
+
+@pytest.mark.parametrize("params", [{}, {"fit_merge": 0}], ids=["default", "no-fit-check"])
 def test_curvature_segmenter_meets_the_benchmark_target(params):
-    """Mean Rand error ≤ 0.18 on the shared benchmark meshes, no category above 0.25; the fit check
-    (benchmarks/RESULTS.md: 0.132 → 0.119) does not make it worse."""
+    """Mean Rand error ≤ 0.18 on the shared benchmark meshes, no category above 0.25; the default
+    fit check (benchmarks/RESULTS.md: 0.132 without it, 0.119 with it) keeps it at most 0.13."""
     root = shared_path("data", "psb")
     ref = json.loads((root / "reference_scores.json").read_text())
     per_cat: dict[str, list[float]] = {}
@@ -166,5 +201,5 @@ def test_curvature_segmenter_meets_the_benchmark_target(params):
         humans = [read_seg(p) for p in sorted((root / "seg" / mid).glob("*.seg"))]
         per_cat.setdefault(entry["category"], []).append(score_against_humans(labels, humans, MeshGeometry.of(obj.mesh))["RI"])
     scores = [s for v in per_cat.values() for s in v]
-    assert np.mean(scores) <= (0.18 if not params else 0.13)
+    assert np.mean(scores) <= (0.13 if not params else 0.18)
     assert max(np.mean(v) for v in per_cat.values()) <= 0.25

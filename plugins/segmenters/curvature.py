@@ -11,9 +11,10 @@
 3. Clean-up: adjacent regions whose shared boundary is weak on average are merged, regions below a
    fraction of the area join the neighbour they share most boundary with, and every label is one
    connected set of faces.
-4. Optional fit check (``fit_merge`` > 0, off by default): adjacent parts that one superellipsoid
-   fits nearly as well as each of them are merged (:mod:`.fit_merge`): a noisy scan's long shaft
-   cut by ripples becomes one part.
+4. Fit check (``fit_merge`` > 0; 0 turns it off): adjacent parts that one superellipsoid fits
+   nearly as well as each of them are merged (:mod:`.fit_merge`): a noisy scan's long shaft cut by
+   ripples becomes one part (Princeton Rand error 0.132 without it, 0.119 with it, at about three
+   times the segmentation time: benchmarks/RESULTS.md).
 
 All thresholds are dimensionless (curvature × object radius, areas as fractions), so the defaults
 hold from a 600-vertex CAD spoon to a 200k-vertex scan.
@@ -51,7 +52,7 @@ class CurvatureParams(PluginParams):
     small_part_crease: float = Field(6.0, ge=0.0, le=1000.0, description="...and their boundary at least this strong (as merge_threshold)")
     resample_edge: float = Field(0.05, ge=0.0, le=1.0, description="edges longer than this fraction of the object's radius are split before segmenting (labels go back to the input faces); 0 disables")
     max_resampled_faces: int = Field(300_000, ge=1000, description="upper bound on the resampled copy's faces")
-    fit_merge: float = Field(0.0, ge=0.0, le=1.0, description="adjacent parts whose union one superellipsoid fits within this mean distance (fraction of the object's radius; 0.03 suggested)...; 0 disables")
+    fit_merge: float = Field(0.03, ge=0.0, le=1.0, description="adjacent parts whose union one superellipsoid fits within this mean distance (fraction of the object's radius)...; 0 disables the fit check")
     fit_merge_ratio: float = Field(1.5, ge=1.0, le=100.0, description="...and within this many times the parts' own mean distance are merged")
     min_seed_fraction: float = Field(0.003, ge=0.0, lt=0.5, description="smallest seed region, as a fraction of the area")
 

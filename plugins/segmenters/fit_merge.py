@@ -4,10 +4,11 @@ Concavity alone cuts a long part of a noisy scan wherever ripples look like crea
 shaft came out in four pieces); a cut between pieces that a single primitive explains is undone.
 Two segments merge when the superellipsoid fitted to their union lies within ``tolerance`` (mean
 distance, m) of its points and within ``ratio`` × the pieces' own mean distance (area-weighted,
-at least NOISE_FLOOR × ``tolerance``): a
-body and its handle, or two coaxial cylinders of different radii, fail one test or the other. Fits
-are rigid (no tapering or bending): three times faster, and a bent part's pieces are left apart
-rather than risk merging a handle into its body.
+at least NOISE_FLOOR × ``tolerance``): a body and its handle, or two coaxial cylinders of different
+radii, fail one test or the other. A piece is also absorbed by its larger neighbour when their union
+is fitted no worse than the larger piece alone (within ABSORB_LIMIT × ``tolerance``): a fluted
+handle's side patch. Fits are rigid (no tapering or bending): three times faster, and a bent part's
+pieces are left apart rather than risk merging a handle into its body.
 """
 from __future__ import annotations
 
@@ -16,9 +17,13 @@ import numpy as np
 from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric
 from gbc_plugins.primitives.superquadric import face_points
 
-NOISE_FLOOR = 0.1
+NOISE_FLOOR = 0.3
 """The pieces' own mean distance counts as at least this fraction of the tolerance: near-perfect
-fits (a clean CAD cylinder's slices) make any ratio meaningless."""
+fits (a clean CAD cylinder's slices, a scanned shaft's 30 mm pieces fitted to 0.25 mm) make any
+ratio meaningless, so a union fitted within ``ratio`` × this of the tolerance is one part."""
+ABSORB_LIMIT = 2.0
+"""A larger piece fitted worse than the tolerance (a fluted or knurled handle) absorbs a neighbour
+only when its own fit is within this many tolerances (beyond, it is not one primitive)."""
 MAX_POINTS = 2000
 """Points of a segment used for a fit (a fixed random subset of its vertices above this)."""
 
@@ -61,12 +66,14 @@ def merge_by_fit(mesh, labels: np.ndarray, tolerance: float, ratio: float, optio
                 continue
             wa, wb = region_area[a], region_area[b]
             pieces = (wa * own[a] + wb * own[b]) / (wa + wb)
-            if not pieces <= tolerance:  # a union is fitted no better than its pieces: no need to try
+            larger = own[a] if wa >= wb else own[b]
+            if not (pieces <= tolerance or larger <= ABSORB_LIMIT * tolerance):  # neither test can pass
                 continue
             if (a, b) not in union:
                 union[(a, b)] = fit_distance(mesh, np.flatnonzero((labels == a) | (labels == b)), options)
             d = union[(a, b)]
-            if d <= tolerance and d <= ratio * max(pieces, NOISE_FLOOR * tolerance) and d < best_d:
+            fits = d <= tolerance or (d <= larger and larger <= ABSORB_LIMIT * tolerance)
+            if fits and d <= ratio * max(pieces, NOISE_FLOOR * tolerance) and d < best_d:
                 best, best_d = (a, b), d
         if best is None:
             break
