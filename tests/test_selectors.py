@@ -254,7 +254,7 @@ def test_axial_position_tells_a_neck_from_a_handle():
 
 def test_axial_position_follows_a_box_along_its_length_whichever_axis_the_fit_calls_z():
     """A screwdriver's rod-shaped handle fitted as a box 43 × 16 × 16 mm with its length along the
-    model's x: the shaft on its end is on its axis, a knob on its side is not (feature version 4)."""
+    model's x: the shaft on its end is on its axis, a knob on its side is not (feature versions 4 and 5)."""
     from gbc_framework.superquadric import model_parameters
     from gbc_plugins.selectors.features import axial_position, symmetry_axes
 
@@ -271,6 +271,11 @@ def test_axial_position_follows_a_box_along_its_length_whichever_axis_the_fit_ca
     dish = model_parameters(np.array([0.1, 0.1, 0.02]), (0.1, 1.0), (0.0, 0.0), (0.0, 0.0), np.eye(4))
     plate = model_parameters(np.array([0.05, 0.04, 0.005]), (0.1, 0.1), (0.0, 0.0), (0.0, 0.0), np.eye(4))
     np.testing.assert_allclose(symmetry_axes(np.array([dish, plate])), [[0.0, 0.0, 1.0]] * 2, atol=1e-9)
+    # an ellipsoid with two near-equal semi-axes (a cup's body, 40 × 61 × 41 mm) has its distinct one
+    # as its axis, whichever of the others the fit called z; a flat box standing on edge its normal
+    cup = model_parameters(np.array([0.040, 0.061, 0.041]), (0.83, 0.65), (0.0, 0.0), (0.0, 0.0), np.eye(4))
+    blade = model_parameters(np.array([0.035, 0.002, 0.045]), (0.1, 0.1), (0.0, 0.0), (0.0, 0.0), np.eye(4))
+    np.testing.assert_allclose(np.abs(symmetry_axes(np.array([cup, blade]))), [[0.0, 1.0, 0.0]] * 2, atol=1e-9)
 
 
 def test_realistic_pairs_come_from_segmented_and_fitted_meshes():

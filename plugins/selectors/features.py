@@ -15,9 +15,11 @@ larger of the two parts' longest semi-axes:
 * along which axis (version 3): |cos| of the angle between the other part's symmetry axis and
   the line from its centre to this part's centroid, for A in B and B in A: a neck sits on the
   body's axis (≈ 1), a handle beside it (≈ 0), even when both are fitted as plain cylinders.
-  The symmetry axis (version 4, :func:`symmetry_axes`) is z, except for rod-shaped boxes and
-  ellipsoids, whose fitted z may be any of their axes: their longest axis (a screwdriver's handle
-  fitted as a box with its length along x).
+  The symmetry axis (:func:`symmetry_axes`) is z for cylinders and deformed models (z by
+  construction); a box's or ellipsoid's fitted z may be any of its axes, so its symmetry axis is
+  the one its semi-axis sets apart (version 5): the longest for rod-shaped or prolate ones (a
+  screwdriver's handle fitted as a box with its length along x; a cup's body fitted as a
+  40 × 61 × 41 mm ellipsoid), the shortest for flat ones (a plate's normal).
 
 Only ratios and angles enter, so the features do not depend on the object's scale or pose.
 """
@@ -27,7 +29,7 @@ import numpy as np
 
 from gbc_framework.records import PRIMITIVE_KINDS
 
-FEATURE_VERSION = 4
+FEATURE_VERSION = 5
 PART_FEATURES = len(PRIMITIVE_KINDS) + 5
 PAIR_FEATURES = 2 * PART_FEATURES + 7
 KIND_INDEX = {k: i for i, k in enumerate(PRIMITIVE_KINDS)}
@@ -66,20 +68,22 @@ ROD = 1.5
 
 def symmetry_axes(params: np.ndarray) -> np.ndarray:
     """Unit symmetry axis of each model (N, 15) → (N, 3), in object coordinates: z for tapered or
-    bent models and for cylinders (round cross-section, flat profile: z by construction), and for
-    boxes and ellipsoids too unless they are rod-shaped (ROD): then their longest axis."""
+    bent models and for cylinders (round cross-section, flat profile: z by construction); for boxes
+    and ellipsoids the axis whose semi-axis differs most from the other two, in ratio: the longest
+    when rod-shaped (ROD) or prolate (s1/s2 ≥ s2/s3), else the shortest. Which of two near-equal
+    semi-axes a fit calls z is arbitrary (it changed with the fitter's seed); this choice is not."""
     from gbc_framework.superquadric import A, E1, E2, K, KX, KY, R, rotation_matrices
     from gbc_plugins.primitives.sq_fit import ROUND  # the fitter's class cut
 
     p = np.asarray(params, dtype=float).reshape(-1, 15)
     rot = rotation_matrices(p[:, R])
     a = p[:, A]
-    longest = np.argmax(a, axis=1)
-    ordered = np.sort(a, axis=1)
-    rod = ordered[:, 2] >= ROD * ordered[:, 1]
+    longest, shortest = np.argmax(a, axis=1), np.argmin(a, axis=1)
+    s3, s2, s1 = np.sort(a, axis=1).T
+    lengthwise = (s1 >= ROD * s2) | (s1 * s3 >= s2 * s2)  # rod-shaped, or s1/s2 ≥ s2/s3
     deformed = (np.abs(p[:, KX]) + np.abs(p[:, KY]) > 0) | (p[:, K] > 0)
     cylinder = (p[:, E2] >= ROUND) & (p[:, E1] < ROUND)
-    pick = np.where(rod & ~(deformed | cylinder), longest, 2)
+    pick = np.where(deformed | cylinder, 2, np.where(lengthwise, longest, shortest))
     return rot[np.arange(len(p)), :, pick]
 
 
