@@ -20,7 +20,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import trimesh  # noqa: E402
 
-from gbc_framework.config import build_config  # noqa: E402
+from gbc_framework.config import build_config, read_yaml  # noqa: E402
 from gbc_framework.evaluation import MeshGeometry, score_against_humans  # noqa: E402
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.meshio import load_object, object_from_mesh  # noqa: E402
@@ -32,8 +32,10 @@ from closure import write_section  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SEGMENTERS = ("curvature", "curvature-no-fit-check", "spectral", "components", "whole")
-VARIANTS = {"curvature-no-fit-check": {"plugin": "curvature", "params": {"fit_merge": 0.0}}}
-"""Segmenter variants measured besides the registered plugins with their defaults."""
+NO_FIT_CHECK_PIPELINE = HERE.parent / "examples" / "pipelines" / "no-fit-check.yaml"
+VARIANTS = {"curvature-no-fit-check": read_yaml(NO_FIT_CHECK_PIPELINE)["stages"]["segmenter"]}
+"""Segmenter variants measured besides the registered plugins with their defaults (the ablation
+the README shows, read from its pipeline file)."""
 
 
 def segmenters(pm: PluginManager) -> dict[str, object]:

@@ -135,7 +135,8 @@ def test_fit_merge_joins_pieces_of_one_shaft_and_keeps_a_neck_and_a_handle_apart
 
     shaft = trimesh.creation.cylinder(0.004, 0.12, sections=48)
     shaft = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(shaft.vertices, shaft.faces, 0.004))
-    labels, merges = merge_by_fit(shaft, _axial_pieces(shaft, 3), 0.03 * object_radius(shaft), 1.5)
+    tol = CurvatureParams().fit_merge  # the default tolerance, a fraction of the radius
+    labels, merges = merge_by_fit(shaft, _axial_pieces(shaft, 3), tol * object_radius(shaft), 1.5)
     assert merges == 3 and labels.max() == 0
 
     body = trimesh.creation.cylinder(0.035, 0.16, sections=64)
@@ -144,7 +145,7 @@ def test_fit_merge_joins_pieces_of_one_shaft_and_keeps_a_neck_and_a_handle_apart
     bottle = trimesh.boolean.union([body, neck], engine="manifold")
     bottle = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(bottle.vertices, bottle.faces, 0.006))
     two = (bottle.triangles_center[:, 2] > 0.0801).astype(np.int64)
-    labels, merges = merge_by_fit(bottle, two, 0.03 * object_radius(bottle), 1.5)
+    labels, merges = merge_by_fit(bottle, two, tol * object_radius(bottle), 1.5)
     assert merges == 0 and np.array_equal(labels, two)
 
     mug = object_from_mesh(make_example("mug"), "mug")
@@ -179,12 +180,12 @@ def test_fit_merge_lets_a_fluted_handle_absorb_its_side_patch_but_not_its_shaft(
     from gbc_plugins.primitives.sq_fit import FitOptions
 
     tool, labels = _fluted_screwdriver()
-    tolerance = 0.03 * object_radius(tool)
+    tolerance = CurvatureParams().fit_merge * object_radius(tool)
     handle_fit = fit_distance(tool, np.flatnonzero(labels == 0), FitOptions(deformable=False))
     assert tolerance < handle_fit < ABSORB_LIMIT * tolerance  # the case the absorb rule is for
     merged, merges = merge_by_fit(tool, labels, tolerance, 1.5)
     assert merges == 1 and merged.max() == 1
-    assert len(np.unique(merged[labels < 2])) == 1 and np.unique(merged[labels == 2]).size == 1
+    assert np.unique(merged[labels < 2]).size == 1 and np.unique(merged[labels == 2]).size == 1
     assert merged[labels == 2][0] != merged[labels == 0][0]
 
 
