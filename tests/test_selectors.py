@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+from collections import Counter
 
 import numpy as np
 import trimesh
@@ -162,6 +163,27 @@ def test_plain_fit_sizes_span_the_bent_part():
         assert np.ptp([g[1] for g in sizes]) > 0
     straight = np.array([0.01, 0.02, 0.05] + [0.0] * 12)
     np.testing.assert_allclose(plain_fit_sizes(straight, np.random.default_rng(0)), [0.01, 0.02, 0.05])
+
+
+def test_training_descriptions_confuse_classes_at_the_documented_rates():
+    """A perturbed description keeps its class, becomes ``unknown`` (3 %) or takes a confused class
+    at its CONFUSION_RATE, drawn by the CONFUSIONS shares: a round part is taken for an ellipsoid or
+    a box four times as often as for a tapered or bent cylinder."""
+    from gbc_plugins.selectors.mlp_model import CONFUSION_RATE, CONFUSIONS, _perturb
+
+    rng = np.random.default_rng(0)
+    draws = 40_000
+    for kind in ("cylinder", "box", "bent_cylinder"):
+        got = Counter(_perturb(kind, np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws))
+        rate = CONFUSION_RATE.get(kind, 0.15)
+        shares = CONFUSIONS[kind]
+        assert got["unknown"] / draws == pytest.approx(0.03, abs=0.005)
+        assert got[kind] / draws == pytest.approx(1.0 - 0.03 - rate, abs=0.01)
+        for other, share in shares.items():
+            assert got[other] / draws == pytest.approx(rate * share / sum(shares.values()), abs=0.01), (kind, other)
+    cylinder = Counter(_perturb("cylinder", np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws))
+    assert cylinder["sphere"] > 3 * cylinder["tapered_cylinder"] and cylinder["box"] > 3 * cylinder["bent_cylinder"]
+    assert Counter(_perturb("cylinder", np.ones(3), rng, 0.0)[0] for _ in range(100)) == {"cylinder": 100}  # noise 0: exact
 
 
 def test_missing_or_mismatched_weights_are_clear_errors(tmp_path):

@@ -29,15 +29,19 @@ from .fragments import FRAGMENT_RATE, fragment_parts
 from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, position_features
 
 WEIGHTS_NAME = "mlp_selector.npz"
-CONFUSIONS = {
-    "box": ("cylinder", "tapered_box", "bent_box"),
-    "cylinder": ("box", "tapered_cylinder", "bent_cylinder", "sphere"),
-    "sphere": ("cylinder", "box"),
-    "bent_box": ("box", "bent_cylinder", "cylinder"),
-    "bent_cylinder": ("cylinder", "box", "bent_box"),
-    "tapered_box": ("box", "tapered_cylinder"),
-    "tapered_cylinder": ("cylinder", "tapered_box", "sphere"),
+CONFUSIONS: dict[str, dict[str, float]] = {
+    "box": {"cylinder": 1, "tapered_box": 1, "bent_box": 1},
+    # a real round handle has rounded ends (an ellipsoid to the fitter) or a fluted, faceted or
+    # flattened grip (a box) far more often than a taper or a bend
+    "cylinder": {"sphere": 0.4, "box": 0.4, "tapered_cylinder": 0.1, "bent_cylinder": 0.1},
+    "sphere": {"cylinder": 1, "box": 1},
+    "bent_box": {"box": 1, "bent_cylinder": 1, "cylinder": 1},
+    "bent_cylinder": {"cylinder": 1, "box": 1, "bent_box": 1},
+    "tapered_box": {"box": 1, "tapered_cylinder": 1},
+    "tapered_cylinder": {"cylinder": 1, "tapered_box": 1, "sphere": 1},
 }
+"""Class → the classes a fit of it is taken for, with their relative shares."""
+_CONFUSION_DRAW = {k: (list(v), np.array(list(v.values()), dtype=float) / sum(v.values())) for k, v in CONFUSIONS.items()}
 
 
 @dataclass(frozen=True)
@@ -96,9 +100,12 @@ def load_weights(path: str | Path | None = None) -> MLPWeights:
     return weights
 
 
-CONFUSION_RATE = {"bent_box": 0.5, "bent_cylinder": 0.5}
-"""Real handles are often fitted as plain boxes or cylinders (benchmarks/RESULTS.md, primitives on
-real parts): bent classes are swapped more often than the others (0.15)."""
+CONFUSION_RATE = {"bent_box": 0.5, "bent_cylinder": 0.5, "cylinder": 0.3, "tapered_cylinder": 0.3}
+"""Share of a class's descriptions swapped for a confused class (others: 0.15). Real handles are
+often fitted as plain boxes or cylinders (benchmarks/RESULTS.md, primitives on real parts), so bent
+classes are swapped most; round parts (a screwdriver's or a flashlight's grip, a stem) are fitted
+as ellipsoids or boxes when their ends are rounded or their cross-section is not, which the exact
+catalogue cylinders never are."""
 
 
 def plain_fit_sizes(params: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -126,7 +133,8 @@ def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: floa
     if r < 0.03 * noise:
         return "unknown", sizes
     if r < (0.03 + CONFUSION_RATE.get(kind, 0.15)) * noise:
-        confused = str(rng.choice(CONFUSIONS[kind]))
+        options, shares = _CONFUSION_DRAW[kind]
+        confused = str(rng.choice(options, p=shares))
         if params is not None and kind.startswith("bent") and not confused.startswith("bent") and rng.random() < PLAIN_FIT_SHARE:
             sizes = plain_fit_sizes(params, rng) * np.exp(rng.normal(0.0, 0.15 * noise, 3))
         return confused, sizes
