@@ -11,6 +11,8 @@ all finite-difference perturbations of a model in one call.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import trimesh
 
@@ -55,10 +57,17 @@ def model_parameters(sizes, epsilon, taper, bend, pose) -> np.ndarray:
 
 
 def rotation_vector(matrix: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`rotation_matrices` for one matrix."""
+    """Inverse of :func:`rotation_matrices` for one matrix. Poses repeat (the catalogue's parts are
+    attached with five rotations, a quarter of a training draw's time went to converting them), so
+    conversions are remembered by the matrix's bytes."""
+    return np.array(_rotation_vector(np.ascontiguousarray(matrix, dtype=float).tobytes()))
+
+
+@lru_cache(maxsize=256)
+def _rotation_vector(matrix: bytes) -> tuple[float, float, float]:
     from scipy.spatial.transform import Rotation
 
-    return Rotation.from_matrix(np.asarray(matrix, dtype=float)).as_rotvec()
+    return tuple(Rotation.from_matrix(np.frombuffer(matrix).reshape(3, 3)).as_rotvec())
 
 
 def _pb(p: np.ndarray, i) -> np.ndarray:

@@ -19,6 +19,7 @@ from gbc_framework.superquadric import (
     from_canonical,
     inside_outside,
     rotation_matrices,
+    rotation_vector,
     superquadric_mesh,
     taper,
     to_canonical,
@@ -84,6 +85,18 @@ def test_long_boxy_and_bent_models_are_sampled_along_their_whole_length(e1):
 def test_rotation_matrices_match_scipy():
     r = np.random.default_rng(0).normal(size=(20, 3))
     np.testing.assert_allclose(rotation_matrices(r), Rotation.from_rotvec(r).as_matrix(), atol=1e-12)
+
+
+def test_rotation_vector_inverts_rotation_matrices_and_returns_a_fresh_array():
+    """Conversions are remembered by the matrix: a repeated pose gives the same vector, and callers
+    may change the array they get without changing what the next call returns."""
+    r = np.random.default_rng(1).normal(size=(10, 3))
+    r *= np.minimum(1.0, 3.0 / np.linalg.norm(r, axis=1))[:, None]  # angles below π: one answer
+    for want, m in zip(r, rotation_matrices(r)):
+        np.testing.assert_allclose(rotation_vector(m), want, atol=1e-10)
+        got = rotation_vector(m)
+        got[:] = 0.0
+        np.testing.assert_allclose(rotation_vector(m), want, atol=1e-10)
 
 
 @pytest.mark.parametrize("kind", PRIMITIVE_KINDS)
