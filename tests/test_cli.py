@@ -162,6 +162,17 @@ def test_shipped_pipeline_files_validate():
     assert run.returncode == 0, run.stderr
 
 
+def test_train_selector_help_states_the_training_defaults():
+    """The help repeats the fragment rate by hand (the parser does not import the plugins): it must
+    be the rate training uses."""
+    from gbc_framework.cli import build_parser
+    from gbc_plugins.selectors.fragments import FRAGMENT_RATE
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    (fragments,) = [a for a in sub.choices["train-selector"]._actions if a.dest == "fragments"]
+    assert f"default {FRAGMENT_RATE:g};" in fragments.help
+
+
 def test_train_selector_writes_weights_a_pipeline_can_use(tmp_path, demo):
     d, _ = demo
     weights = tmp_path / "w.npz"
