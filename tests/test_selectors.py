@@ -44,6 +44,7 @@ def test_features_do_not_depend_on_scale_or_axis_order():
     np.testing.assert_allclose(pair_features(["cylinder"], 3 * a[:, ::-1], ["bent_cylinder"], 3 * b), f)
     unknown = pair_features(["unknown"], a, ["box"], b)
     assert unknown[0, :7].sum() == 0
+    assert pair_features([], np.zeros((0, 3)), [], np.zeros((0, 3))).shape == (0, PAIR_FEATURES)  # no pairs: no rows
 
 
 def test_shipped_weights_pick_the_human_choice_on_held_back_variants():

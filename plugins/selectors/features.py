@@ -38,7 +38,7 @@ KIND_INDEX = {k: i for i, k in enumerate(PRIMITIVE_KINDS)}
 def one_hot(kinds: np.ndarray) -> np.ndarray:
     """(N, 7) one-hot rows; ``unknown`` (or any other kind) gives a zero row."""
     out = np.zeros((len(kinds), len(PRIMITIVE_KINDS)))
-    idx = np.array([KIND_INDEX.get(str(k), -1) for k in kinds])
+    idx = np.array([KIND_INDEX.get(str(k), -1) for k in kinds], dtype=int)
     ok = idx >= 0
     out[np.flatnonzero(ok), idx[ok]] = 1.0
     return out
