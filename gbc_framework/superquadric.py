@@ -58,7 +58,7 @@ def model_parameters(sizes, epsilon, taper, bend, pose) -> np.ndarray:
 
 def rotation_vector(matrix: np.ndarray) -> np.ndarray:
     """Inverse of :func:`rotation_matrices` for one matrix. Poses repeat (the catalogue's parts are
-    attached with five rotations, a quarter of a training draw's time went to converting them), so
+    attached with five rotations, and converting them took half of a training draw's time), so
     conversions are remembered by the matrix's bytes."""
     return np.array(_rotation_vector(np.ascontiguousarray(matrix, dtype=float).tobytes()))
 
