@@ -34,9 +34,9 @@ from gbc_framework.stages import RunContext  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from closure import write_section  # noqa: E402
+from segmentation import NO_FIT_CHECK_PIPELINE  # noqa: E402  (the ablation both benchmarks run)
 
 HERE = Path(__file__).resolve().parent
-NO_FIT_CHECK_PIPELINE = HERE.parent / "examples" / "pipelines" / "no-fit-check.yaml"
 SELECTORS = ("mlp", "mlp-fitted-class", "mlp-round-robin", "mlp-all-parts", "largest", "smallest", "most-elongated", "random")
 VARIANTS = {"mlp-fitted-class": {"plugin": "mlp", "params": {"class_uncertainty": False}},
             "mlp-round-robin": {"plugin": "mlp", "params": {"aggregate": "round-robin"}},

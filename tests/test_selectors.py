@@ -170,19 +170,20 @@ def test_training_descriptions_confuse_classes_at_the_documented_rates():
     """A perturbed description keeps its class, becomes ``unknown`` (3 %) or takes a confused class
     at its CONFUSION_RATE, drawn by the CONFUSIONS shares: a round part is taken for an ellipsoid or
     a box four times as often as for a tapered or bent cylinder."""
-    from gbc_plugins.selectors.mlp_model import CONFUSION_RATE, CONFUSIONS, _perturb
+    from gbc_plugins.selectors.mlp_model import CONFUSION_RATE, CONFUSIONS, DEFAULT_CONFUSION_RATE, _perturb
 
     rng = np.random.default_rng(0)
     draws = 40_000
+    counts = {}
     for kind in ("cylinder", "box", "bent_cylinder"):
-        got = Counter(_perturb(kind, np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws))
-        rate = CONFUSION_RATE.get(kind, 0.15)
+        got = counts[kind] = Counter(_perturb(kind, np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws))
+        rate = CONFUSION_RATE.get(kind, DEFAULT_CONFUSION_RATE)
         shares = CONFUSIONS[kind]
         assert got["unknown"] / draws == pytest.approx(0.03, abs=0.005)
         assert got[kind] / draws == pytest.approx(1.0 - 0.03 - rate, abs=0.01)
         for other, share in shares.items():
             assert got[other] / draws == pytest.approx(rate * share / sum(shares.values()), abs=0.01), (kind, other)
-    cylinder = Counter(_perturb("cylinder", np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws))
+    cylinder = counts["cylinder"]
     assert cylinder["sphere"] > 3 * cylinder["tapered_cylinder"] and cylinder["box"] > 3 * cylinder["bent_cylinder"]
     assert Counter(_perturb("cylinder", np.ones(3), rng, 0.0)[0] for _ in range(100)) == {"cylinder": 100}  # noise 0: exact
 

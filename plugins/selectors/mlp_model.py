@@ -100,8 +100,11 @@ def load_weights(path: str | Path | None = None) -> MLPWeights:
     return weights
 
 
+UNKNOWN_RATE = 0.03
+"""Share of descriptions whose class is dropped (``unknown``: a failed fit)."""
+DEFAULT_CONFUSION_RATE = 0.15
 CONFUSION_RATE = {"bent_box": 0.5, "bent_cylinder": 0.5, "cylinder": 0.3, "tapered_cylinder": 0.3}
-"""Share of a class's descriptions swapped for a confused class (others: 0.15). Real handles are
+"""Share of a class's descriptions swapped for a confused class (others: DEFAULT_CONFUSION_RATE). Real handles are
 often fitted as plain boxes or cylinders (benchmarks/RESULTS.md, primitives on real parts), so bent
 classes are swapped most; round parts (a screwdriver's or a flashlight's grip, a stem) are fitted
 as ellipsoids or boxes when their ends are rounded or their cross-section is not, which the exact
@@ -130,9 +133,9 @@ PLAIN_FIT_SHARE = 0.5
 def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: float, params: np.ndarray | None = None) -> tuple[str, np.ndarray]:
     sizes = sizes * np.exp(rng.normal(0.0, 0.15 * noise, 3))
     r = rng.random()
-    if r < 0.03 * noise:
+    if r < UNKNOWN_RATE * noise:
         return "unknown", sizes
-    if r < (0.03 + CONFUSION_RATE.get(kind, 0.15)) * noise:
+    if r < (UNKNOWN_RATE + CONFUSION_RATE.get(kind, DEFAULT_CONFUSION_RATE)) * noise:
         options, shares = _CONFUSION_DRAW[kind]
         confused = str(rng.choice(options, p=shares))
         if params is not None and kind.startswith("bent") and not confused.startswith("bent") and rng.random() < PLAIN_FIT_SHARE:
