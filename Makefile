@@ -5,12 +5,14 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 DEMO   ?= build/demo
 
-.PHONY: setup demo test clean
+.PHONY: setup demo test lock clean
 
-$(BIN)/gbc: pyproject.toml constraints.txt
+# Every dependency, transitive ones included, at the exact version of requirements.lock; GBC itself
+# without dependency resolution, so nothing outside the lock can come in.
+$(BIN)/gbc: pyproject.toml requirements.lock
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -c constraints.txt -e '.[test]'
+	$(BIN)/pip install --quiet -r requirements.lock
+	$(BIN)/pip install --quiet --no-deps --no-build-isolation -e .
 	@touch $(BIN)/gbc
 
 setup: $(BIN)/gbc
@@ -22,6 +24,14 @@ demo: setup
 
 test: setup
 	$(BIN)/python -m pytest -q
+
+# Regenerate requirements.lock from pyproject.toml's ranges and constraints.txt (after changing either).
+lock:
+	$(PYTHON) -m venv build/lock-venv
+	build/lock-venv/bin/pip install --quiet 'pip-tools==7.7.0'
+	build/lock-venv/bin/pip-compile --quiet --strip-extras --no-emit-index-url --no-emit-find-links --allow-unsafe --all-build-deps \
+	    --extra test --extra dask --extra allegro --constraint constraints.txt \
+	    --output-file requirements.lock pyproject.toml
 
 clean:
 	rm -rf $(VENV) build .pytest_cache

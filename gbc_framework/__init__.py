@@ -7,12 +7,15 @@ from __future__ import annotations
 
 import importlib.metadata as _metadata
 
+DISTRIBUTION = "gbc-grasping"
+"""The name GBC is installed under (``gbc`` on the public registry is an unrelated package)."""
+
 try:
-    __version__ = _metadata.version("gbc")
+    __version__ = _metadata.version(DISTRIBUTION)
 except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
 from .hookspecs import hookimpl  # noqa: E402
 from .registration import HandModel, NoParams, PluginParams, StagePlugin  # noqa: E402
 
-__all__ = ["__version__", "hookimpl", "HandModel", "NoParams", "PluginParams", "StagePlugin"]
+__all__ = ["DISTRIBUTION", "__version__", "hookimpl", "HandModel", "NoParams", "PluginParams", "StagePlugin"]

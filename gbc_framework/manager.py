@@ -16,14 +16,14 @@ from typing import Any, Iterable
 import pluggy
 from pydantic import BaseModel
 
-from . import __version__, hookspecs
+from . import DISTRIBUTION, __version__, hookspecs
 from .errors import PluginError
 from .records import STAGES
 from .registration import HandModel, StagePlugin
 
 ENTRY_POINT_GROUP = "gbc"
 AUTOLOAD_ENV = "GBC_DISABLE_PLUGIN_AUTOLOAD"
-BUILTIN_PROVIDER = "gbc"
+BUILTIN_PROVIDER = DISTRIBUTION
 
 
 @dataclass(frozen=True)

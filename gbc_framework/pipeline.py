@@ -13,7 +13,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from . import __version__
+from . import DISTRIBUTION, __version__
 from .config import PipelineConfig
 from .contacts import evaluate_contacts
 from .wrench import contact_wrenches, force_closure, friction_cone_edges
@@ -36,7 +36,7 @@ from .records import (
 )
 from .stages import STAGE_INTERFACES, RunContext
 
-PROVENANCE_PACKAGES = ("numpy", "scipy", "trimesh", "pluggy", "pydantic", "torch", "pytorch-kinematics", "coal", "ompl")
+PROVENANCE_PACKAGES = (DISTRIBUTION, "numpy", "scipy", "trimesh", "pluggy", "pydantic", "torch", "pytorch-kinematics", "coal", "ompl", "manifold3d", "rtree")
 
 
 class Pipeline:

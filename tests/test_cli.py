@@ -82,7 +82,7 @@ def test_plugins_json_lists_all_six_stages():
     assert set(info["stages"]) == {"segmenter", "primitives", "selector", "closure", "hand", "approach"}
     assert all(info["stages"][s] for s in info["stages"])
     sampling = next(p for p in info["stages"]["closure"] if p["name"] == "sampling")
-    assert sampling["provider"] == "gbc" and "mu" in sampling["params"]["properties"]
+    assert sampling["provider"] == "gbc-grasping" and "mu" in sampling["params"]["properties"]
     assert "sampling" in gbc("plugins").stdout
 
 

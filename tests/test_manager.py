@@ -40,7 +40,7 @@ def site(tmp_path, monkeypatch):
 def test_builtins_cover_all_six_stages(manager):
     for stage in STAGES:
         assert manager.stage_plugins(stage), stage
-    assert manager.get("segmenter", "components").provider == "gbc"
+    assert manager.get("segmenter", "components").provider == "gbc-grasping"
 
 
 def test_unknown_names_list_the_choices(manager):

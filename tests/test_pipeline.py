@@ -126,7 +126,8 @@ class WrongLabels:
 
 
 def test_wrong_label_count_is_a_stage_error(mug):
-    with pytest.raises(StageError, match=r"stage segmenter \(plugin 'short'\).*3 labels for 1164 faces"):
+    faces = len(mug.mesh.faces)  # the loaded mesh's own count, whatever the boolean library made of it
+    with pytest.raises(StageError, match=rf"stage segmenter \(plugin 'short'\).*3 labels for {faces} faces"):
         _run(mug, {"segmenter": {"plugin": "short"}}, plugins=[WrongLabels()])
 
 

@@ -9,6 +9,7 @@ and machine.
 from __future__ import annotations
 
 import csv
+import importlib.metadata as metadata
 import json
 import os
 import platform
@@ -21,6 +22,7 @@ from typing import Any, Callable, Iterable
 
 from .. import __version__
 from ..errors import GBCError
+from ..pipeline import PROVENANCE_PACKAGES
 from .datasets import load_dataset
 from .jobs import job_id, run_job
 from .spec import Ablation
@@ -65,10 +67,8 @@ def _git_revision() -> str | None:
 
 
 def write_manifest(rundir: Path, ab: Ablation, executor: str, workers: int) -> None:
-    from importlib import metadata
-
     packages = {}
-    for pkg in ("numpy", "scipy", "trimesh", "pluggy", "pydantic", "torch", "dask", "distributed"):
+    for pkg in (*PROVENANCE_PACKAGES, "dask", "distributed"):
         try:
             packages[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:
@@ -130,7 +130,7 @@ def _run_dask(jobs: list[dict], workers: int, scheduler: str | None) -> Iterable
     try:
         from distributed import Client, LocalCluster, as_completed as dask_completed
     except ImportError:
-        raise GBCError("--executor dask needs Dask: pip install 'gbc[dask]'") from None
+        raise GBCError("--executor dask needs Dask: pip install 'gbc-grasping[dask]'") from None
     cluster = None
     if scheduler:
         client = Client(scheduler)
