@@ -271,6 +271,8 @@ def _summary(result) -> str:
     n_parts = len(result.parts)
     parts = f"{n_parts} part{'s' if n_parts != 1 else ''} ({result.segmentation.method})"
     chosen = f"chose part {result.selection.part_label} ({result.selection.method})"
+    if result.selected_part.label != result.selection.part_label:
+        chosen += f", grasped part {result.selected_part.label} (next in the ranking)"
     if result.closure.found and best is not None:
         fc = f"force closure: yes, eps = {best.epsilon:.4f}, {best.fingers} fingers"
     else:

@@ -21,6 +21,9 @@ from .records import STAGES
 from .registration import PluginParams
 
 SCHEMA_VERSION = 1
+FALLBACK_PARTS = 3
+FALLBACK_HELP = ("parts tried, in the selector's ranking, until one gets a force-closure grasp (and hand grasp and "
+                 "approach, when those stages run); 1: the first part only")
 
 
 class StageEntry(BaseModel):
@@ -49,6 +52,7 @@ class PipelineFile(BaseModel):
     model_config = ConfigDict(extra="forbid")
     version: Literal[1] = 1
     seed: int = Field(default=0, ge=0)
+    fallback_parts: int = Field(default=FALLBACK_PARTS, ge=1, le=20, description=FALLBACK_HELP)
     stages: StagesEntry = Field(default_factory=StagesEntry)
 
 
@@ -69,12 +73,14 @@ class PipelineConfig:
     version: int
     seed: int
     stages: Mapping[str, StageChoice]
+    fallback_parts: int = FALLBACK_PARTS
 
     def as_dict(self) -> dict[str, Any]:
         """The complete pipeline (defaults filled in) as plain data; re-loading it gives the same config."""
         return {
             "version": self.version,
             "seed": self.seed,
+            "fallback_parts": self.fallback_parts,
             "stages": {
                 s: {"plugin": c.plugin.name, "params": c.params.model_dump(mode="json")} for s, c in self.stages.items()
             },
@@ -175,7 +181,7 @@ def build_config(
             problems.extend(_format_errors(exc, ("stages", stage, "params")))
     if problems:
         raise ConfigError(source, problems)
-    return PipelineConfig(source, user.version, user.seed if seed is None else seed, stages)
+    return PipelineConfig(source, user.version, user.seed if seed is None else seed, stages, user.fallback_parts)
 
 
 def load_config(
@@ -215,6 +221,7 @@ def pipeline_json_schema(manager: PluginManager) -> dict[str, Any]:
         __config__=ConfigDict(extra="forbid"),
         version=(Literal[1], 1),
         seed=(int, Field(default=0, ge=0)),
+        fallback_parts=(int, Field(default=FALLBACK_PARTS, ge=1, le=20, description=FALLBACK_HELP)),
         stages=(stages_model, Field(default_factory=stages_model)),
     )
     schema = root.model_json_schema()

@@ -88,7 +88,7 @@ class Pipeline:
             warnings.extend(self.manager.notify("gbc_on_stage_error", stage=stage, plugin=name, obj=obj, error=exc))
             raise StageError(str(obj.source), stage, name, exc) from exc
         seconds = time.perf_counter() - start
-        timings[stage] = seconds
+        timings[stage] = timings.get(stage, 0.0) + seconds  # stages repeated on fallback parts add up
         warnings.extend(ctx.warnings)
         warnings.extend(self.manager.notify("gbc_after_stage", stage=stage, plugin=name, obj=obj, output=output, seconds=seconds))
         return output
@@ -148,11 +148,22 @@ class Pipeline:
         timings["parts"] = time.perf_counter() - t0
         prims = self._run_stage("primitives", obj, lambda ctx: _checked_primitives(parts, p["primitives"].fit(obj, parts, ctx)), warnings, timings)
         sel = self._run_stage("selector", obj, lambda ctx: _checked_selection(parts, p["selector"].select(obj, parts, prims, ctx)), warnings, timings)
-        part = next(x for x in parts if x.label == sel.part_label)
-        prim = next((x for x in prims if x.part_label == part.label), None)
-        closure = self._run_stage("closure", obj, lambda ctx: _verified_closure(obj, p["closure"].plan(obj, part, prim, ctx), ctx), warnings, timings)
-        hand = self._run_stage("hand", obj, lambda ctx: _checked_type(p["hand"].place(obj, part, closure, ctx), HandGrasp, "hand"), warnings, timings)
-        approach = self._run_stage("approach", obj, lambda ctx: _checked_type(p["approach"].plan(obj, hand, ctx), ApproachPath, "approach"), warnings, timings)
+        attempts = []
+        for label in sel.ranked()[: self.config.fallback_parts]:
+            part = next(x for x in parts if x.label == label)
+            prim = next((x for x in prims if x.part_label == part.label), None)
+            closure = self._run_stage("closure", obj, lambda ctx: _verified_closure(obj, p["closure"].plan(obj, part, prim, ctx), ctx), warnings, timings)
+            hand = self._run_stage("hand", obj, lambda ctx: _checked_type(p["hand"].place(obj, part, closure, ctx), HandGrasp, "hand"), warnings, timings)
+            approach = self._run_stage("approach", obj, lambda ctx: _checked_type(p["approach"].plan(obj, hand, ctx), ApproachPath, "approach"), warnings, timings)
+            attempts.append((label, closure, hand, approach, _failure(closure, hand, approach)))
+            if not attempts[-1][-1]:
+                break
+        # the first part that worked; when none did, the selector's first choice
+        label, closure, hand, approach, _ = next((a for a in attempts if not a[-1]), attempts[0])
+        passed_over = tuple({"part": a[0], "reason": a[-1]} for a in attempts if a[0] != label)
+        if label != sel.part_label:
+            warnings.append(f"part {sel.part_label} passed over ({passed_over[0]['reason']}); grasped part {label}, "
+                            f"number {sel.ranked().index(label) + 1} of the selector's ranking")
         timings["total"] = float(sum(timings.values()))
         return PipelineResult(
             object=obj,
@@ -160,6 +171,8 @@ class Pipeline:
             parts=parts,
             primitives=tuple(prims),
             selection=sel,
+            grasped_part=label,
+            passed_over=passed_over,
             closure=closure,
             hand=hand,
             approach=approach,
@@ -173,6 +186,17 @@ def _with_warnings(result: PipelineResult, extra: Iterable[str]) -> PipelineResu
     from dataclasses import replace
 
     return replace(result, warnings=tuple(result.warnings) + tuple(extra))
+
+
+def _failure(closure: ClosureResult, hand: HandGrasp | None, approach: ApproachPath | None) -> str:
+    """Why a part's attempt gave no usable grasp ("" when it did)."""
+    if not closure.found:
+        return f"closure: {closure.reason or 'no force-closure grasp'}"
+    if hand is not None and not hand.success:
+        return f"hand: {hand.reason or 'no hand grasp'}"
+    if approach is not None and not approach.found:
+        return f"approach: {approach.reason or 'no approach path'}"
+    return ""
 
 
 def _checked_type(value: Any, kind: type, stage: str) -> Any:
@@ -199,8 +223,11 @@ def _checked_primitives(parts: tuple, prims: Any) -> tuple[Primitive, ...]:
 def _checked_selection(parts: tuple, sel: Any) -> Selection:
     if not isinstance(sel, Selection):
         raise TypeError(f"selector returned {type(sel).__name__}, expected Selection")
-    if sel.part_label not in {p.label for p in parts}:
+    labels = {p.label for p in parts}
+    if sel.part_label not in labels:
         raise ValueError(f"selector chose part {sel.part_label}, which does not exist")
+    if not set(sel.ranking) <= labels:
+        raise ValueError(f"selector ranked part(s) {sorted(set(sel.ranking) - labels)}, which do not exist")
     return sel
 
 

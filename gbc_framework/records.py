@@ -168,12 +168,31 @@ class Primitive:
 
 @dataclass(frozen=True, eq=False)
 class Selection:
-    """The part chosen for grasping, with the score each part got (higher = more graspable)."""
+    """The part chosen for grasping, with the score each part got (higher = more graspable).
+
+    ``ranking`` lists the parts worth trying, best first (``part_label`` first); a selector that
+    gives none leaves it empty and :meth:`ranked` orders the scored parts by score."""
 
     part_label: int
     scores: Mapping[int, float]
     method: str
     info: Mapping[str, Any] = field(default_factory=dict)
+    ranking: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ranking", tuple(int(k) for k in self.ranking))
+        if self.ranking and self.ranking[0] != self.part_label:
+            raise ValueError(f"ranking starts with part {self.ranking[0]}, not the chosen part {self.part_label}")
+        if len(set(self.ranking)) != len(self.ranking):
+            raise ValueError("ranking names a part twice")
+
+    def ranked(self) -> tuple[int, ...]:
+        """The parts to try, best first: ``ranking``, else the chosen part then the others with a
+        positive score, by decreasing score."""
+        if self.ranking:
+            return self.ranking
+        others = sorted((k for k, v in self.scores.items() if k != self.part_label and v > 0), key=lambda k: -self.scores[k])
+        return (self.part_label, *others)
 
 
 @dataclass(frozen=True, eq=False)
@@ -321,10 +340,16 @@ class PipelineResult:
     timings: Mapping[str, float]
     provenance: Provenance
     warnings: tuple[str, ...] = ()
+    grasped_part: int | None = None
+    """The part the grasp is on: the selector's choice, or the next ranked part that worked."""
+    passed_over: tuple[Mapping[str, Any], ...] = ()
+    """Ranked parts tried before (or, when none worked, besides) it: ``{"part", "reason"}``."""
 
     @property
     def selected_part(self) -> Part:
-        return next(p for p in self.parts if p.label == self.selection.part_label)
+        """The part the grasp is on (:attr:`grasped_part`, by default the selector's choice)."""
+        label = self.selection.part_label if self.grasped_part is None else self.grasped_part
+        return next(p for p in self.parts if p.label == label)
 
     @property
     def success(self) -> bool:

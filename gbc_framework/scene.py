@@ -108,7 +108,8 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
     labels = read_seg(seg_file) if seg_file.is_file() else np.zeros(len(mesh.faces), dtype=np.int64)
     if len(labels) != len(mesh.faces):
         raise SceneError(f"{seg_file}: {len(labels)} labels for {len(mesh.faces)} faces of {source}")
-    chosen = (data.get("selection") or {}).get("part")
+    selection = data.get("selection") or {}
+    chosen = selection.get("grasped_part", selection.get("part"))  # the part the grasp is on
     ok = "force closure" if (data.get("grasp") or {}).get("force_closure") else "no force closure"
     if (data.get("hand") or {}).get("hand"):
         ok += f", hand {data['hand']['hand']} {'placed' if data['hand'].get('success') else 'not placed'}"

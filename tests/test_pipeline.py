@@ -152,3 +152,69 @@ def test_labels_are_renumbered_in_order_of_appearance(mug):
     result = _run(mug, {"segmenter": {"plugin": "sparse"}}, plugins=[Sparse()])
     assert sorted(np.unique(result.segmentation.face_labels)) == [0, 1]
     assert [p.label for p in result.parts] == [0, 1]
+
+
+class RefusingClosure:
+    """The real sampling closure, except on the first part it is asked for (a part no grasp fits)."""
+
+    @hookimpl
+    def gbc_closures(self):
+        from gbc_framework.contacts import ClosureParams
+        from gbc_plugins.closure.sampling import SamplingClosure
+
+        class Refusing:
+            def __init__(self, params):
+                self.inner, self.asked = SamplingClosure(ClosureParams(stop_after=5, max_seconds=5)), []
+
+            def plan(self, obj, part, primitive, ctx):
+                self.asked.append(part.label)
+                if len(self.asked) == 1:
+                    return ClosureResult((), "refusing", reason="refused on purpose")
+                return self.inner.plan(obj, part, primitive, ctx)
+
+        yield StagePlugin("refusing", Refusing, NoParams)
+
+
+def test_a_part_without_a_grasp_falls_back_to_the_next_ranked_part(mug):
+    stages = {"closure": {"plugin": "refusing"}, "selector": {"plugin": "largest"}}
+    result = _run(mug, stages, plugins=[RefusingClosure()])
+    ranked = result.selection.ranked()
+    assert len(ranked) >= 2 and ranked[0] == result.selection.part_label
+    assert result.success and result.grasped_part == ranked[1] == result.selected_part.label
+    assert result.passed_over == ({"part": ranked[0], "reason": "closure: refused on purpose"},)
+    assert any("passed over" in w for w in result.warnings)
+    contacts = result.closure.best.points
+    _, _, tri = mug.mesh.nearest.on_surface(contacts)
+    assert set(result.segmentation.face_labels[tri]) == {ranked[1]}  # the grasp is on the part reported
+
+    from gbc_framework.output import result_dict
+
+    out = result_dict(result, "segmentation.seg")["selection"]
+    assert out["grasped_part"] == ranked[1] and out["passed_over"][0]["part"] == ranked[0] and out["ranking"] == list(ranked)
+
+
+def test_one_fallback_part_means_the_first_choice_only(mug):
+    pm = PluginManager(autoload=False, plugins=[RefusingClosure()])
+    cfg = build_config({"fallback_parts": 1, "stages": {"closure": {"plugin": "refusing"}, "selector": {"plugin": "largest"}}}, pm)
+    result = Pipeline(cfg, pm).run(mug)
+    assert not result.success and result.grasped_part == result.selection.part_label and result.passed_over == ()
+    assert result.closure.reason == "refused on purpose" and cfg.as_dict()["fallback_parts"] == 1
+
+
+def test_a_ranking_that_names_unknown_parts_is_a_stage_error(mug):
+    from gbc_framework.records import Selection
+
+    class BadRanking:
+        @hookimpl
+        def gbc_selectors(self):
+            class Sel:
+                def __init__(self, params):
+                    pass
+
+                def select(self, obj, parts, prims, ctx):
+                    return Selection(parts[0].label, {}, "bad", ranking=(parts[0].label, 99))
+
+            yield StagePlugin("bad-ranking", Sel, NoParams)
+
+    with pytest.raises(StageError, match=r"selector.*ranked part\(s\) \[99\]"):
+        _run(mug, {"selector": {"plugin": "bad-ranking"}}, plugins=[BadRanking()])
