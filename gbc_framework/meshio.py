@@ -13,6 +13,7 @@ import trimesh
 
 from .errors import MeshError
 from .records import ObjectModel
+from .surface import duplicate_face_count
 
 SUPPORTED_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 DEFAULT_MAX_FACES = 5_000_000
@@ -92,6 +93,9 @@ def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, ma
     if extent > LARGE_EXTENT_M:
         warnings.append(f"object is {extent:.3g} m across: GBC expects metres (is the file in millimetres?)")
 
+    repeated = duplicate_face_count(merged)
+    if repeated:
+        warnings.append(f"{repeated} faces repeat another face (a double-sided or duplicated surface): segmented once")
     _, edge_counts = np.unique(merged.edges_sorted, axis=0, return_counts=True)
     non_manifold = int((edge_counts > 2).sum())
     if non_manifold:

@@ -204,3 +204,31 @@ def test_curvature_segmenter_meets_the_benchmark_target(params):
     scores = [s for v in per_cat.values() for s in v]
     assert np.mean(scores) <= (0.13 if not params else 0.18)
     assert max(np.mean(v) for v in per_cat.values()) <= 0.25
+
+
+def test_face_graph_of_a_manifold_mesh_is_trimeshs_and_non_manifold_edges_join_their_faces():
+    from gbc_framework.surface import edge_adjacency
+
+    sphere = trimesh.creation.icosphere(2)
+    pairs, edges = edge_adjacency(sphere.faces)
+    assert {tuple(p) for p in np.sort(pairs, axis=1)} == {tuple(p) for p in np.sort(sphere.face_adjacency, axis=1)}
+    shared = np.sort(sphere.faces[pairs[:, 0]], axis=1)
+    assert all(set(e) <= set(f) for e, f in zip(edges.tolist(), shared.tolist()))
+    # three fins on one edge: trimesh sees no adjacency, the face graph chains all three
+    fins = np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]])
+    assert len(trimesh.Trimesh(np.random.default_rng(0).random((5, 3)), fins, process=False).face_adjacency) == 0
+    assert len(edge_adjacency(fins)[0]) == 2
+
+
+def test_a_double_sided_cad_mesh_segments_like_its_single_sided_surface():
+    """Every face repeated with the other winding (as PartNet exports are): trimesh's face graph has
+    no edge left, so without the duplicate-free surface each face was a part of its own."""
+    mug = make_example("mug")
+    double = trimesh.Trimesh(mug.vertices, np.vstack([mug.faces, mug.faces[:, ::-1]]), process=False)
+    single_obj, double_obj = object_from_mesh(mug, "mug.ply"), object_from_mesh(double, "double.ply")
+    assert any("repeat another face" in w for w in double_obj.warnings)
+    single, twice = _segment(single_obj), _segment(double_obj)
+    assert twice.part_count == single.part_count == 2
+    n = len(mug.faces)
+    np.testing.assert_array_equal(twice.face_labels[:n], twice.face_labels[n:])  # a copy takes its face's label
+    np.testing.assert_array_equal(twice.face_labels[:n], single.face_labels)

@@ -8,6 +8,7 @@ from pydantic import Field
 from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ObjectModel, Segmentation
 from gbc_framework.stages import RunContext
+from gbc_framework.surface import edge_adjacency
 
 
 class ComponentsParams(PluginParams):
@@ -24,7 +25,8 @@ class ComponentsSegmenter:
 
     def segment(self, obj: ObjectModel, ctx: RunContext) -> Segmentation:
         mesh = obj.mesh
-        labels = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=obj.face_count).astype(np.int64)
+        adjacency, _ = edge_adjacency(mesh.faces)  # repeated faces and non-manifold edges join too
+        labels = trimesh.graph.connected_component_labels(adjacency, node_count=obj.face_count).astype(np.int64)
         areas = np.bincount(labels, weights=mesh.area_faces)
         small = areas < self.params.min_area_fraction * areas.sum()
         if small.any() and not small.all():

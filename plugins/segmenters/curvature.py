@@ -30,6 +30,7 @@ from scipy.sparse.csgraph import dijkstra
 from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ObjectModel, Segmentation
 from gbc_framework.stages import RunContext
+from gbc_framework.surface import segmentation_surface
 
 from .curvature_fields import curvature_fields, object_radius
 from .fit_merge import merge_by_fit
@@ -64,12 +65,15 @@ class CurvatureSegmenter:
         self.params = params
 
     def segment(self, obj: ObjectModel, ctx: RunContext) -> Segmentation:
-        labels, info = segment_resampled(obj.mesh, self.params)
+        mesh, copy_of = segmentation_surface(obj.mesh)  # a repeated face takes its first copy's label
+        labels, info = segment_resampled(mesh, self.params)
         if self.params.fit_merge > 0 and labels.max() > 0:
-            tolerance = self.params.fit_merge * object_radius(obj.mesh)
-            labels, merges = merge_by_fit(obj.mesh, labels, tolerance, self.params.fit_merge_ratio)
+            tolerance = self.params.fit_merge * object_radius(mesh)
+            labels, merges = merge_by_fit(mesh, labels, tolerance, self.params.fit_merge_ratio)
             info.update(fit_merges=merges, parts=int(labels.max()) + 1)
-        return Segmentation(labels, method="curvature", info=info)
+        if len(mesh.faces) != len(obj.mesh.faces):
+            info.update(duplicate_faces=int(len(obj.mesh.faces) - len(mesh.faces)))
+        return Segmentation(labels[copy_of], method="curvature", info=info)
 
 
 def segment_resampled(mesh, prm: "CurvatureParams") -> tuple[np.ndarray, dict]:
@@ -84,7 +88,7 @@ def segment_resampled(mesh, prm: "CurvatureParams") -> tuple[np.ndarray, dict]:
     if estimate > prm.max_resampled_faces:
         max_edge *= np.sqrt(estimate / prm.max_resampled_faces)
     vertices, faces, origin = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=max_edge, return_index=True)
-    fine = trimesh.Trimesh(vertices, faces, process=False)
+    fine = type(mesh)(vertices, faces, process=False)  # the same face graph as the input's
     fine.merge_vertices()
     fine_labels, info = segment_mesh(fine, prm)
     k = int(fine_labels.max()) + 1

@@ -17,6 +17,7 @@ from scipy.sparse.linalg import eigsh
 from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ObjectModel, Segmentation
 from gbc_framework.stages import RunContext
+from gbc_framework.surface import segmentation_surface
 
 from .regions import connected_labels, merge_regions
 
@@ -34,8 +35,9 @@ class SpectralSegmenter:
         self.params = params
 
     def segment(self, obj: ObjectModel, ctx: RunContext) -> Segmentation:
-        labels, info = spectral_labels(obj.mesh, self.params, ctx.rng)
-        return Segmentation(labels, method="spectral", info=info)
+        mesh, copy_of = segmentation_surface(obj.mesh)  # a repeated face takes its first copy's label
+        labels, info = spectral_labels(mesh, self.params, ctx.rng)
+        return Segmentation(labels[copy_of], method="spectral", info=info)
 
 
 def spectral_labels(mesh, prm: SpectralParams, rng: np.random.Generator) -> tuple[np.ndarray, dict]:
