@@ -180,3 +180,30 @@ def test_primitive_record_samples_and_meshes_its_surface(mug):
     assert prim.to_mesh().is_watertight
     np.testing.assert_allclose(prim.parameters()[:3], prim.sizes)
     assert prim.chamfer_rel < 0.05 and prim.fit_seconds > 0
+
+
+@pytest.mark.parametrize("kind", PRIMITIVE_KINDS)
+def test_a_deformed_fit_is_never_worse_than_its_rigid_start(kind):
+    """Tapered and bent models contain the rigid one (K = 0, k = 0): their gains are never negative,
+    on random parts of every class, clean or noisy, whole or partly seen."""
+    rng = np.random.default_rng(PRIMITIVE_KINDS.index(kind))
+    for noise, visible in ((0.0, 1.0), (0.02, 1.0), (0.01, 0.7)):
+        pts = synthetic_points(random_model(kind, rng), 1500, rng, noise=noise, visible=visible)
+        fit = fit_superquadric(pts, FitOptions(), rng)
+        assert fit.margins["taper_gain"] >= 0.0 and fit.margins["bend_gain"] >= 0.0, (kind, noise, visible, fit.margins)
+
+
+def test_renaming_an_axis_z_keeps_the_model():
+    from gbc_plugins.primitives.sq_fit import axis_as_z
+
+    rng = np.random.default_rng(3)
+    for axis in (0, 1):
+        p = np.zeros(15)
+        p[:3] = [0.05, 0.02, 0.03]
+        p[3] = p[4] = 0.7  # ε1 = ε2: the shape does not depend on which axis is z
+        p[9:12] = rng.normal(0, 0.1, 3)
+        p[12:15] = Rotation.random(random_state=axis).as_rotvec()
+        q = axis_as_z(p, axis)
+        assert q[2] == p[axis]
+        pts = p[9:12] + rng.normal(0, 0.04, (200, 3))
+        np.testing.assert_allclose(inside_outside(to_canonical(pts, q), q), inside_outside(to_canonical(pts, p), p), rtol=1e-9)

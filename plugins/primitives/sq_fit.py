@@ -5,7 +5,9 @@ is scaled back. Steps:
 
 1. rigid fits (11 parameters) from the PCA frame with each principal axis tried as the shape axis z;
 2. from the best rigid fit, a tapered fit (Kx, Ky free; taper initialised from slice widths) and a
-   bent fit (k, α free; initialised from the curvature of slice centroids along z);
+   bent fit (k, α free; initialised from the curvature of slice centroids along z), also started
+   with the fit's longest semi-axis as z when that is not z; a deformed fit worse than the rigid
+   one is replaced by the rigid fit (K = 0, k = 0), so a deformation's gain is never negative;
 3. model choice: a deformation is kept when it lowers the mean radial distance by more than
    ``deformation_gain`` and is significant (|K| ≥ ``min_taper``, bend angle k·a3 ≥ ``min_bend``);
 4. class: square cross-section (ε2 < 0.6) → box; else flat profile (ε1 < 0.6) → cylinder; else
@@ -210,6 +212,18 @@ def _bend_start(rigid: np.ndarray, pts: np.ndarray, angle: float | None = None) 
     return p
 
 
+def axis_as_z(p: np.ndarray, axis: int) -> np.ndarray:
+    """The same rigid model with its ``axis`` (0: x, 1: y) renamed z by a cyclic permutation of the
+    frame and semi-axes (ε1, ε2 kept): a start for deformations along that axis."""
+    from gbc_framework.superquadric import rotation_matrices
+
+    order = [1, 2, 0] if axis == 0 else [2, 0, 1]
+    q = p.copy()
+    q[:3] = p[order]
+    q[R] = rotation_vector(rotation_matrices(p[R])[:, order])
+    return q
+
+
 def _taper_start(rigid: np.ndarray, pts: np.ndarray) -> np.ndarray:
     from gbc_framework.superquadric import rotation_matrices
 
@@ -342,8 +356,18 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
         longest = rigid_fits[0][0]
         elongated = longest[2] > 1.5 * max(longest[0], longest[1])
         starts = [longest] if (best == 0 or elongated) else [longest, rigid]
+        # the solver may have made another semi-axis the longest (a bent box's chord along x):
+        # then the best fit with that axis renamed z starts the deformations too
+        if int(np.argmax(rigid[:3])) != 2:
+            starts.append(axis_as_z(rigid, int(np.argmax(rigid[:3]))))
         tap, tap_err = min((_solve(_taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
         bent, bent_err = min((_solve(_bend_start(s, sub, a), BENT, sub, opt) for s in starts for a in BEND_STARTS), key=lambda f: f[1])
+        # a deformed model contains the rigid one (K = 0, k = 0): a deformed fit worse than the
+        # rigid fit is a local minimum of the solver, and the rigid fit is the better deformed fit
+        if tap_err > rigid_err:
+            tap, tap_err = rigid, rigid_err
+        if bent_err > rigid_err:
+            bent, bent_err = rigid, rigid_err
         tap_gain = 1.0 - tap_err / max(rigid_err, 1e-12)
         bend_gain = 1.0 - bent_err / max(rigid_err, 1e-12)
         taper_mag = float(max(abs(tap[KX]), abs(tap[KY])))
