@@ -150,7 +150,7 @@ def held_out_chain(variants: int = 2, seed: int = 1000, configs: dict[str, dict]
     fitted, selected): right when the chosen segment lies mostly on a part people grasp."""
     from gbc_framework.meshio import object_from_mesh
     from gbc_plugins.selectors.catalogue import CATALOGUE, place_parts, placed_mesh
-    from gbc_plugins.selectors.realistic import _face_parts
+    from gbc_plugins.selectors.realistic import face_parts
 
     pm = PluginManager(autoload=False)
     pipeline = Pipeline(build_config({}, pm), pm)
@@ -166,7 +166,7 @@ def held_out_chain(variants: int = 2, seed: int = 1000, configs: dict[str, dict]
             seg = pipeline.plugins["segmenter"].segment(obj, RunContext(seed, np.random.default_rng([seed, v]), "segmenter"))
             parts = parts_from_segmentation(obj, seg)
             prims = pipeline.plugins["primitives"].fit(obj, parts, RunContext(seed, np.random.default_rng([seed, v, 1]), "primitives"))
-            owner = _face_parts(obj.mesh, placed)
+            owner = face_parts(obj.mesh, placed)
             total += 1
             for name, sel in selectors.items():
                 chosen = sel.select(obj, parts, prims, RunContext(seed, np.random.default_rng(seed), "selector")).part_label
@@ -289,7 +289,7 @@ def main() -> int:
                      + ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""])
     print(body)
     if args.write:
-        write_section(HERE / "RESULTS.md", "selection", "## Selection (the paper's Table I on real objects)\n\n" + body)
+        write_section(HERE / "RESULTS.md", "selection", "## Selection (the paper's Table I on the 21 development objects: features were tuned on them)\n\n" + body)
     return 0
 
 

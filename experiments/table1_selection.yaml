@@ -1,4 +1,4 @@
-# The paper's Table I: which part is chosen on real labelled objects, MLP vs the baselines.
+# The paper's Table I: which part is chosen on real labelled objects, MLP and ranker vs the baselines.
 version: 1
 pipeline: {stages: {closure: {plugin: prop1, params: {max_seconds: 1}}}}
 axes:
@@ -6,6 +6,7 @@ axes:
     stage: selector
     variants:
       mlp: {plugin: mlp}
+      ranker: {plugin: ranker}
       largest: {plugin: largest}
       most-elongated: {plugin: most-elongated}
       random: {plugin: random}

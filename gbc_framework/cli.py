@@ -9,6 +9,7 @@ import argparse
 import json
 import os
 import sys
+import time
 import traceback
 from pathlib import Path
 from typing import Any, Sequence
@@ -132,6 +133,14 @@ def build_parser() -> argparse.ArgumentParser:
                     help="probability that a long part people do not grasp (shaft, blade) is cut into 2-4 pieces in a variant, "
                          "as real segmentations cut them (default 0.25; 0: whole parts only)")
     _common(tr, top=False)
+
+    rk = sub.add_parser("train-ranker", help="train the ranker grasp-part selector on real labelled objects and the catalogue")
+    rk.add_argument("labels", nargs="+", metavar="LABELS.json", help="labels.json files of real objects (their meshes beside them)")
+    rk.add_argument("-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)")
+    rk.add_argument("--workers", type=int, default=min(os.cpu_count() or 1, 8), metavar="N",
+                    help="processes segmenting and fitting the objects (default: one per CPU); the weights do not depend on it")
+    rk.add_argument("--catalogue-variants", type=int, default=3, metavar="N", help="segmented variants of every catalogue object also trained on (default 3; 0: none)")
+    _common(rk, top=False)
     return parser
 
 
@@ -502,6 +511,27 @@ def cmd_train_selector(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train_ranker(args: argparse.Namespace) -> int:
+    from gbc_plugins.selectors.ranker_model import default_weights_path
+    from gbc_plugins.selectors.ranker_training import train_ranker
+
+    if args.workers < 1:
+        raise GBCError(f"train-ranker: --workers must be at least 1 (got {args.workers})")
+    if args.catalogue_variants < 0:
+        raise GBCError(f"train-ranker: --catalogue-variants must be 0 or more (got {args.catalogue_variants})")
+    start = time.perf_counter()
+    weights, meta = train_ranker(args.labels, catalogue_variants=args.catalogue_variants, workers=args.workers)
+    out = Path(args.output) if args.output else default_weights_path()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    weights.save(out)
+    print(f"trained on {meta['real_objects']} real objects × {len(meta['pipeline_seeds'])} pipeline seeds and "
+          f"{meta['catalogue_objects']} catalogue objects in {time.perf_counter() - start:.0f} s")
+    print(f"training objects: best part chosen on {meta['training_right']}/{meta['training_answerable']} that have one "
+          "(not a measure of generalisation: benchmarks/selection_cv.py cross-validates)")
+    print(f"-> {out}")
+    return 0
+
+
 COMMANDS = {
     "grasp": cmd_grasp,
     "segment": cmd_segment,
@@ -515,6 +545,7 @@ COMMANDS = {
     "evaluate-segmentation": cmd_evaluate_segmentation,
     "example": cmd_example,
     "train-selector": cmd_train_selector,
+    "train-ranker": cmd_train_ranker,
     "ablate": cmd_ablate,
 }
 

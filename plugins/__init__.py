@@ -14,6 +14,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.selectors.largest",
     "gbc_plugins.selectors.baselines",
     "gbc_plugins.selectors.mlp",
+    "gbc_plugins.selectors.ranker",
     "gbc_plugins.closure.sampling",
     "gbc_plugins.closure.prop1",
     "gbc_plugins.hands.none",

@@ -21,9 +21,11 @@ def readme_commands() -> list[str]:
     return [line.strip() for b in blocks for line in b.splitlines() if line.strip().startswith(".venv/bin/")]
 
 
-RUN_ELSEWHERE = {"train-selector": "test_selectors.py::test_the_readme_training_command_reproduces_the_shipped_weights"}
-"""README commands another test runs as written and checks more closely (the training command takes
-about two minutes: run once, not twice)."""
+RUN_ELSEWHERE = {"train-selector": "test_selectors.py::test_the_readme_training_command_reproduces_the_shipped_weights",
+                 "train-ranker": "test_ranker.py::test_the_training_command_trains_weights_the_plugin_loads"}
+"""README commands another test runs and checks more closely: the MLP's training as written (about two
+minutes: run once, not twice), the ranker's on two objects (the full training takes minutes and
+../shared; benchmarks/selection_cv.py reproduces the shipped weights with it)."""
 
 
 def test_readme_documents_every_cli_command():

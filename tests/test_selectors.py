@@ -12,8 +12,9 @@ from gbc_framework.config import build_config
 from gbc_framework.errors import GBCError
 from gbc_framework.manager import PluginManager
 from gbc_framework.meshio import object_from_mesh
+from gbc_framework.parts import parts_from_segmentation
 from gbc_framework.pipeline import Pipeline
-from gbc_framework.records import Part, Primitive
+from gbc_framework.records import Part, Primitive, Segmentation
 from gbc_framework.stages import RunContext
 from gbc_plugins.selectors.catalogue import CATALOGUE, TEMPLATES, catalogue_table, object_mesh, place_parts, sample_object
 from gbc_plugins.selectors.features import FEATURE_VERSION, PAIR_FEATURES, pair_features, radial_position
@@ -312,11 +313,6 @@ def test_realistic_pairs_come_from_segmented_and_fitted_meshes():
 
 def _tube_parts():
     """An open thick-walled tube (a cup without bottom): its inner wall, outer wall and rims as parts."""
-    import trimesh
-
-    from gbc_framework.parts import parts_from_segmentation
-    from gbc_framework.records import Segmentation
-
     mesh = trimesh.creation.annulus(r_min=0.03, r_max=0.035, height=0.1, sections=48)
     obj = object_from_mesh(mesh, "tube")
     radial = mesh.triangles_center[:, :2] / np.linalg.norm(mesh.triangles_center[:, :2], axis=1, keepdims=True)
@@ -332,6 +328,24 @@ def test_exposure_tells_a_cups_inner_wall_from_its_outside():
     e = dict(zip((p.label for p in parts), exposures(obj, parts, np.random.default_rng(0))))
     assert e[0] < 0.5 < e[1]  # inner wall: most rays hit the other side; outer wall: they escape
     assert e[1] > 0.9 and e[2] > 0.9
+
+
+def test_exposure_of_a_double_sided_surface_counts_the_side_that_faces_out():
+    """Every face repeated with the other winding (a CAD export): not watertight, so each sample
+    escapes on its better side; the outer wall stays reachable and the inner wall still is not."""
+    from gbc_framework.exposure import exposures
+
+    obj, parts = _tube_parts()
+    mesh = obj.mesh
+    double = object_from_mesh(trimesh.Trimesh(mesh.vertices, np.vstack([mesh.faces, mesh.faces[:, ::-1]]), process=False), "double")
+    assert not double.watertight
+    n = len(mesh.faces)
+    labels = np.concatenate([np.empty(n, dtype=np.int64)] * 2)
+    for p in parts:
+        labels[p.face_ids] = labels[np.asarray(p.face_ids) + n] = p.label
+    doubled = parts_from_segmentation(double, Segmentation(labels, "by normals", {}))
+    e = dict(zip((p.label for p in doubled), exposures(double, doubled, np.random.default_rng(0))))
+    assert e[0] < 0.5 and e[1] > 0.9 and e[2] > 0.9
 
 
 def test_parts_a_hand_cannot_reach_from_outside_do_not_compete():

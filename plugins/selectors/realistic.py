@@ -11,7 +11,7 @@ from .catalogue import CATALOGUE, Template, place_parts, placed_mesh
 from .features import PAIR_FEATURES, pair_features, position_features
 
 
-def _face_parts(mesh, placed) -> np.ndarray:
+def face_parts(mesh, placed) -> np.ndarray:
     """Index of the catalogue part each face lies on (the model whose surface passes closest)."""
     from gbc_framework.superquadric import log_inside_outside, to_canonical
 
@@ -46,7 +46,7 @@ def combine_samples(out: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tup
 _STAGES: dict = {}
 
 
-def _stages():
+def default_stages():
     """The default segmenter and fitter, built once per process."""
     if not _STAGES:
         from gbc_framework.config import build_config
@@ -67,7 +67,7 @@ def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from .mlp import _model_or_nan, part_description
 
     t, ti, variants, seed, min_area_fraction = job
-    segmenter, fitter = _stages()
+    segmenter, fitter = default_stages()
     rng = np.random.default_rng([seed, ti])
     feats, labels = [], []
     for v in range(variants):
@@ -76,7 +76,7 @@ def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         seg = segmenter.segment(obj, RunContext(seed, np.random.default_rng([seed, ti, v]), "segmenter"))
         parts = parts_from_segmentation(obj, seg)
         prims = fitter.fit(obj, parts, RunContext(seed, np.random.default_rng([seed, ti, v, 1]), "primitives"))
-        owner = _face_parts(obj.mesh, placed)
+        owner = face_parts(obj.mesh, placed)
         total = sum(p.area for p in parts)
         keep = [p for p in parts if p.area >= min_area_fraction * total]
         by_label = {p.part_label: p for p in prims}

@@ -1,0 +1,201 @@
+"""Grouped cross-validation of the grasp-part selectors on real labelled objects (issue 21).
+
+    .venv/bin/python benchmarks/selection_cv.py ../shared/data/objects/labels.json ../shared/data/objects2/labels.json [--write]
+
+Every object is segmented and fitted by the default stages with pipeline seeds 0-2 (cached in
+build/selection-cv/). A trained selector is scored on an object only by a model that never saw that
+object's family (all mugs, cups, tankards, kettles and pitchers are one family; :mod:`labelled`'s
+FAMILIES) nor, in the second scheme, its source data set: grouped 5-fold by family (the headline),
+leave-one-family-out and leave-one-source-out. The segmented catalogue is training data in every
+fold. Baselines run on the same segments and fits. AO / CO-MP / CO-ALO as in Table I, counted over
+objects × seeds.
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import hashlib  # noqa: E402
+import pickle  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from collections import Counter  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from gbc_framework.ablation.jobs import selection_verdict  # noqa: E402
+from gbc_framework.config import build_config  # noqa: E402
+from gbc_framework.manager import PluginManager  # noqa: E402
+from gbc_framework.stages import RunContext  # noqa: E402
+from gbc_plugins.selectors.labelled import read_labels, segment_all, segment_catalogue_all  # noqa: E402
+from gbc_plugins.selectors.ranker_model import WEIGHTS_FILE, load_weights  # noqa: E402
+from gbc_plugins.selectors.ranker_training import SHIPPED, TrainingSettings, featurise, train_from_featurised  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from closure import write_section  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+CACHE = HERE.parent / "build" / "selection-cv"
+SEEDS = (0, 1, 2)
+BASELINES = ("mlp", "largest", "most-elongated", "random")
+
+
+def cached(name: str, key: str, make):
+    """``make()``, pickled under build/selection-cv/NAME-KEY.pkl."""
+    CACHE.mkdir(parents=True, exist_ok=True)
+    path = CACHE / f"{name}-{hashlib.sha1(key.encode()).hexdigest()[:12]}.pkl"
+    if path.exists():
+        return pickle.loads(path.read_bytes())
+    value = make()
+    path.write_bytes(pickle.dumps(value))
+    return value
+
+
+def verdict(seg, label: int) -> dict[str, bool]:
+    """Table I verdict of choosing part ``label`` on a segmented real object."""
+    k = [p.label for p in seg.parts].index(label)
+    v = selection_verdict(seg.item.entry, list(seg.covers[k]))
+    return {"AO": bool(v["selection_ao"]), "MP": bool(v["selection_mp"]), "ALO": bool(v["selection_alo"])}
+
+
+def tally(segs, choices) -> dict[str, tuple[int, int]]:
+    """(successes, trials) of AO, MP, ALO."""
+    out = {"AO": [0, 0], "MP": [0, 0], "ALO": [0, 0]}
+    for seg, label in zip(segs, choices):
+        v = verdict(seg, label)
+        if seg.item.entry["class"] == "AO":
+            out["AO"][0] += v["AO"]
+            out["AO"][1] += 1
+        else:
+            for key in ("MP", "ALO"):
+                out[key][0] += v[key]
+                out[key][1] += 1
+    return {k: (a, b) for k, (a, b) in out.items()}
+
+
+def baseline_choices(segs, name: str) -> list[int]:
+    pm = PluginManager(autoload=False)
+    choice = build_config({"stages": {"selector": {"plugin": name}}}, pm).stages["selector"]
+    selector = choice.plugin.spec.factory(choice.params)
+    return [selector.select(s.obj, s.parts, s.primitives, RunContext(s.seed, np.random.default_rng([s.seed, 2]), "selector")).part_label
+            for s in segs]
+
+
+def folds(segs, scheme: str) -> list[np.ndarray]:
+    """Boolean test masks over ``segs`` (every seed of an object in the same fold)."""
+    if scheme == "family-5fold":
+        families = sorted({s.item.family for s in segs}, key=lambda f: (-sum(t.item.family == f for t in segs), f))
+        bins: list[list[str]] = [[] for _ in range(5)]
+        load = [0] * 5
+        for f in families:  # largest family first into the lightest fold
+            k = int(np.argmin(load))
+            bins[k].append(f)
+            load[k] += sum(t.item.family == f for t in segs)
+        return [np.array([s.item.family in b for s in segs]) for b in bins if b]
+    key = {"leave-one-family-out": lambda s: s.item.family, "leave-one-source-out": lambda s: s.item.source}[scheme]
+    return [np.array([key(s) == g for s in segs]) for g in sorted({key(s) for s in segs})]
+
+
+def cross_validate(real, real_feats, extra_feats, settings: TrainingSettings, scheme: str) -> list[int]:
+    """Each real object's choice by a model trained without its fold."""
+    choices = [None] * len(real)
+    for test in folds(real, scheme):
+        train = [f for f, t in zip(real_feats, test) if not t] + list(extra_feats)
+        model = train_from_featurised(train, settings)
+        for k in np.flatnonzero(test):
+            f = real_feats[k]
+            choices[k] = f.labels[int(np.argmax(model.scores(f.features)))]
+    return choices
+
+
+def pct(cell: tuple[int, int]) -> str:
+    a, b = cell
+    return f"{100 * a / max(b, 1):.0f} % ({a}/{b})"
+
+
+TRIED = (
+    ("linear, real objects only", TrainingSettings(catalogue_weight=0.0)),
+    ("linear, catalogue weight 0.25", TrainingSettings(catalogue_weight=0.25)),
+    ("linear, catalogue weight 1", TrainingSettings(catalogue_weight=1.0)),
+    ("linear, catalogue weight 1, L2 10", TrainingSettings(catalogue_weight=1.0, l2=10.0)),
+    ("linear, families not balanced", TrainingSettings(catalogue_weight=1.0, balance_families=False)),
+    ("4 tanh units × 3 members, catalogue weight 1", SHIPPED),
+    ("8 tanh units × 3 members, L2 3, catalogue weight 1", TrainingSettings(hidden=8, members=3, l2=3.0, catalogue_weight=1.0)),
+)
+"""Training settings compared (grouped 5-fold by family); the shipped ones are SHIPPED."""
+
+
+def source_key() -> str:
+    """What segmentations and fits depend on: the segmenter, fitter and surface code."""
+    root = HERE.parent
+    files = sorted([*(root / "plugins" / "segmenters").glob("*.py"), *(root / "plugins" / "primitives").glob("*.py"), root / "gbc_framework" / "surface.py"])
+    return hashlib.sha1(b"".join(f.read_bytes() for f in files)).hexdigest()
+
+
+def choices_of(model, feats) -> list[int]:
+    return [f.labels[int(np.argmax(model.scores(f.features)))] for f in feats]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("labels", nargs="+", type=Path)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--write", action="store_true", help="write the tables into benchmarks/RESULTS.md")
+    args = ap.parse_args(argv)
+    start = time.perf_counter()
+    items = read_labels(args.labels)
+    key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
+    real = cached("real", key, lambda: segment_all(items, SEEDS, args.workers))
+    catalogue = cached("catalogue", source_key(), lambda: segment_catalogue_all(args.workers))
+    real_feats, extra_feats = featurise(real, SHIPPED), featurise(catalogue, SHIPPED)
+    families = Counter(i.family for i in items)
+    head = [f"{len(items)} real objects ({len(families)} families: " + ", ".join(f"{f} {n}" for f, n in families.most_common()) + f") × pipeline seeds {', '.join(map(str, SEEDS))}; "
+            f"{len(catalogue)} segmented catalogue objects in every training fold. A part some segmentation lets be chosen exists on "
+            f"{sum(s.answerable for s in real)} of {len(real)} object-seeds (the oracle row).", ""]
+
+    rows = {"oracle (the best part of these segments)": tally(real, [s.parts[int(np.argmax(s.votes))].label for s in real])}
+    for name in BASELINES:
+        rows[f"`{name}`" + (" (the paper's pair MLP, trained on the catalogue only)" if name == "mlp" else "")] = tally(real, baseline_choices(real, name))
+    headline, by_family = None, {"`mlp`": baseline_choices(real, "mlp")}
+    for scheme in ("family-5fold", "leave-one-family-out", "leave-one-source-out"):
+        choices = cross_validate(real, real_feats, extra_feats, SHIPPED, scheme)
+        rows[f"**`ranker`, {scheme}**"] = tally(real, choices)
+        headline = headline or rows[f"**`ranker`, {scheme}**"]
+        by_family.setdefault("`ranker` (family-5fold)", choices)
+    model = train_from_featurised(list(real_feats) + list(extra_feats), SHIPPED)
+    rows["`ranker`, training set (every real object: not evidence)"] = tally(real, choices_of(model, real_feats))
+    lines = head + ["| selector | AO | CO most people | CO at least one |", "|---|---:|---:|---:|"]
+    lines += [f"| {name} | {pct(r['AO'])} | {pct(r['MP'])} | {pct(r['ALO'])} |" for name, r in rows.items()]
+
+    lines += ["", "Per family (AO objects; CO: most people), objects × seeds:", "",
+              "| family | " + " | ".join(by_family) + " | oracle |", "|---|" + "---:|" * (len(by_family) + 1)]
+    for family, _ in families.most_common():
+        members = [k for k, s in enumerate(real) if s.item.family == family]
+        cells = []
+        for choices in by_family.values():
+            ok = sum(verdict(real[k], choices[k])["AO" if real[k].item.entry["class"] == "AO" else "MP"] for k in members)
+            cells.append(f"{ok}/{len(members)}")
+        cells.append(f"{sum(real[k].votes.max() == max(p['votes'] for p in real[k].item.entry['parts']) for k in members)}/{len(members)}")
+        lines.append(f"| {family} | " + " | ".join(cells) + " |")
+    lines += ["", "Training settings tried (grouped 5-fold by family; AO, MP, ALO):", "", "| settings | AO | CO most people | CO at least one |", "|---|---:|---:|---:|"]
+    for name, settings in TRIED:
+        r = tally(real, cross_validate(real, real_feats, extra_feats, settings, "family-5fold"))
+        lines.append(f"| {name}{' (shipped)' if settings == SHIPPED else ''} | {pct(r['AO'])} | {pct(r['MP'])} | {pct(r['ALO'])} |")
+
+    shipped = load_weights()
+    same = len(shipped.layers) == len(model.layers) and all(
+        np.array_equal(a, b) for la, lb in zip(shipped.layers, model.layers) for a, b in zip(la, lb)) and np.array_equal(shipped.mean, model.mean)
+    lines += ["", f"Shipped weights (`gbc_plugins/selectors/data/{WEIGHTS_FILE}`) equal these training-set weights bit for bit: {'yes' if same else 'no'}.",
+              f"({time.perf_counter() - start:.0f} s)"]
+    text = "\n".join(lines)
+    print(text)
+    if args.write:
+        write_section(HERE / "RESULTS.md", "selection-cv", f"Command: `.venv/bin/python benchmarks/selection_cv.py {' '.join(map(str, args.labels))} --write`.\n\n" + text + "\n")
+    return 0 if headline else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,112 @@
+"""Per-part features for the ``ranker`` selector (version PART_FEATURE_VERSION): what a part is, how
+big it is against a hand, where it sits on the object and how it is attached.
+
+Sizes are absolute (a hand's scale does not change with the object's), the rest are ratios: area
+and volume shares, the class probabilities of the fit (:func:`.class_uncertainty.class_distribution`),
+exposure to the outside, the paper's pairwise MLP's score of the part, distance from the centre of mass, the part's position in the largest
+other part's superquadric (outside it, like a handle, or inside, like a rim), and its attachment:
+how many separate contact patches it shares with the rest (a loop handle meets its body twice, a
+spout, lid or knob once) and how long those are against the part's size.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from gbc_framework.records import PRIMITIVE_KINDS, ObjectModel, Part, Primitive
+from gbc_framework.surface import edge_adjacency
+
+from .class_uncertainty import class_distribution
+from .features import axial_position, radial_position
+
+PART_FEATURE_VERSION = 1
+HAND_WIDTH = 0.08
+"""A palm's width (m): lengths are measured against it."""
+FINGER_GRIP = 0.02
+"""A comfortable half-thickness (m) of a grasped handle: thicknesses are measured against it."""
+PATCH_SHARE = 0.1
+"""A contact patch counts when its boundary is at least this share of the part's boundary."""
+NAMES = (
+    "log_area_share", "largest", "log_volume_share", "log_length", "log_width", "log_thickness",
+    "log_elongation", "log_flatness", *(f"p_{k}" for k in PRIMITIVE_KINDS), "exposure", "com_distance",
+    "radial_in_largest", "axial_in_largest", "patches", "loop", "log_boundary", "neighbours", "fit_error",
+    "pair_score",
+)
+PART_FEATURES = len(NAMES)
+
+
+def attachment(obj: ObjectModel, face_labels: np.ndarray, labels: Sequence[int]) -> np.ndarray:
+    """(len(labels), 4): contact patches (boundaries of at least PATCH_SHARE of the part's), log of
+    boundary length / √area (0 for a part with no boundary), neighbouring parts, and whether the
+    part is a loop: two or more patches with one larger neighbour (a handle, not its body)."""
+    mesh = obj.mesh
+    adj, edges = edge_adjacency(mesh.faces)  # CAD meshes join pieces along non-manifold edges too
+    la, lb = face_labels[adj[:, 0]], face_labels[adj[:, 1]]
+    cut = la != lb
+    la, lb, edges = la[cut], lb[cut], edges[cut]
+    length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
+    areas = np.bincount(face_labels, mesh.area_faces, minlength=int(face_labels.max()) + 1)
+    out = np.zeros((len(labels), 4))
+    n_vertices = len(mesh.vertices)
+    for row, label in enumerate(labels):
+        mine = (la == label) | (lb == label)
+        if not mine.any():
+            continue
+        e, ln = edges[mine], length[mine]
+        other = np.where(la[mine] == label, lb[mine], la[mine])
+        graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n_vertices, n_vertices))
+        _, comp = connected_components(graph, directed=False)
+        patch = np.unique(comp[e[:, 0]], return_inverse=True)[1].reshape(-1)
+        patch_length = np.bincount(patch, ln)
+        total = float(ln.sum())
+        counted = patch_length >= PATCH_SHARE * total
+        # each counted patch's main neighbour; a loop meets one larger neighbour twice or more
+        neighbour = np.array([np.bincount(other[patch == k], ln[patch == k]).argmax() for k in np.flatnonzero(counted)])
+        values, counts = np.unique(neighbour, return_counts=True)
+        loop = bool(((counts >= 2) & (areas[values] > areas[label])).any())
+        out[row] = (float(counted.sum()), np.log(total / np.sqrt(max(areas[label], 1e-12))), float(len(np.unique(other))), float(loop))
+    return out
+
+
+def part_features(obj: ObjectModel, face_labels: np.ndarray, parts: Sequence[Part], primitives: Sequence[Primitive],
+                  exposure: np.ndarray, pair_score: np.ndarray) -> np.ndarray:
+    """(len(parts), PART_FEATURES) features of an object's parts (in the order given); ``pair_score``
+    is the paper's pairwise MLP's score of each part (:mod:`.mlp`, trained on the synthetic catalogue)."""
+    by_label = {p.part_label: p for p in primitives}
+    fits = [by_label.get(p.label) for p in parts]
+    n = len(parts)
+    area = np.array([p.area for p in parts], dtype=float)
+    sizes = np.array([np.asarray(f.sizes, dtype=float) if f is not None and f.kind != "unknown" else np.asarray(p.extents) / 2.0
+                      for p, f in zip(parts, fits)]).reshape(n, 3)
+    s = np.sort(np.maximum(sizes, 1e-4), axis=1)[:, ::-1]
+    volume = s.prod(axis=1)
+    classes = np.zeros((n, len(PRIMITIVE_KINDS)))
+    for row, f in enumerate(fits):
+        if f is None or f.kind == "unknown":
+            continue
+        for kind, prob in class_distribution(f.kind, f.epsilon, f.margins):
+            classes[row, PRIMITIVE_KINDS.index(kind)] += prob
+    params = np.array([f.parameters() if f is not None and f.kind != "unknown" else np.full(15, np.nan) for f in fits]).reshape(n, 15)
+    centroids = np.array([p.centroid for p in parts]).reshape(n, 3)
+    order = np.argsort(-area, kind="stable")
+    largest = np.zeros(n)
+    largest[order[0]] = 1.0
+    # each part's reference: the largest part, and for the largest part the second largest
+    ref = np.full(n, order[0])
+    if n > 1:
+        ref[order[0]] = order[1]
+    radial = radial_position(centroids, params[ref]) if n > 1 else np.zeros(n)
+    axial = axial_position(centroids, params[ref]) if n > 1 else np.zeros(n)
+    com = np.linalg.norm(centroids - obj.center_of_mass, axis=1) / max(obj.torque_scale, 1e-9)
+    attach = attachment(obj, np.asarray(face_labels), [p.label for p in parts])
+    fit_error = np.array([f.chamfer_rel if f is not None and np.isfinite(f.chamfer_rel) else 0.1 for f in fits])
+    return np.column_stack([
+        np.log(area / area.sum()), largest, np.log(volume / volume.sum()),
+        np.log(2 * s[:, 0] / HAND_WIDTH), np.log(s[:, 1] / FINGER_GRIP), np.log(s[:, 2] / FINGER_GRIP),
+        np.log(s[:, 0] / s[:, 1]), np.log(s[:, 1] / s[:, 2]), classes, np.asarray(exposure, dtype=float), com,
+        radial, axial, np.minimum(attach[:, 0], 4.0), attach[:, 3], attach[:, 1],
+        np.minimum(attach[:, 2], 4.0), np.clip(fit_error, 0.0, 0.1) * 10.0, np.asarray(pair_score, dtype=float),
+    ])

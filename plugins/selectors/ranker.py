@@ -1,0 +1,74 @@
+"""Selector ``ranker``: every part scored from its own features (:mod:`.part_features`) by a model
+trained on real labelled objects and the segmented catalogue (:mod:`.ranker_model`); the parts are
+ranked by the probability, a softmax over the object's parts, that people grasp them.
+
+Parts below ``min_area_fraction`` of the surface (scan debris) do not compete. The selection's
+``ranking`` lists the competing parts best first with their probabilities, for stages that fall
+back to the next part when the first cannot be grasped.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from pydantic import Field
+
+from gbc_framework import PluginParams, StagePlugin, hookimpl
+from gbc_framework.exposure import exposures
+from gbc_framework.records import ObjectModel, Part, Primitive, Selection
+from gbc_framework.stages import RunContext
+
+from .mlp import MLPParams, MLPSelector
+from .part_features import part_features
+from .ranker_model import RankerWeights, load_weights
+
+
+class RankerParams(PluginParams):
+    weights: str | None = Field(None, description="weights file (.npz from 'gbc train-ranker'); default: the shipped weights")
+    min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete")
+
+
+def competing_parts(parts: Sequence[Part], min_area_fraction: float) -> list[Part]:
+    """Parts of at least ``min_area_fraction`` of the surface, largest first (the largest always)."""
+    total = sum(p.area for p in parts)
+    out = [p for p in parts if p.area >= min_area_fraction * total] or [max(parts, key=lambda p: p.area)]
+    return sorted(out, key=lambda p: -p.area)
+
+
+def competing_features(obj: ObjectModel, face_labels: np.ndarray, parts: Sequence[Part], primitives: Sequence[Primitive],
+                       rng: np.random.Generator, min_area_fraction: float, pair_selector: MLPSelector) -> tuple[list[Part], np.ndarray]:
+    """The competing parts and their features (what the model sees, at run time and in training)."""
+    competing = competing_parts(parts, min_area_fraction)
+    exposure = exposures(obj, competing, rng) if len(competing) > 1 else np.ones(len(competing))
+    pair = pair_selector.select(obj, parts, primitives, RunContext(0, rng, "selector")).scores
+    return competing, part_features(obj, face_labels, competing, primitives, exposure, np.array([pair[p.label] for p in competing]))
+
+
+def rank(weights: RankerWeights, competing: Sequence[Part], features: np.ndarray) -> list[tuple[int, float]]:
+    """(part label, probability) of the competing parts, most probable first (ties: larger part)."""
+    prob = weights.probabilities(features)
+    order = sorted(range(len(competing)), key=lambda k: -prob[k])
+    return [(competing[k].label, float(prob[k])) for k in order]
+
+
+class RankerSelector:
+    def __init__(self, params: RankerParams):
+        self.params = params
+        self.weights = load_weights(params.weights)
+        self.pair_selector = MLPSelector(MLPParams())
+
+    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection:
+        face_labels = np.empty(len(obj.mesh.faces), dtype=np.int64)
+        for p in parts:
+            face_labels[p.face_ids] = p.label
+        competing, features = competing_features(obj, face_labels, parts, primitives, ctx.rng, self.params.min_area_fraction, self.pair_selector)
+        ranking = rank(self.weights, competing, features)
+        table = {p.label: 0.0 for p in parts}
+        table.update(dict(ranking))
+        info = {"competing": [p.label for p in competing], "ranking": [[label, round(prob, 4)] for label, prob in ranking]}
+        return Selection(ranking[0][0], table, method="ranker", info=info, ranking=tuple(label for label, _ in ranking))
+
+
+@hookimpl
+def gbc_selectors():
+    yield StagePlugin("ranker", RankerSelector, RankerParams, "per-part scores from size, shape, position and attachment, trained on real labelled objects; a ranked list")

@@ -1,0 +1,99 @@
+"""Training of the ``ranker`` selector: labelled objects (real ones and the segmented catalogue, see
+:mod:`.labelled`) → per-part features and vote shares → :func:`.ranker_model.fit_ranker`."""
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from gbc_framework.errors import GBCError
+
+from .labelled import SegmentedObject, read_labels, segment_all, segment_catalogue_all
+from .mlp import MLPParams, MLPSelector
+from .part_features import PART_FEATURE_VERSION
+from .ranker import competing_features
+from .ranker_model import RankerWeights, fit_ranker
+
+
+@dataclass(frozen=True)
+class TrainingSettings:
+    hidden: int = 0
+    """Hidden tanh units of the score (0: linear)."""
+    l2: float = 1.0
+    members: int = 1
+    min_area_fraction: float = 0.01
+    catalogue_weight: float = 0.5
+    """Total weight of the catalogue objects against the real ones (1: as much as all of them)."""
+    balance_families: bool = True
+    """Every family of real objects weighs the same in the loss (21 mugs do not outvote 1 pan)."""
+    seed: int = 0
+
+    def feature_key(self) -> tuple:
+        """What the features depend on (the rest only changes the fit)."""
+        return PART_FEATURE_VERSION, self.min_area_fraction
+
+
+@dataclass(frozen=True, eq=False)
+class Featurised:
+    """One segmented object as the model sees it: the competing parts' labels, features and votes."""
+
+    name: str
+    family: str
+    source: str
+    labels: tuple[int, ...]
+    features: np.ndarray
+    votes: np.ndarray
+
+
+def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> list[Featurised]:
+    """Features of every object's competing parts, with the exposure rays the selector would cast
+    (its context's generator for that pipeline seed)."""
+    out = []
+    pair_selector = MLPSelector(MLPParams())
+    for s in segs:
+        rng = np.random.default_rng([s.seed, 2])
+        competing, features = competing_features(s.obj, s.face_labels, s.parts, s.primitives, rng, settings.min_area_fraction, pair_selector)
+        index = {p.label: k for k, p in enumerate(s.parts)}
+        out.append(Featurised(s.item.name, s.item.family, s.item.source, tuple(p.label for p in competing), features,
+                              np.array([s.votes[index[p.label]] for p in competing])))
+    return out
+
+
+def train_from_featurised(data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
+    """Fit on the objects some competing part of which earns votes; weights per TrainingSettings."""
+    usable = [d for d in data if d.votes.sum() > 0]
+    real = [d for d in usable if d.source != "catalogue"]
+    synthetic = [d for d in usable if d.source == "catalogue"]
+    per_family = Counter(d.family for d in real)
+    w_real = np.array([1.0 / per_family[d.family] if settings.balance_families else 1.0 for d in real])
+    w_real = w_real / max(w_real.sum(), 1e-12)
+    w_syn = np.full(len(synthetic), settings.catalogue_weight / max(len(synthetic), 1))
+    groups = [d.features for d in real + synthetic]
+    targets = [d.votes / d.votes.sum() for d in real + synthetic]
+    weights = np.r_[w_real, w_syn]
+    return fit_ranker(groups, targets, settings.hidden, settings.l2, settings.members, settings.seed, weights)
+
+
+SHIPPED = TrainingSettings(hidden=4, members=3, l2=1.0, catalogue_weight=1.0)
+"""The settings of the shipped weights (chosen by grouped cross-validation: benchmarks/RESULTS.md)."""
+PIPELINE_SEEDS = (0, 1, 2)
+"""Each real object is segmented and fitted with these pipeline seeds: three views of it."""
+
+
+def train_ranker(label_files: Sequence[str], settings: TrainingSettings = SHIPPED, seeds: Sequence[int] = PIPELINE_SEEDS,
+                 catalogue_variants: int = 3, workers: int = 1) -> tuple[RankerWeights, dict]:
+    """Segment and fit every labelled object (and the catalogue), then fit the ranker; the weights
+    and figures on the training objects (they are not evidence: see benchmarks/selection_cv.py)."""
+    items = read_labels(label_files)
+    if not items:
+        raise GBCError(f"{', '.join(map(str, label_files))}: no usable labelled objects")
+    real = featurise(segment_all(items, seeds, workers), settings)
+    catalogue = featurise(segment_catalogue_all(workers, catalogue_variants), settings) if catalogue_variants else []
+    weights = train_from_featurised(real + catalogue, settings)
+    right = sum(d.votes[int(np.argmax(weights.scores(d.features)))] == d.votes.max() > 0 for d in real)
+    answerable = sum(d.votes.max() > 0 for d in real)
+    meta = {**weights.meta, "real_objects": len(items), "pipeline_seeds": list(seeds), "catalogue_objects": len(catalogue),
+            "training_right": int(right), "training_answerable": int(answerable), "sources": sorted({i.source for i in items})}
+    return RankerWeights(weights.mean, weights.scale, weights.layers, meta), meta
