@@ -184,15 +184,47 @@ def table(rows: list[tuple[str, trimesh.Trimesh, dict]], title: str) -> tuple[li
     return lines, figures
 
 
+def real_handles(label_files: list[Path], workers: int) -> list[str]:
+    """The class of every labelled loop handle (mugs, cups, tankards, pitchers, kettles, buckets) of
+    the real objects that the default segmenter isolates (a segment covering that labelled part and
+    no other), pipeline seed 0."""
+    from collections import Counter
+
+    from gbc_plugins.selectors.labelled import read_labels, segment_all
+
+    items = [i for i in read_labels(label_files) if i.family in ("mug", "bucket") and any("handle" in p["part"] and p["votes"] == 7 for p in i.entry["parts"])]
+    lines = ["| object | handle segment's class | bend gain | bend angle (rad) |", "|---|---|---:|---:|"]
+    kinds = Counter()
+    for seg in segment_all(items, (0,), workers):
+        handle = next(p["part"] for p in seg.item.entry["parts"] if "handle" in p["part"] and p["votes"] == 7)
+        part = next((p for p, c in zip(seg.parts, seg.covers) if c == (handle,)), None)
+        if part is None:
+            lines.append(f"| {seg.item.name} | not isolated | | |")
+            kinds["not isolated"] += 1
+            continue
+        prim = next(q for q in seg.primitives if q.part_label == part.label)
+        kinds[prim.kind] += 1
+        lines.append(f"| {seg.item.name} | {prim.kind} | {prim.margins.get('bend_gain', float('nan')):+.2f} | {prim.margins.get('bend_angle', float('nan')):.2f} |")
+    bent = sum(n for k, n in kinds.items() if k.startswith("bent"))
+    isolated = sum(n for k, n in kinds.items() if k != "not isolated")
+    shown = ", ".join(f"`{os.path.relpath(p, HERE.parent)}`" for p in label_files)
+    return [f"Labelled loop handles of the real objects ({shown}), default segmentation, pipeline seed 0:",
+            "", *lines, "", f"**{bent} of the {isolated} isolated handles are bent** ({', '.join(f'{k} {n}' for k, n in kinds.most_common())})."]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=22)
     ap.add_argument("--write", action="store_true")
+    ap.add_argument("--labels", nargs="*", type=Path, default=[HERE.parent.parent / "shared" / "data" / d / "labels.json" for d in ("objects", "objects2")],
+                    help="labels.json files whose handles are fitted too (default: ../shared's; none: skip)")
+    ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     a, _ = table(suite(rng), f"Independently generated parts (3 per class, random pose, {NOISE * 1000:.1f} mm noise):")
     b, _ = table(c_handles(rng), "C-shaped handles with a little of the body at both ends:")
-    text = "\n".join([f"Command: `.venv/bin/python benchmarks/deformed_parts.py --write` (seed {args.seed}).", "", *a, "", *b]) + "\n"
+    c = real_handles([p for p in args.labels if p.exists()], args.workers) if any(p.exists() for p in args.labels) else []
+    text = "\n".join([f"Command: `.venv/bin/python benchmarks/deformed_parts.py --write` (seed {args.seed}).", "", *a, "", *b, "", *c]) + "\n"
     print(text)
     if args.write:
         write_section(HERE / "RESULTS.md", "deformed-parts", text)

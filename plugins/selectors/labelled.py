@@ -137,11 +137,7 @@ def segment_all(items: Sequence[LabelledObject], seeds: Sequence[int], workers: 
                 pipeline_config: dict[str, Any] | None = None) -> list[SegmentedObject]:
     """:func:`segment_labelled` for every object and pipeline seed (objects first, seeds inside),
     on ``workers`` processes; the result does not depend on their number."""
-    jobs = [(item, seed, pipeline_config) for item in items for seed in seeds]
-    if workers <= 1:
-        return [_segment_job(j) for j in jobs]
-    with ProcessPoolExecutor(workers) as pool:
-        return list(pool.map(_segment_job, jobs, chunksize=1))
+    return _map(_segment_job, [(item, seed, pipeline_config) for item in items for seed in seeds], workers)
 
 
 def segment_catalogue(template_index: int, variant: int, seed: int = 0) -> SegmentedObject:
@@ -173,8 +169,12 @@ def _catalogue_job(job: tuple[int, int, int]) -> SegmentedObject:
 
 def segment_catalogue_all(workers: int = 1, variants: int = 3, seed: int = 0) -> list[SegmentedObject]:
     """:func:`segment_catalogue` for every template and ``variants`` variants of each."""
-    jobs = [(t, v, seed) for t in range(len(CATALOGUE)) for v in range(variants)]
+    return _map(_catalogue_job, [(t, v, seed) for t in range(len(CATALOGUE)) for v in range(variants)], workers)
+
+
+def _map(fn, jobs: list, workers: int) -> list:
+    """``fn`` over the jobs, in order, here or on ``workers`` processes (the results are the same)."""
     if workers <= 1:
-        return [_catalogue_job(j) for j in jobs]
+        return [fn(j) for j in jobs]
     with ProcessPoolExecutor(workers) as pool:
-        return list(pool.map(_catalogue_job, jobs, chunksize=1))
+        return list(pool.map(fn, jobs, chunksize=1))
