@@ -26,7 +26,6 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from gbc_framework.ablation.jobs import selection_verdict  # noqa: E402
 from gbc_framework.config import build_config  # noqa: E402
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.stages import RunContext  # noqa: E402
@@ -36,6 +35,7 @@ from gbc_plugins.selectors.ranker_training import SHIPPED, TrainingSettings, fea
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from closure import write_section  # noqa: E402
+from selection import score  # noqa: E402  (Table I's verdict, as booleans)
 
 HERE = Path(__file__).resolve().parent
 CACHE = HERE.parent / "build" / "selection-cv"
@@ -56,9 +56,7 @@ def cached(name: str, key: str, make):
 
 def verdict(seg, label: int) -> dict[str, bool]:
     """Table I verdict of choosing part ``label`` on a segmented real object."""
-    k = [p.label for p in seg.parts].index(label)
-    v = selection_verdict(seg.item.entry, list(seg.covers[k]))
-    return {"AO": bool(v["selection_ao"]), "MP": bool(v["selection_mp"]), "ALO": bool(v["selection_alo"])}
+    return score(seg.item.entry, list(seg.covers[[p.label for p in seg.parts].index(label)]))
 
 
 def tally(segs, choices) -> dict[str, tuple[int, int]]:

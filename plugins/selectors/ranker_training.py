@@ -12,7 +12,6 @@ from gbc_framework.errors import GBCError
 
 from .labelled import SegmentedObject, read_labels, segment_all, segment_catalogue_all
 from .mlp import MLPParams, MLPSelector
-from .part_features import PART_FEATURE_VERSION
 from .ranker import competing_features
 from .ranker_model import RankerWeights, fit_ranker
 
@@ -29,10 +28,6 @@ class TrainingSettings:
     balance_families: bool = True
     """Every family of real objects weighs the same in the loss (21 mugs do not outvote 1 pan)."""
     seed: int = 0
-
-    def feature_key(self) -> tuple:
-        """What the features depend on (the rest only changes the fit)."""
-        return PART_FEATURE_VERSION, self.min_area_fraction
 
 
 @dataclass(frozen=True, eq=False)
