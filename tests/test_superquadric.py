@@ -207,3 +207,53 @@ def test_renaming_an_axis_z_keeps_the_model():
         assert q[2] == p[axis]
         pts = p[9:12] + rng.normal(0, 0.04, (200, 3))
         np.testing.assert_allclose(inside_outside(to_canonical(pts, q), q), inside_outside(to_canonical(pts, p), p), rtol=1e-9)
+
+
+def test_a_mirrored_bend_bends_the_other_way_over_the_same_place():
+    from gbc_plugins.primitives.sq_fit import mirrored_bend
+
+    p = _params(k=8.0, alpha=0.7, kx=0.0, ky=0.0)
+    q = mirrored_bend(p)
+    ends_q = from_canonical(np.array([[0.0, 0.0, -p[2]], [0.0, 0.0, p[2]]]), q)
+    apex_p = from_canonical(np.zeros((1, 3)), p)[0]
+    direction = rotation_matrices(p[12:15]) @ np.array([np.cos(p[8]), np.sin(p[8]), 0.0])
+    # the mirror's ends lie level with the original's apex along the bend direction, and back again
+    np.testing.assert_allclose((ends_q - apex_p) @ direction, 0.0, atol=1e-12)
+    back = mirrored_bend(q)
+    np.testing.assert_allclose(np.cos(back[8]), np.cos(p[8]), atol=1e-12)
+    np.testing.assert_allclose(back[9:12], p[9:12], atol=1e-12)
+
+
+def _bent_box_mesh(semi: np.ndarray, half_arc: float, turn: float, rng: np.random.Generator) -> trimesh.Trimesh:
+    """A box bent along z into a circular arc (our own bend, not the fitter's), turned and posed."""
+    box = trimesh.creation.box(extents=2 * semi)
+    box.apply_transform(trimesh.transformations.rotation_matrix(turn, [0, 0, 1]))
+    v, f = trimesh.remesh.subdivide_to_size(box.vertices, box.faces, max_edge=float(semi.min()) / 3)
+    r = semi[2] / half_arc
+    phi, dist = v[:, 2] / r, r - v[:, 0]
+    v = np.column_stack([r - dist * np.cos(phi), v[:, 1], dist * np.sin(phi)])
+    mesh = trimesh.Trimesh(v, f)
+    mesh.apply_transform(np.r_[np.c_[Rotation.random(random_state=rng.integers(2**31)).as_matrix(), rng.uniform(-0.2, 0.2, 3)], [[0, 0, 0, 1]]])
+    return mesh
+
+
+def test_thick_bent_boxes_come_out_bent():
+    """Chunky bent boxes (cross-section as wide as half the length) are found bent, whichever way the
+    bend plane is turned to the cross-section: the wrong-way minimum is escaped."""
+    rng = np.random.default_rng(7)
+    for semi, half_arc, turn in (([0.028, 0.025, 0.047], 0.97, 2.84), ([0.029, 0.015, 0.031], 1.16, 1.55), ([0.027, 0.029, 0.047], 1.4, 1.64)):
+        mesh = _bent_box_mesh(np.array(semi), half_arc, turn, rng)
+        obj = object_from_mesh(mesh, "bent.ply")
+        parts = parts_from_segmentation(obj, Segmentation(np.zeros(len(mesh.faces), dtype=np.int64), "whole"))
+        prim = SuperquadricFitter(SuperquadricParams()).fit(obj, parts, RunContext(0, np.random.default_rng(0), "primitives"))[0]
+        assert prim.kind == "bent_box", (semi, half_arc, prim.kind, prim.margins)
+
+
+def test_fit_points_carry_the_surface_area_they_stand_for():
+    from gbc_plugins.primitives.superquadric import weighted_face_points
+
+    mesh = trimesh.creation.box(extents=[0.04, 0.05, 0.1]).subdivide()
+    for faces in (np.arange(len(mesh.faces)), np.arange(10)):  # many vertices; few (centroids added)
+        pts, weights = weighted_face_points(mesh, faces, 5000, np.random.default_rng(0))
+        assert len(pts) == len(weights) and (weights > 0).all()
+        assert weights.sum() == pytest.approx(mesh.area_faces[faces].sum())

@@ -6,8 +6,10 @@ is scaled back. Steps:
 1. rigid fits (11 parameters) from the PCA frame with each principal axis tried as the shape axis z;
 2. from the best rigid fit, a tapered fit (Kx, Ky free; taper initialised from slice widths) and a
    bent fit (k, α free; initialised from the curvature of slice centroids along z), also started
-   with the fit's longest semi-axis as z when that is not z; a deformed fit worse than the rigid
-   one is replaced by the rigid fit (K = 0, k = 0), so a deformation's gain is never negative;
+   with the fit's longest semi-axis as z when that is not z (bend starts screened on a short budget,
+   the best refined, and tried bent the other way too: thick parts fall into the mirror image's
+   minimum); a deformed fit worse than the rigid one is replaced by the rigid fit (K = 0, k = 0),
+   so a deformation's gain is never negative;
 3. model choice: a deformation is kept when it lowers the mean radial distance by more than
    ``deformation_gain`` and is significant (|K| ≥ ``min_taper``, bend angle k·a3 ≥ ``min_bend``);
 4. class: square cross-section (ε2 < 0.6) → box; else flat profile (ε1 < 0.6) → cylinder; else
@@ -212,6 +214,20 @@ def _bend_start(rigid: np.ndarray, pts: np.ndarray, angle: float | None = None) 
     return p
 
 
+def mirrored_bend(p: np.ndarray) -> np.ndarray:
+    """The bent model ``p`` bent the other way (α + π) over the same region: its apex moved to where
+    its ends were. A thick bent part fitted bent the wrong way is a local minimum of the solver."""
+    from gbc_framework.superquadric import rotation_matrices
+
+    q = p.copy()
+    theta = p[K] * p[2]
+    sagitta = (1.0 - np.cos(theta)) / max(p[K], 1e-9)
+    direction = rotation_matrices(p[R]) @ np.array([np.cos(p[ALPHA]), np.sin(p[ALPHA]), 0.0])
+    q[ALPHA] = (p[ALPHA] + 2 * np.pi) % (2 * np.pi) - np.pi  # α + π, wrapped to [-π, π)
+    q[T] = p[T] + sagitta * direction
+    return q
+
+
 def axis_as_z(p: np.ndarray, axis: int) -> np.ndarray:
     """The same rigid model with its ``axis`` (0: x, 1: y) renamed z by a cyclic permutation of the
     frame and semi-axes (ε1, ε2 kept): a start for deformations along that axis."""
@@ -317,8 +333,19 @@ def denoise_subset(cloud: np.ndarray, pick, tree: cKDTree, k: int = 32) -> np.nd
     return sub - offset[:, None] * normal
 
 
-def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generator) -> SQFit:
-    """Fit and classify; raises ValueError for point sets that cannot define a solid."""
+def _probabilities(weights: np.ndarray | None, count: int) -> np.ndarray | None:
+    """Sampling probabilities from point weights; None (uniform) when there are none or they are unusable."""
+    if weights is None:
+        return None
+    w = np.asarray(weights, dtype=float)
+    if w.shape != (count,) or not np.isfinite(w).all() or (w < 0).any() or np.count_nonzero(w) < count // 2:
+        return None
+    return w / w.sum()
+
+
+def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generator, weights: np.ndarray | None = None) -> SQFit:
+    """Fit and classify; raises ValueError for point sets that cannot define a solid. ``weights``
+    (the surface area each point stands for) make the solver's subset even over the surface."""
     start = time.perf_counter()
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 3 or not np.isfinite(pts).all():
@@ -333,7 +360,7 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
     sv = np.linalg.svd(q, compute_uv=False)
     if sv[2] < 1e-4 * sv[0]:
         raise ValueError("points are planar or collinear: no solid to fit")
-    pick = slice(None) if len(q) <= opt.fit_points else rng.choice(len(q), opt.fit_points, replace=False)
+    pick = slice(None) if len(q) <= opt.fit_points else rng.choice(len(q), opt.fit_points, replace=False, p=_probabilities(weights, len(q)))
     sub = q[pick]
     noise = 0.0
     if opt.denoise_above > 0 and len(q) >= 50:
@@ -361,7 +388,12 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
         if int(np.argmax(rigid[:3])) != 2:
             starts.append(axis_as_z(rigid, int(np.argmax(rigid[:3]))))
         tap, tap_err = min((_solve(_taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
-        bent, bent_err = min((_solve(_bend_start(s, sub, a), BENT, sub, opt) for s in starts for a in BEND_STARTS), key=lambda f: f[1])
+        screen = max(opt.max_nfev // 3, 8)  # bend starts are screened on a short budget
+        bent, bent_err = min((_solve(_bend_start(s, sub, a), BENT, sub, opt, screen) for s in starts for a in BEND_STARTS), key=lambda f: f[1])
+        candidates = [_solve(bent, BENT, sub, opt)]
+        if bent[K] * bent[2] >= opt.min_bend:
+            candidates.append(_solve(mirrored_bend(bent), BENT, sub, opt))
+        bent, bent_err = min(candidates, key=lambda f: f[1])
         # a deformed model contains the rigid one (K = 0, k = 0): a deformed fit worse than the
         # rigid fit is a local minimum of the solver, and the rigid fit is the better deformed fit
         if tap_err > rigid_err:

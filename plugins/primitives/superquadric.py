@@ -62,8 +62,8 @@ class SuperquadricFitter:
         start = time.perf_counter()
         method = f"superquadric/{self.params.model}"
         try:
-            pts = part_points(obj, part, self.params.max_points, ctx.rng)
-            fit = fit_superquadric(pts, self.options, ctx.rng)
+            pts, weights = part_points(obj, part, self.params.max_points, ctx.rng)
+            fit = fit_superquadric(pts, self.options, ctx.rng, weights)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
             ctx.warn(f"part {part.label}: no primitive fitted ({exc})")
             return Primitive(part.label, "unknown", np.zeros(3), np.eye(4), reason=str(exc), method=method, fit_seconds=time.perf_counter() - start)
@@ -84,9 +84,33 @@ class SuperquadricFitter:
         )
 
 
-def part_points(obj: ObjectModel, part: Part, max_points: int, rng: np.random.Generator) -> np.ndarray:
-    """The part's vertices (or face centroids and vertices when it has few), at most ``max_points``."""
-    return face_points(obj.mesh, part.face_ids, max_points, rng)
+def part_points(obj: ObjectModel, part: Part, max_points: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The part's points (:func:`face_points`) and the surface area each stands for."""
+    return weighted_face_points(obj.mesh, part.face_ids, max_points, rng)
+
+
+def weighted_face_points(mesh, face_ids: np.ndarray, max_points: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices of these faces (with the faces' centroids when there are few), at most
+    ``max_points``, each with the area of the part around it: a third of each face's area goes to
+    each of its corners (half to the centroid and half to the corners when centroids are added).
+    The solver draws its points by these weights, so it sees the surface evenly however the mesh
+    spaces its vertices (a bend's inner side, a cap's fan)."""
+    faces = mesh.faces[face_ids]
+    areas = mesh.area_faces[face_ids]
+    verts, inverse = np.unique(faces, return_inverse=True)
+    pts = mesh.vertices[verts]
+    corner_share = 1.0 / 3.0
+    extra = np.empty((0, 3))
+    extra_w = np.empty(0)
+    if len(pts) < 200:
+        corner_share = 1.0 / 6.0
+        extra, extra_w = mesh.triangles_center[face_ids], areas / 2.0
+    weights = np.bincount(inverse.reshape(-1), np.repeat(areas * corner_share, 3), minlength=len(verts))
+    pts, weights = np.vstack([pts, extra]), np.concatenate([weights, extra_w])
+    if len(pts) > max_points:
+        keep = rng.choice(len(pts), max_points, replace=False)
+        pts, weights = pts[keep], weights[keep]
+    return pts, weights
 
 
 def face_points(mesh, face_ids: np.ndarray, max_points: int, rng: np.random.Generator) -> np.ndarray:
