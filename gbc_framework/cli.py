@@ -148,6 +148,7 @@ def _manager(args: argparse.Namespace, progress: bool = False):
     from .manager import PluginManager
 
     pm = PluginManager(strict=args.strict_plugins)
+    pm.hands()  # collect every table now, so name conflicts are reported with the load failures below
     if progress and args.verbose:
         from .observers import ProgressPrinter
 

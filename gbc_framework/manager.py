@@ -96,6 +96,7 @@ class PluginManager:
             self._register(plugin, name, getattr(plugin, "gbc_provider", name), getattr(plugin, "gbc_version", ""))
         self._stages: dict[str, dict[str, RegisteredPlugin]] | None = None
         self._hands: dict[str, RegisteredHand] | None = None
+        self._ambiguous: dict[str, dict[str, list[str]]] = {}
 
     # ---------------------------------------------------------------- loading
 
@@ -113,7 +114,8 @@ class PluginManager:
         failure = PluginLoadError(provider, entry_point, error)
         if self.strict:
             raise PluginError(f"plugin {entry_point} from {provider} failed: {error}")
-        self.errors.append(failure)
+        if failure not in self.errors:  # a rebuild after register() meets the same conflicts again
+            self.errors.append(failure)
 
     def _load_entry_points(self) -> None:
         for ep in sorted(metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
@@ -124,7 +126,7 @@ class PluginManager:
             try:
                 plugin = ep.load()
                 self._register(plugin, f"{provider}:{ep.name}", provider, version)
-            except Exception as exc:  # isolation: any failure of a third-party package is reported
+            except (Exception, SystemExit) as exc:  # isolation: any failure of a third-party package (even sys.exit) is reported
                 self._fail(f"{provider} {version}".strip(), label, f"{type(exc).__name__}: {exc}")
 
     def register(self, plugin: object, provider: str = "local", version: str = "") -> None:
@@ -146,7 +148,7 @@ class PluginManager:
                 records = list(impl.function() or ())
                 for record in records:
                     _check_record(record, record_type, hook_name)
-            except Exception as exc:
+            except (Exception, SystemExit) as exc:
                 if provider == BUILTIN_PROVIDER:
                     raise
                 self._fail(f"{provider} {version}".strip(), f"{impl.plugin_name}.{hook_name}", f"{type(exc).__name__}: {exc}")
@@ -154,25 +156,45 @@ class PluginManager:
             out.extend((record, provider, version) for record in records)
         return out
 
+    def _add(self, table: dict[str, Any], ambiguous: dict[str, list[str]], what: str, entry: Any) -> None:
+        """Put ``entry`` in ``table`` under its name. A name taken by a built-in stays the built-in's;
+        a name two third-party packages claim belongs to neither (a pipeline naming it fails). Either
+        conflict is reported like a load failure, naming both providers."""
+        name = entry.name
+        who = f"{entry.provider} {entry.version}".strip()
+        if name in ambiguous:
+            ambiguous[name].append(who)
+            self._fail(who, f"{what} {name!r}", f"name also claimed by {', '.join(ambiguous[name][:-1])}: not used")
+            return
+        other = table.get(name)
+        if other is None:
+            table[name] = entry
+            return
+        theirs = f"{other.provider} {other.version}".strip()
+        if other.provider == BUILTIN_PROVIDER and entry.provider == BUILTIN_PROVIDER:
+            raise PluginError(f"duplicate {what} {name!r} among the built-in plugins")
+        if BUILTIN_PROVIDER in (other.provider, entry.provider):
+            builtin, intruder = (other, who) if other.provider == BUILTIN_PROVIDER else (entry, theirs)
+            table[name] = builtin
+            self._fail(intruder, f"{what} {name!r}", f"name taken by the built-in {what} of {BUILTIN_PROVIDER}: ignored, the built-in is used")
+            return
+        del table[name]
+        ambiguous[name] = [theirs, who]
+        self._fail(who, f"{what} {name!r}", f"name also claimed by {theirs}: neither is used; a pipeline naming it is an error")
+
     def _build(self) -> None:
         stages: dict[str, dict[str, RegisteredPlugin]] = {}
+        self._ambiguous: dict[str, dict[str, list[str]]] = {}
         for stage in STAGES:
             table: dict[str, RegisteredPlugin] = {}
+            ambiguous = self._ambiguous.setdefault(stage, {})
             for spec, provider, version in self._collect(hookspecs.PROVIDER_HOOKS[stage], StagePlugin):
-                if spec.name in table:
-                    other = table[spec.name]
-                    raise PluginError(
-                        f"duplicate {stage} plugin {spec.name!r}: provided by {other.provider} {other.version} "
-                        f"and by {provider} {version}".rstrip()
-                    )
-                table[spec.name] = RegisteredPlugin(stage, spec, provider, version)
+                self._add(table, ambiguous, f"{stage} plugin", RegisteredPlugin(stage, spec, provider, version))
             stages[stage] = dict(sorted(table.items()))
         hands: dict[str, RegisteredHand] = {}
+        ambiguous = self._ambiguous.setdefault("hand", {})
         for spec, provider, version in self._collect("gbc_hands", HandModel):
-            if spec.name in hands:
-                other = hands[spec.name]
-                raise PluginError(f"duplicate hand model {spec.name!r}: provided by {other.provider} and by {provider}")
-            hands[spec.name] = RegisteredHand(spec, provider, version)
+            self._add(hands, ambiguous, "hand model", RegisteredHand(spec, provider, version))
         self._stages = stages
         self._hands = dict(sorted(hands.items()))
 
@@ -191,8 +213,14 @@ class PluginManager:
         """The plugin ``name`` of ``stage``; an unknown name says which names exist."""
         table = self.stage_plugins(stage)
         if name not in table:
+            self._refuse_ambiguous(stage, name)
             raise PluginError(f"unknown {stage} {name!r}; choose one of: {', '.join(table) or '(none installed)'}")
         return table[name]
+
+    def _refuse_ambiguous(self, kind: str, name: str) -> None:
+        providers = self._ambiguous.get(kind, {}).get(name)
+        if providers:
+            raise PluginError(f"{kind} {name!r} is ambiguous: provided by {' and by '.join(providers)}; uninstall one of them")
 
     def hands(self) -> dict[str, RegisteredHand]:
         """All hand models, by name (sorted)."""
@@ -205,6 +233,7 @@ class PluginManager:
         """The hand model ``name``; an unknown name says which hands exist."""
         hands = self.hands()
         if name not in hands:
+            self._refuse_ambiguous("hand", name)
             raise PluginError(f"unknown hand {name!r}; choose one of: {', '.join(hands) or '(none installed)'}")
         return hands[name]
 
@@ -216,7 +245,7 @@ class PluginManager:
         for impl in reversed(getattr(self.pm.hook, hook_name).get_hookimpls()):
             try:
                 impl.function(**{k: kwargs[k] for k in impl.argnames})
-            except Exception as exc:
+            except (Exception, SystemExit) as exc:
                 problems.append(f"observer {impl.plugin_name}.{hook_name} raised {type(exc).__name__}: {exc}")
         return problems
 

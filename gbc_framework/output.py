@@ -4,16 +4,17 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from .destinations import atomic_write_text, check_folder
 from .records import ClosureResult, ContactGrasp, ObjectModel, PipelineResult
 
 GRASP_SCHEMA = "gbc.grasp/1"
+RESULT_FILES = ("grasp.json", "segmentation.seg", "grasp.png", "scene.glb", "grasp.html")
+"""What ``gbc grasp`` may write into its output folder."""
 
 
 def jsonable(value: Any) -> Any:
@@ -106,20 +107,6 @@ def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str
     }
 
 
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write a file so readers never see it half-written (temp file + rename)."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_seg(path: str | Path, labels: np.ndarray) -> None:
     """One integer label per line, in input-face order (the segmentation benchmark's .seg format)."""
     atomic_write_text(path, "".join(f"{int(v)}\n" for v in np.asarray(labels)))
@@ -132,7 +119,7 @@ def read_seg(path: str | Path) -> np.ndarray:
 
 def write_result(result: PipelineResult, outdir: str | Path) -> tuple[Path, Path]:
     """Write ``grasp.json`` and ``segmentation.seg`` into ``outdir``; return both paths."""
-    out = Path(outdir)
+    out = check_folder(outdir, RESULT_FILES[:2])
     seg_path = out / "segmentation.seg"
     json_path = out / "grasp.json"
     write_seg(seg_path, result.segmentation.face_labels)

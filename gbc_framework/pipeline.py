@@ -15,8 +15,7 @@ import numpy as np
 
 from . import DISTRIBUTION, __version__
 from .config import PipelineConfig
-from .contacts import evaluate_contacts
-from .wrench import contact_wrenches, force_closure, friction_cone_edges
+from .claims import verified_closure
 from .errors import GBCError, PluginError, StageError
 from .manager import PluginManager
 from .parts import check_segmentation, parts_from_segmentation
@@ -24,7 +23,6 @@ from .records import (
     STAGES,
     ApproachPath,
     ClosureResult,
-    ContactGrasp,
     HandGrasp,
     ObjectModel,
     PipelineResult,
@@ -52,7 +50,7 @@ class Pipeline:
                 instance = choice.plugin.spec.factory(choice.params)
             except GBCError:
                 raise
-            except Exception as exc:
+            except (Exception, SystemExit) as exc:
                 raise PluginError(f"{stage} plugin {choice.plugin.name!r} could not be created: {type(exc).__name__}: {exc}") from exc
             bind = getattr(instance, "bind", None)
             if callable(bind):  # optional: resolve what the plugin needs from the manager (hand models) once
@@ -60,7 +58,7 @@ class Pipeline:
                     bind(manager)
                 except GBCError:
                     raise
-                except Exception as exc:
+                except (Exception, SystemExit) as exc:
                     raise PluginError(f"{stage} plugin {choice.plugin.name!r} could not be set up: {type(exc).__name__}: {exc}") from exc
             if not isinstance(instance, STAGE_INTERFACES[stage]):
                 raise PluginError(
@@ -84,7 +82,7 @@ class Pipeline:
         start = time.perf_counter()
         try:
             output = call(ctx)
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:  # a plugin that calls sys.exit fails its stage, not the run
             warnings.extend(self.manager.notify("gbc_on_stage_error", stage=stage, plugin=name, obj=obj, error=exc))
             raise StageError(str(obj.source), stage, name, exc) from exc
         seconds = time.perf_counter() - start
@@ -152,7 +150,7 @@ class Pipeline:
         for label in sel.ranked()[: self.config.fallback_parts]:
             part = next(x for x in parts if x.label == label)
             prim = next((x for x in prims if x.part_label == part.label), None)
-            closure = self._run_stage("closure", obj, lambda ctx: _verified_closure(obj, p["closure"].plan(obj, part, prim, ctx), ctx), warnings, timings)
+            closure = self._run_stage("closure", obj, lambda ctx: verified_closure(obj, p["closure"].plan(obj, part, prim, ctx), ctx), warnings, timings)
             hand = self._run_stage("hand", obj, lambda ctx: _checked_type(p["hand"].place(obj, part, closure, ctx), HandGrasp, "hand"), warnings, timings)
             approach = self._run_stage("approach", obj, lambda ctx: _checked_type(p["approach"].plan(obj, hand, ctx), ApproachPath, "approach"), warnings, timings)
             attempts.append((label, closure, hand, approach, _failure(closure, hand, approach)))
@@ -229,22 +227,3 @@ def _checked_selection(parts: tuple, sel: Any) -> Selection:
     if not set(sel.ranking) <= labels:
         raise ValueError(f"selector ranked part(s) {sorted(set(sel.ranking) - labels)}, which do not exist")
     return sel
-
-
-def _verified_closure(obj: ObjectModel, result: Any, ctx: RunContext) -> ClosureResult:
-    """Re-check every grasp that claims force closure with the exact test: no silently wrong grasp."""
-    if not isinstance(result, ClosureResult):
-        raise TypeError(f"closure stage returned {type(result).__name__}, expected ClosureResult")
-    checked: list[ContactGrasp] = []
-    for g in result.grasps:
-        if g.force_closure:  # the LP verdict only; ε is recomputed just when the claim is wrong
-            cones = friction_cone_edges(np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3))
-            wrenches = contact_wrenches(np.asarray(g.points), cones, obj.center_of_mass, obj.torque_scale).reshape(-1, 6)
-            if not force_closure(wrenches):
-                ctx.warn("plugin claimed force closure for a grasp that fails the exact test; verdict corrected")
-                g = evaluate_contacts(obj, np.asarray(g.points), np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3), g.method, g.quality)
-        checked.append(g)
-    checked.sort(key=lambda g: (not g.force_closure, -g.epsilon))
-    from dataclasses import replace
-
-    return replace(result, grasps=tuple(checked))

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from .destinations import atomic_write, atomic_write_bytes
 from .scene import LAYERS, Scene, SceneLines, SceneMesh
 
 VIEWS = (("iso", 25, -60), ("front", 0, -90), ("side", 0, 0), ("top", 90, -90))
@@ -63,11 +64,10 @@ def render_png(scene: Scene, path: str | Path, size: tuple[int, int] = (1200, 90
         ax.set_title(name, fontsize=9)
     fig.suptitle(scene.title, fontsize=10)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    try:
+        return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=100))
+    finally:
+        plt.close(fig)
 
 
 def render_thumbnail(scene: Scene, path: str | Path) -> Path:
@@ -91,7 +91,4 @@ def export_glb(scene: Scene, path: str | Path) -> Path:
                 path3d = trimesh.load_path(segs)
                 path3d.colors = np.tile(np.array([*item.color, 255], dtype=np.uint8), (len(path3d.entities), 1))
                 out.add_geometry(path3d, node_name=name, geom_name=name)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(out.export(file_type="glb"))
-    return path
+    return atomic_write_bytes(path, out.export(file_type="glb"))

@@ -53,7 +53,7 @@ def test_local_ablation_with_two_workers(tmp_path, dataset, manager):
     ab = load_ablation(_ablation(tmp_path, dataset), manager)
     rows = run_ablation(ab, tmp_path / "run", workers=2, progress=lambda r: None)
     _check_run(tmp_path / "run", rows, 6)
-    assert len({r["worker_pid"] for r in rows}) >= 1
+    assert len({r["worker_pid"] for r in rows}) == 2 and os.getpid() not in {r["worker_pid"] for r in rows}  # each worker took a job
     by = {(r["variant"], r["object"]): r for r in rows}
     assert by[("whole", "mug")]["parts"] == 1 and by[("components", "mug")]["force_closure"]
 

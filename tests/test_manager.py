@@ -108,12 +108,31 @@ class _Dup:
         yield StagePlugin("whole", lambda p: None, description="impostor")
 
 
-def test_duplicate_names_are_an_error_naming_both_providers():
+def test_a_third_party_name_clash_with_a_built_in_is_a_warning_and_the_built_in_stays():
     pm = PluginManager(autoload=False, plugins=[_Dup()])
-    with pytest.raises(PluginError) as info:
-        pm.stage_plugins("segmenter")
-    assert "duplicate segmenter plugin 'whole'" in str(info.value)
-    assert "gbc" in str(info.value) and "dup-package 9.9" in str(info.value)
+    assert pm.get("segmenter", "whole").provider == "gbc-grasping"
+    assert pm.get("segmenter", "curvature")  # nothing else breaks
+    (err,) = pm.errors
+    assert err.provider == "dup-package 9.9" and "segmenter plugin 'whole'" in err.entry_point and "built-in" in err.error
+    with pytest.raises(PluginError, match="dup-package"):
+        PluginManager(autoload=False, strict=True, plugins=[_Dup()]).stage_plugins("segmenter")
+
+
+class _Slabs:
+    def __init__(self, provider: str):
+        self.gbc_provider, self.gbc_version = provider, "1.0"
+
+    @hookimpl
+    def gbc_segmenters(self):
+        yield StagePlugin("slabs", lambda p: None, description=f"slabs of {self.gbc_provider}")
+
+
+def test_two_packages_claiming_one_name_make_it_ambiguous_and_nothing_else():
+    pm = PluginManager(autoload=False, plugins=[_Slabs("pkg-a"), _Slabs("pkg-b")])
+    assert "slabs" not in pm.stage_plugins("segmenter") and pm.get("segmenter", "curvature")
+    with pytest.raises(PluginError, match="'slabs' is ambiguous: provided by pkg-. 1.0 and by pkg-. 1.0"):
+        pm.get("segmenter", "slabs")
+    assert len(pm.errors) == 1 and "pkg-a" in pm.errors[0].error + pm.errors[0].provider
 
 
 class _BadRecord:

@@ -104,7 +104,7 @@ class Liar:
 def test_a_false_force_closure_claim_is_corrected(mug):
     result = _run(mug, {"closure": {"plugin": "liar"}}, plugins=[Liar()])
     assert not result.closure.found and result.closure.best.epsilon == 0.0
-    assert any("fails the exact test" in w for w in result.warnings)
+    assert any("which the exact test fails; verdict corrected" in w for w in result.warnings)
 
 
 class WrongLabels:
@@ -218,3 +218,79 @@ def test_a_ranking_that_names_unknown_parts_is_a_stage_error(mug):
 
     with pytest.raises(StageError, match=r"selector.*ranked part\(s\) \[99\]"):
         _run(mug, {"selector": {"plugin": "bad-ranking"}}, plugins=[BadRanking()])
+
+
+def _closure_plugin(name: str, make):
+    """A closure plugin whose plan() returns ``make(obj, part, rng)``: ContactGrasps claimed as it likes."""
+
+    class Provider:
+        @hookimpl
+        def gbc_closures(self):
+            class Planner:
+                def __init__(self, params):
+                    pass
+
+                def plan(self, obj, part, primitive, ctx):
+                    return ClosureResult(tuple(make(obj, part, ctx.rng)), method=name)
+
+            yield StagePlugin(name, Planner, NoParams)
+
+    return Provider()
+
+
+def _claimed(points, normals, fc=True, eps=0.9):
+    return ContactGrasp(points, normals, 0.5, np.zeros((len(points), 8, 3)), force_closure=fc, epsilon=eps, method="claimed")
+
+
+def test_contacts_off_the_object_are_a_stage_error_naming_the_plugin(mug):
+    def far(obj, part, rng):
+        pts, nrm, _ = sample_surface(obj, part, 4, rng)
+        return [_claimed(pts + [10.0, 0.0, 0.0], nrm)]
+
+    with pytest.raises(StageError, match=r"stage closure \(plugin 'far'\).*contact \d is (9.9|10)\d* m from the object's surface"):
+        _run(mug, {"closure": {"plugin": "far"}}, plugins=[_closure_plugin("far", far)])
+
+
+def test_inward_normals_are_a_stage_error(mug):
+    def inward(obj, part, rng):
+        pts, nrm, _ = sample_surface(obj, part, 4, rng)
+        return [_claimed(pts, -nrm)]
+
+    with pytest.raises(StageError, match=r"plugin 'inward'.*normals must point out of the object"):
+        _run(mug, {"closure": {"plugin": "inward"}}, plugins=[_closure_plugin("inward", inward)])
+
+
+def test_a_claimed_epsilon_is_recomputed(mug):
+    from gbc_framework.contacts import evaluate_contacts
+
+    def boastful(obj, part, rng):
+        grasps = []
+        while not grasps:  # contacts on the surface that really are in force closure, claimed with ε 0.9
+            pts, nrm, _ = sample_surface(obj, part, 4, rng)
+            if evaluate_contacts(obj, pts, nrm, 0.5, 8, "x").force_closure:
+                grasps.append(_claimed(pts, nrm))
+        return grasps
+
+    result = _run(mug, {"closure": {"plugin": "boastful"}}, plugins=[_closure_plugin("boastful", boastful)])
+    best = result.closure.best
+    exact = evaluate_contacts(mug, np.asarray(best.points), np.asarray(best.normals), 0.5, 8, "x")
+    assert best.force_closure and best.epsilon == pytest.approx(exact.epsilon) and best.epsilon < 0.9
+    assert any("claimed ε 0.9" in w and "corrected" in w for w in result.warnings)
+
+
+class Exiting:
+    @hookimpl
+    def gbc_segmenters(self):
+        class Seg:
+            def __init__(self, params):
+                pass
+
+            def segment(self, obj, ctx):
+                raise SystemExit(0)
+
+        yield StagePlugin("exits", Seg, NoParams)
+
+
+def test_a_stage_that_calls_sys_exit_is_a_stage_error(mug):
+    with pytest.raises(StageError, match=r"stage segmenter \(plugin 'exits'\) failed: SystemExit"):
+        _run(mug, {"segmenter": {"plugin": "exits"}}, plugins=[Exiting()])

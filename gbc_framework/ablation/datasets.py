@@ -23,6 +23,17 @@ class Item:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+def unique_names(files: list[Path]) -> list[str]:
+    """Each file's stem, or its whole name when another file shares the stem (``thing.ply`` and
+    ``thing.stl``), or its path when even that repeats (same names in two folders of a glob)."""
+    stems: dict[str, int] = {}
+    names: dict[str, int] = {}
+    for f in files:
+        stems[f.stem] = stems.get(f.stem, 0) + 1
+        names[f.name] = names.get(f.name, 0) + 1
+    return [f.stem if stems[f.stem] == 1 else (f.name if names[f.name] == 1 else str(f)) for f in files]
+
+
 def load_dataset(kind: str, path: str, limit: int | None = None) -> list[Item]:
     p = Path(path)
     if kind == "meshes":
@@ -30,7 +41,7 @@ def load_dataset(kind: str, path: str, limit: int | None = None) -> list[Item]:
             files = sorted(f for f in p.iterdir() if f.suffix.lower() in SUPPORTED_SUFFIXES)
         else:
             files = sorted(Path(f) for f in glob.glob(path) if Path(f).suffix.lower() in SUPPORTED_SUFFIXES)
-        items = [Item(f.stem, str(f)) for f in files]
+        items = [Item(name, str(f)) for name, f in zip(unique_names(files), files)]
     elif kind == "labels":
         if not p.is_file():
             raise ConfigError(path, ["dataset: labels file not found"])

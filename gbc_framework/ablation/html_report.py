@@ -9,6 +9,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from ..destinations import atomic_write_text
 from .report import summary_markdown
 
 
@@ -77,6 +78,4 @@ def write_html_report(rows: list[dict[str, Any]], rundir: str | Path, pictures: 
             "<style>body{font:14px sans-serif;margin:20px} table{border-collapse:collapse;margin:8px 0} td,th{border:1px solid #ccc;"
             "padding:4px 8px;vertical-align:top;text-align:left} .grid td{text-align:center}</style></head><body>"
             + "".join(parts) + "</body></html>\n")
-    out = d / "report.html"
-    out.write_text(page)
-    return out
+    return atomic_write_text(d / "report.html", page)

@@ -94,7 +94,8 @@ def run_job(job: dict) -> dict[str, Any]:
 
     start = time.perf_counter()
     row: dict[str, Any] = {"job": job["id"], "variant": job["variant"], "object": job["item"]["id"], "seed": job["seed"],
-                           "mesh": job["item"]["mesh"], "ok": False, "error_class": None, "error": None, "worker_pid": os.getpid()}
+                           "mesh": job["item"]["mesh"], "ok": False, "error_class": None, "error": None, "worker_pid": os.getpid(),
+                           "settings": job.get("settings")}
     row.update({f"choice_{k}": v for k, v in job["choices"].items()})
     try:
         with time_limit(job["timeout"]):

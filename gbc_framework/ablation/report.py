@@ -6,6 +6,8 @@ from typing import Any
 
 import numpy as np
 
+from ..destinations import atomic_write, atomic_write_text
+
 
 def _rate(rows: list[dict], key: str) -> str:
     vals = [r.get(key) for r in rows if r.get(key) is not None]
@@ -62,8 +64,7 @@ def plots(rows: list[dict[str, Any]], rundir: Path) -> list[Path]:
     if variants:
         ax.legend(fontsize=7)
     fig.tight_layout()
-    out.append(rundir / "time_vs_vertices.png")
-    fig.savefig(out[-1], dpi=110)
+    out.append(atomic_write(rundir / "time_vs_vertices.png", lambda tmp: fig.savefig(tmp, dpi=110)))
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -74,8 +75,7 @@ def plots(rows: list[dict[str, Any]], rundir: Path) -> list[Path]:
     ax.set_ylabel("success rate")
     ax.set_title("success by variant")
     fig.tight_layout()
-    out.append(rundir / "success_by_variant.png")
-    fig.savefig(out[-1], dpi=110)
+    out.append(atomic_write(rundir / "success_by_variant.png", lambda tmp: fig.savefig(tmp, dpi=110)))
     plt.close(fig)
     return out
 
@@ -83,7 +83,7 @@ def plots(rows: list[dict[str, Any]], rundir: Path) -> list[Path]:
 def write_report(rows: list[dict[str, Any]], rundir: str | Path, pictures: bool = False) -> Path:
     d = Path(rundir)
     text = "# Ablation summary\n\n" + summary_markdown(rows) + "\nPlots: `time_vs_vertices.png`, `success_by_variant.png`.\n"
-    (d / "summary.md").write_text(text)
+    atomic_write_text(d / "summary.md", text)
     plots(rows, d)
     from .html_report import write_html_report
 

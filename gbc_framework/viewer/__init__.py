@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..destinations import atomic_write_text
 from ..scene import LAYERS, Scene, SceneLines, SceneMesh
 
 HERE = Path(__file__).parent
@@ -132,7 +133,4 @@ def viewer_html(scene: Scene) -> str:
 
 
 def write_viewer(scene: Scene, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(viewer_html(scene))
-    return path
+    return atomic_write_text(path, viewer_html(scene))
