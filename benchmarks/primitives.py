@@ -109,7 +109,7 @@ def real_parts() -> list[str]:
            "labelled faces it holds.", "",
            "| object | part | faces | named part | class | ε1, ε2 | surface distance / diagonal | fit ms |", "|---|---:|---:|---|---|---|---:|---:|"]
     for entry in labels:
-        obj = load_object(SHARED_OBJECTS / entry["file"])
+        obj = load_object(SHARED_OBJECTS / entry["file"], bodies="all")
         result = pipeline.run(obj)
         face_label = result.segmentation.face_labels
         names: dict[int, str] = {}

@@ -54,7 +54,7 @@ def psb(data: Path, pm: PluginManager) -> list[str]:
     scores: dict[str, list[dict]] = {s: [] for s in SEGMENTERS}
     cats: dict[str, dict[str, list[float]]] = {s: {} for s in SEGMENTERS}
     for mid in sorted(ref, key=int):
-        obj = load_object(data / "off" / f"{mid}.off")
+        obj = load_object(data / "off" / f"{mid}.off", bodies="all")
         geom = MeshGeometry.of(obj.mesh)
         humans = [read_seg(p) for p in sorted((data / "seg" / mid).glob("*.seg"))]
         cells = []
@@ -117,7 +117,7 @@ def real_objects(objects: Path, pm: PluginManager) -> list[str]:
     rows = ["| object | faces | parts | labelled parts: separated? | s |", "|---|---:|---:|---|---:|"]
     separated = total = 0
     for entry in json.loads(labels_path.read_text()):
-        obj = load_object(objects / entry["file"])
+        obj = load_object(objects / entry["file"], bodies="all")
         t = time.perf_counter()
         lab = seg.segment(obj, RunContext(0, np.random.default_rng(0), "segmenter")).face_labels
         dt = time.perf_counter() - t

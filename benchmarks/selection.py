@@ -96,7 +96,7 @@ def evaluate(labels_path: Path, seeds: tuple[int, ...] = (0, 1, 2), configs: dic
     tally = {s: [Counter() for _ in seeds] for s in names}
     counts = Counter()
     for e in entries:
-        obj = load_object(root / e["file"])
+        obj = load_object(root / e["file"], bodies="all")
         counts[e["class"]] += 1
         marks: dict[str, list[str]] = {name: [] for name in names}
         covers: dict[str, Counter] = {name: Counter() for name in names}

@@ -49,6 +49,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--render", action="store_true", help="also write OUTDIR/grasp.png (multi-view picture)")
     g.add_argument("--glb", action="store_true", help="also write OUTDIR/scene.glb (the 3-D scene for any glTF viewer)")
     g.add_argument("--html", action="store_true", help="also write OUTDIR/grasp.html (self-contained 3-D viewer)")
+    g.add_argument("--max-seconds", type=float, metavar="S", help="stop an object's run after S seconds of wall time (default: no limit)")
+    g.add_argument("--bodies", choices=("largest", "all"), default="largest",
+                   help="a file of separate bodies (pieces that do not touch): grasp the largest (default), or all as one object")
     g.add_argument("--hand", metavar="HAND", help="put this hand on the object (a name from `gbc plugins` or a hand description YAML): "
                    "hand stage rlg, approach ompl unless the pipeline names one")
     _common(g, top=False)
@@ -58,6 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("-p", "--pipeline", metavar="PIPELINE.yaml")
     s.add_argument("-o", "--output", required=True, metavar="LABELS.seg")
     s.add_argument("--seed", type=int, metavar="N")
+    s.add_argument("--bodies", choices=("largest", "all"), default="largest", help="separate bodies: segment the largest (default) or all")
     _common(s, top=False)
 
     pl = sub.add_parser("plugins", help="list every stage's plugins and any plugin that failed to load")
@@ -168,15 +172,19 @@ def _warn(lines: Sequence[str]) -> None:
 
 def cmd_grasp(args: argparse.Namespace) -> int:
     from .config import load_config
+    from .destinations import atomic_write_text, check_folder
     from .meshio import load_object
-    from .output import atomic_write_text, write_result
+    from .output import RESULT_FILES, write_result
     from .pipeline import Pipeline
+    from .timelimit import TimeLimitExceeded, time_limit
 
+    if args.max_seconds is not None and not (args.max_seconds > 0 and args.max_seconds < float("inf")):
+        raise GBCError(f"grasp: --max-seconds must be a positive number of seconds (got {args.max_seconds})")
+    several = len(args.meshes) > 1
+    outdir = check_folder(args.outdir, ("batch.json",) if several else RESULT_FILES)  # before any work
     pm = _manager(args, progress=True)
     config = load_config(args.pipeline, pm, seed=args.seed, fingers=args.fingers, hand=args.hand)
     pipeline = Pipeline(config, pm)
-    outdir = Path(args.outdir)
-    several = len(args.meshes) > 1
     status = 0
     batch: list[dict[str, Any]] = []
     used: set[str] = set()
@@ -188,10 +196,16 @@ def cmd_grasp(args: argparse.Namespace) -> int:
         target = outdir / name if several else outdir
         row: dict[str, Any] = {"mesh": str(mesh_path), "outdir": str(target)}
         try:
-            obj = load_object(mesh_path)
-            result = pipeline.run(obj)
+            check_folder(target, RESULT_FILES)  # a blocked output fails this object alone, before its run
+            with time_limit(args.max_seconds, what=f"{mesh_path}: the run"):
+                obj = load_object(mesh_path, bodies=args.bodies)
+                result = pipeline.run(obj)
             json_path, seg_path = write_result(result, target)
-        except GBCError as exc:
+        except (GBCError, TimeLimitExceeded, OSError) as exc:
+            if isinstance(exc, OSError):  # a write that failed (disk full, permissions): this object's failure
+                exc = GBCError(f"{target}: cannot write the results: {exc.strerror or exc}")
+            elif isinstance(exc, TimeLimitExceeded):
+                exc = GBCError(f"{exc} (--max-seconds)")
             if args.debug:
                 traceback.print_exc()
             sys.stderr.write(f"gbc: error: {exc}\n")
@@ -203,7 +217,10 @@ def cmd_grasp(args: argparse.Namespace) -> int:
         print(_summary(result))
         print(f"  -> {json_path}  {seg_path}")
         if args.render or args.glb or args.html:
-            _pictures(json_path, args.render, args.glb, args.html, pm)
+            try:
+                _pictures(json_path, args.render, args.glb, args.html, pm)
+            except (GBCError, OSError) as exc:  # the grasp is written; a picture that fails is a warning
+                _warn([f"{target}: pictures not written: {exc}"])
         row.update(ok=result.success, grasp=str(json_path), force_closure=result.closure.found, epsilon=result.closure.best.epsilon if result.closure.best else None)
         batch.append(row)
         if not result.success:
@@ -233,6 +250,7 @@ def _pictures(json_path: Path, png: bool, glb: bool, page: bool, pm) -> None:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from .destinations import check_file
     from .render import export_glb, render_png
     from .scene import load_scene
 
@@ -240,11 +258,14 @@ def cmd_render(args: argparse.Namespace) -> int:
         w, h = (int(v) for v in args.size.lower().split("x"))
     except ValueError:
         raise GBCError(f"render: --size must look like 1200x900, got {args.size!r}") from None
-    scene = load_scene(args.grasp, args.mesh, manager=_manager(args))
-    _warn(scene.notes)
     out = Path(args.output) if args.output else Path(args.grasp).parent / "grasp.png"
     if out.suffix.lower() != ".png":
         raise GBCError(f"render: {out}: the picture must be a .png file (use --glb for 3-D)")
+    check_file(out)
+    if args.glb:
+        check_file(args.glb)
+    scene = load_scene(args.grasp, args.mesh, manager=_manager(args))
+    _warn(scene.notes)
     render_png(scene, out, size=(w, h))
     print(f"wrote {out}")
     if args.glb:
@@ -253,12 +274,13 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    from .destinations import check_file
     from .scene import load_scene
     from .viewer import write_viewer
 
+    out = check_file(Path(args.output) if args.output else Path(args.grasp).parent / "grasp.html")
     scene = load_scene(args.grasp, args.mesh, manager=_manager(args))
     _warn(scene.notes)
-    out = Path(args.output) if args.output else Path(args.grasp).parent / "grasp.html"
     print(f"wrote {write_viewer(scene, out)} (open it in any browser; no network needed)")
     return 0
 
@@ -297,16 +319,18 @@ def _summary(result) -> str:
 
 def cmd_segment(args: argparse.Namespace) -> int:
     from .config import load_config
+    from .destinations import check_file
     from .meshio import load_object
     from .output import write_seg
     from .pipeline import Pipeline
 
+    check_file(args.output)
     pm = _manager(args, progress=True)
     pipeline = Pipeline(load_config(args.pipeline, pm, seed=args.seed), pm)
-    obj = load_object(args.mesh)
+    obj = load_object(args.mesh, bodies=args.bodies)
     _warn(obj.warnings)
     seg = pipeline.segment(obj)
-    write_seg(args.output, seg.face_labels)
+    write_seg(args.output, obj.labels_for_input(seg.face_labels))
     parts = f"{seg.part_count} part{'s' if seg.part_count != 1 else ''}"
     print(f"{obj.source}: {parts} ({seg.method}), {obj.face_count} face labels -> {args.output}")
     return 0
@@ -391,7 +415,9 @@ def cmd_schema(args: argparse.Namespace) -> int:
 
     text = json.dumps(pipeline_json_schema(_manager(args)), indent=1) + "\n"
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+        from .destinations import atomic_write_text
+
+        atomic_write_text(args.output, text)
         print(f"wrote {args.output}")
     else:
         sys.stdout.write(text)
@@ -417,7 +443,7 @@ def cmd_evaluate_segmentation(args: argparse.Namespace) -> int:
     from .evaluation import METRICS, MeshGeometry, score_against_humans
     from .meshio import load_object
 
-    obj = load_object(args.mesh)
+    obj = load_object(args.mesh, bodies="all")  # labels refer to every face of the file
     labels = _read_labels(args.labels, obj.face_count, "the segmentation")
     files: list[Path] = []
     for ref in args.references:
@@ -465,8 +491,9 @@ def cmd_example(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in (".ply", ".obj", ".stl", ".off", ".glb"):
         raise GBCError(f"example: cannot write {out.suffix or 'a file without extension'}; use .ply, .obj, .stl, .off or .glb")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    mesh.export(out)
+    from .destinations import atomic_write
+
+    atomic_write(out, lambda tmp: mesh.export(tmp, file_type=out.suffix.lower()[1:]))
     print(f"wrote {out}: {args.name}, {len(mesh.faces)} faces, {len(mesh.vertices)} vertices")
     return 0
 
@@ -490,10 +517,11 @@ def cmd_ablate(args: argparse.Namespace) -> int:
 
 
 def cmd_train_selector(args: argparse.Namespace) -> int:
+    from .destinations import atomic_write, check_file
     from gbc_plugins.selectors.fragments import FRAGMENT_RATE
     from gbc_plugins.selectors.mlp_model import default_weights_path, train
 
-    out = Path(args.output) if args.output else default_weights_path()
+    out = check_file(Path(args.output) if args.output else default_weights_path())
     if args.members < 1:
         raise GBCError(f"train-selector: --members must be at least 1 (got {args.members})")
     if args.workers < 1:
@@ -503,8 +531,7 @@ def cmd_train_selector(args: argparse.Namespace) -> int:
         raise GBCError(f"train-selector: --fragments must be a probability between 0 and 1 (got {fragments})")
     weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members,
                              workers=args.workers, fragments=fragments)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    weights.save(out)
+    atomic_write(out, weights.save)
     print(f"trained {weights.members} MLP{'s' if weights.members > 1 else ''} on {weights.meta['samples']:,} pairs in {figures['train_seconds']:.1f} s (seed {args.seed})")
     print(f"held-back variants: pair accuracy {figures['pair_accuracy']:.1%} (clean), {figures['pair_accuracy_perturbed']:.1%} (perturbed); "
           f"object accuracy {figures['object_accuracy']:.1%}")
@@ -513,6 +540,7 @@ def cmd_train_selector(args: argparse.Namespace) -> int:
 
 
 def cmd_train_ranker(args: argparse.Namespace) -> int:
+    from .destinations import atomic_write, check_file
     from gbc_plugins.selectors.ranker_model import default_weights_path
     from gbc_plugins.selectors.ranker_training import train_ranker
 
@@ -520,11 +548,10 @@ def cmd_train_ranker(args: argparse.Namespace) -> int:
         raise GBCError(f"train-ranker: --workers must be at least 1 (got {args.workers})")
     if args.catalogue_variants < 0:
         raise GBCError(f"train-ranker: --catalogue-variants must be 0 or more (got {args.catalogue_variants})")
+    out = check_file(Path(args.output) if args.output else default_weights_path())
     start = time.perf_counter()
     weights, meta = train_ranker(args.labels, catalogue_variants=args.catalogue_variants, workers=args.workers)
-    out = Path(args.output) if args.output else default_weights_path()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    weights.save(out)
+    atomic_write(out, weights.save)
     print(f"trained on {meta['real_objects']} real objects × {len(meta['pipeline_seeds'])} pipeline seeds and "
           f"{meta['catalogue_objects']} catalogue objects in {time.perf_counter() - start:.0f} s")
     print(f"training objects: best part chosen on {meta['training_right']}/{meta['training_answerable']} that have one "
@@ -554,7 +581,9 @@ COMMANDS = {
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return COMMANDS[args.command](args)
+        code = COMMANDS[args.command](args)
+        sys.stdout.flush()  # inside the try: a reader that went away is met here, not at exit
+        return code
     except GBCError as exc:
         if args.debug:
             traceback.print_exc()
@@ -563,6 +592,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write("gbc: interrupted\n")
         return 130
+    except BrokenPipeError:  # the reader went away (`gbc plugins | head -1`): stop quietly, as a pipeline expects
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     except Exception as exc:  # a bug: say so in one line unless debugging
         if args.debug:
             raise

@@ -21,6 +21,8 @@ from .records import STAGES
 from .registration import PluginParams
 
 SCHEMA_VERSION = 1
+NO_PLUGIN = "none"
+"""The name of a stage's do-nothing plugin (no hand, no approach)."""
 FALLBACK_PARTS = 3
 FALLBACK_HELP = ("parts tried, in the selector's ranking, until one gets a force-closure grasp (and hand grasp and "
                  "approach, when those stages run); 1: the first part only")
@@ -118,6 +120,8 @@ def read_yaml(path: str | Path) -> Any:
 def parse_yaml(text: str, source: str) -> Any:
     try:
         return yaml.safe_load(text)
+    except RecursionError:
+        raise ConfigError(source, ["invalid YAML: nested too deeply"]) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
@@ -134,6 +138,8 @@ def _outer(data: Any, source: str) -> PipelineFile:
         return PipelineFile.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(source, _format_errors(exc)) from None
+    except RecursionError:
+        raise ConfigError(source, ["(top level): nested too deeply"]) from None
 
 
 def build_config(
@@ -179,6 +185,13 @@ def build_config(
             stages[stage] = StageChoice(stage, plugin, plugin.spec.params.model_validate(params))
         except ValidationError as exc:
             problems.extend(_format_errors(exc, ("stages", stage, "params")))
+            continue
+        if plugin.spec.check is not None:
+            problems.extend(f"stages.{stage}.params.{p}" for p in plugin.spec.check(stages[stage].params, manager))
+    for stage, choice in stages.items():
+        for needed in choice.plugin.spec.needs:
+            if needed in stages and stages[needed].plugin.name == NO_PLUGIN:
+                problems.append(f"stages.{stage}: plugin {choice.plugin.name!r} needs a {needed} stage, but stages.{needed} is {NO_PLUGIN!r}")
     if problems:
         raise ConfigError(source, problems)
     return PipelineConfig(source, user.version, user.seed if seed is None else seed, stages, user.fallback_parts)

@@ -6,7 +6,10 @@ imperfect input (open surface, non-manifold edges, degenerate faces) is accepted
 """
 from __future__ import annotations
 
+import io
+from dataclasses import replace
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import trimesh
@@ -15,13 +18,14 @@ from .errors import MeshError
 from .records import ObjectModel
 from .surface import duplicate_face_count
 
+Bodies = Literal["largest", "all"]
 SUPPORTED_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 DEFAULT_MAX_FACES = 5_000_000
 LARGE_EXTENT_M = 10.0
 
 
-def load_object(path: str | Path, *, max_faces: int = DEFAULT_MAX_FACES) -> ObjectModel:
-    """Read and validate a mesh file (units: metres)."""
+def load_object(path: str | Path, *, max_faces: int = DEFAULT_MAX_FACES, bodies: Bodies = "largest") -> ObjectModel:
+    """Read and validate a mesh file (units: metres). ``bodies``: see :func:`object_from_mesh`."""
     p = Path(path)
     if not p.exists():
         raise MeshError(p, "file not found")
@@ -32,12 +36,30 @@ def load_object(path: str | Path, *, max_faces: int = DEFAULT_MAX_FACES) -> Obje
         raise MeshError(p, f"unsupported mesh format {suffix or '(none)'!r}; use one of {', '.join(SUPPORTED_SUFFIXES)}")
     if p.stat().st_size == 0:
         raise MeshError(p, "empty file")
+    source, notes = _text_as_utf8(p) if suffix in TEXT_SUFFIXES else (str(p), ())
     try:
-        loaded = trimesh.load(str(p), process=False)
+        loaded = trimesh.load(source, file_type=suffix[1:], process=False)
     except Exception as exc:  # trimesh raises many types for malformed files
         raise MeshError(p, f"cannot read as {suffix[1:].upper()}: {type(exc).__name__}: {exc}") from None
     mesh = _as_single_mesh(loaded, p)
-    return object_from_mesh(mesh, p, max_faces=max_faces)
+    obj = object_from_mesh(mesh, p, max_faces=max_faces, bodies=bodies)
+    return replace(obj, warnings=tuple(notes) + obj.warnings) if notes else obj
+
+
+TEXT_SUFFIXES = (".obj", ".off")
+"""Formats that are always text: read here, so bytes that are not UTF-8 (a Latin-1 comment) are
+decoded leniently instead of sending trimesh to guess the encoding."""
+
+
+def _text_as_utf8(path: Path) -> tuple[object, tuple[str, ...]]:
+    """The file itself when it is UTF-8; else its text decoded as Latin-1, as a UTF-8 stream."""
+    data = path.read_bytes()
+    try:
+        data.decode("utf-8")
+        return str(path), ()
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")
+        return io.BytesIO(text.encode("utf-8")), ("the file is not UTF-8: read as Latin-1 (comments and names may look odd)",)
 
 
 def _as_single_mesh(loaded: object, path: Path) -> trimesh.Trimesh:
@@ -58,8 +80,31 @@ def _as_single_mesh(loaded: object, path: Path) -> trimesh.Trimesh:
     raise MeshError(path, f"contains no faces (read as {type(loaded).__name__})")
 
 
-def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, max_faces: int = DEFAULT_MAX_FACES) -> ObjectModel:
-    """Validate a triangle mesh and derive the object figures (centre of mass, torque scale)."""
+def _orient_consistently(mesh: trimesh.Trimesh) -> int:
+    """Flip faces wound against their neighbours (trimesh's traversal, in place, face order kept);
+    returns how many faces were flipped. A contact normal depends on every face's winding."""
+    if mesh.is_winding_consistent:
+        return 0
+    before = _cyclic_start(mesh.faces)
+    trimesh.repair.fix_winding(mesh)
+    return int((_cyclic_start(mesh.faces) != before).any(axis=1).sum())
+
+
+def _cyclic_start(faces: np.ndarray) -> np.ndarray:
+    """Each face's vertex cycle started at its smallest index: equal rows mean equal winding."""
+    f = np.asarray(faces)
+    shift = np.argmin(f, axis=1)
+    rows = np.arange(len(f))[:, None]
+    return f[rows, (shift[:, None] + np.arange(3)) % 3]
+
+
+def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, max_faces: int = DEFAULT_MAX_FACES,
+                     bodies: Bodies = "largest") -> ObjectModel:
+    """Validate a triangle mesh and derive the object figures (centre of mass, torque scale).
+
+    A mesh of separate bodies (pieces that do not touch: two objects in one file) is one object
+    only with ``bodies="all"``; by default the largest body is the object and the others are left
+    out, with a warning that says so (their faces get label -1 in written segmentations)."""
     p = Path(source)
     vertices = np.asarray(mesh.vertices, dtype=float)
     faces = np.asarray(mesh.faces, dtype=np.int64)
@@ -100,9 +145,29 @@ def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, ma
     non_manifold = int((edge_counts > 2).sum())
     if non_manifold:
         warnings.append(f"{non_manifold} non-manifold edges (shared by more than two faces)")
+    input_faces = None
+    groups = separate_bodies(merged)
+    if len(groups) > 1:
+        sizes = [int(len(g)) for g in groups]
+        if bodies == "all":
+            warnings.append(f"{len(groups)} separate bodies (pieces that do not touch) treated as one object: "
+                            "its centre of mass may lie between them")
+        else:
+            keep = np.sort(groups[int(np.argmax([merged.area_faces[g].sum() for g in groups]))])
+            warnings.append(f"{len(groups)} separate bodies (pieces that do not touch: {' and '.join(f'{n:,}' for n in sizes)} faces): "
+                            f"the largest ({len(keep):,} faces) is the object; the other faces are left out (label -1 in segmentation.seg)")
+            input_faces = keep
+            merged = trimesh.Trimesh(merged.vertices, merged.faces[keep], process=False)
+            merged.remove_unreferenced_vertices()
+            areas = merged.area_faces
+    flipped = _orient_consistently(merged)
     watertight = bool(merged.is_watertight and merged.is_winding_consistent)
     if watertight and merged.volume < 0:
         merged.invert()  # outward normals: every wrench computation depends on them
+        flipped = len(merged.faces) - flipped
+    if flipped:
+        warnings.append(f"{flipped} of {len(merged.faces)} faces were wound against their neighbours"
+                        f"{' or inward' if watertight else ''}: flipped{' outward' if watertight else ' to match them'} (winding repaired)")
     if watertight and merged.volume > 0:
         com = np.asarray(merged.center_mass, dtype=float)
     else:
@@ -111,4 +176,39 @@ def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, ma
         com = (merged.triangles_center * areas[:, None]).sum(axis=0) / areas.sum()
     torque_scale = float(np.linalg.norm(merged.vertices - com, axis=1).max())
     com.setflags(write=False)
-    return ObjectModel(source=p, mesh=merged, center_of_mass=com, torque_scale=torque_scale, watertight=watertight, warnings=tuple(warnings))
+    if input_faces is not None:
+        input_faces.setflags(write=False)
+    return ObjectModel(source=p, mesh=merged, center_of_mass=com, torque_scale=torque_scale, watertight=watertight, warnings=tuple(warnings),
+                       input_faces=input_faces, input_face_count=len(faces) if input_faces is not None else None)
+
+
+BODY_GAP = 0.01
+"""Pieces whose bounding boxes come within this fraction of the mesh's diagonal of each other touch:
+they are one body (a CAD handle modelled apart from the cup it sits on)."""
+
+
+def separate_bodies(mesh: trimesh.Trimesh) -> list[np.ndarray]:
+    """Face indices of each separate body: connected pieces grouped when their bounding boxes,
+    grown by BODY_GAP, overlap (so parts modelled apart but touching stay together)."""
+    count = len(mesh.faces)
+    piece = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=count)
+    n = int(piece.max()) + 1 if count else 0
+    if n <= 1:
+        return [np.arange(count)]
+    corners = mesh.vertices[mesh.faces]  # (F, 3, 3)
+    lo = np.full((n, 3), np.inf)
+    hi = np.full((n, 3), -np.inf)
+    np.minimum.at(lo, piece, corners.min(axis=1))
+    np.maximum.at(hi, piece, corners.max(axis=1))
+    gap = BODY_GAP * float(np.linalg.norm(mesh.extents))
+    touching = ((lo[:, None] - gap <= hi[None]) & (lo[None] - gap <= hi[:, None])).all(axis=-1)
+    body = connected_groups(touching)
+    return [np.flatnonzero(body[piece] == b) for b in range(int(body.max()) + 1)]
+
+
+def connected_groups(adjacent: np.ndarray) -> np.ndarray:
+    """Group number of each node of a symmetric boolean adjacency matrix (groups numbered from 0)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    return connected_components(csr_matrix(adjacent), directed=False)[1]

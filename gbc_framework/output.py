@@ -122,6 +122,6 @@ def write_result(result: PipelineResult, outdir: str | Path) -> tuple[Path, Path
     out = check_folder(outdir, RESULT_FILES[:2])
     seg_path = out / "segmentation.seg"
     json_path = out / "grasp.json"
-    write_seg(seg_path, result.segmentation.face_labels)
+    write_seg(seg_path, result.object.labels_for_input(result.segmentation.face_labels))
     atomic_write_text(json_path, json.dumps(result_dict(result, seg_path.name), indent=1, allow_nan=False) + "\n")
     return json_path, seg_path

@@ -43,9 +43,10 @@ def frozen_array(values: Any, dtype: Any = float, shape_tail: tuple[int, ...] | 
 class ObjectModel:
     """A loaded object: merged-vertex mesh whose faces are the input file's faces, in input order.
 
-    ``mesh.faces[i]`` is input face ``i`` (vertices merged for connectivity only), so every per-face
-    label maps back to the file. ``center_of_mass`` is the volume centroid of a watertight mesh, the
-    area centroid otherwise; ``torque_scale`` is the largest distance from it to the surface.
+    ``mesh.faces[i]`` is input face ``input_faces[i]`` (all of them, ``i`` itself, unless a file
+    holds separate bodies and only one is grasped), vertices merged for connectivity only, so every
+    per-face label maps back to the file. ``center_of_mass`` is the volume centroid of a watertight
+    mesh, the area centroid otherwise; ``torque_scale`` is the largest distance from it to the surface.
     """
 
     source: Path
@@ -54,6 +55,24 @@ class ObjectModel:
     torque_scale: float
     watertight: bool
     warnings: tuple[str, ...] = ()
+    input_faces: np.ndarray | None = None
+    input_face_count: int | None = None
+
+    def labels_for_input(self, labels: np.ndarray, fill: int = -1) -> np.ndarray:
+        """Per-face labels of this mesh in the input file's face order (``fill`` on faces not used)."""
+        labels = np.asarray(labels)
+        if self.input_faces is None:
+            return labels
+        out = np.full(int(self.input_face_count or 0), fill, dtype=labels.dtype)
+        out[self.input_faces] = labels
+        return out
+
+    def labels_from_input(self, labels: np.ndarray) -> np.ndarray:
+        """Per-input-face labels restricted to this mesh's faces (the inverse of labels_for_input)."""
+        labels = np.asarray(labels)
+        if self.input_faces is None or len(labels) != self.input_face_count:
+            return labels
+        return labels[self.input_faces]
 
     @property
     def name(self) -> str:

@@ -2,15 +2,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Iterable
 
 from pydantic import BaseModel, ConfigDict
 
 
 class PluginParams(BaseModel):
-    """Base of every plugin's params model: unknown keys are rejected, values are validated."""
+    """Base of every plugin's params model: unknown keys are rejected, values are validated, and
+    a number must be finite (``.inf`` would lift a budget for ever)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class NoParams(PluginParams):
@@ -25,6 +26,11 @@ class StagePlugin:
     factory: Callable[[Any], Any]
     params: type[PluginParams] = NoParams
     description: str = ""
+    needs: tuple[str, ...] = ()
+    """Stages whose plugin must not be ``none`` for this one to work (``ompl`` approaches a hand)."""
+    check: Callable[[Any, Any], Iterable[str]] | None = None
+    """``check(params, manager)``: problems with validated params that need the registry (a hand
+    name), each ``"field: message"``; run by ``build_config``, so ``gbc validate`` reports them."""
 
 
 @dataclass(frozen=True)

@@ -105,7 +105,7 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
     obj = load_object(source)
     mesh = obj.mesh
     seg_file = base / "segmentation.seg"
-    labels = read_seg(seg_file) if seg_file.is_file() else np.zeros(len(mesh.faces), dtype=np.int64)
+    labels = obj.labels_from_input(read_seg(seg_file)) if seg_file.is_file() else np.zeros(len(mesh.faces), dtype=np.int64)
     if len(labels) != len(mesh.faces):
         raise SceneError(f"{seg_file}: {len(labels)} labels for {len(mesh.faces)} faces of {source}")
     selection = data.get("selection") or {}

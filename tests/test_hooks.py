@@ -101,7 +101,7 @@ class LastSelector:
 def test_hook_gbc_selectors(two_boxes_path):
     from gbc_framework.meshio import load_object
 
-    result = _pipeline(LastSelector(), {"segmenter": {"plugin": "components"}, "selector": {"plugin": "last"}}).run(load_object(two_boxes_path))
+    result = _pipeline(LastSelector(), {"segmenter": {"plugin": "components"}, "selector": {"plugin": "last"}}).run(load_object(two_boxes_path, bodies="all"))
     assert result.selection.method == "last" and result.selection.part_label == 1
 
 

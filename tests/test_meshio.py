@@ -40,8 +40,45 @@ def test_scene_with_two_meshes_is_merged_in_order(tmp_path):
     scene = trimesh.Scene([a, b])
     path = tmp_path / "scene.glb"
     scene.export(path)
-    obj = load_object(path)
+    obj = load_object(path, bodies="all")
     assert obj.face_count == len(a.faces) + len(b.faces)
+    assert any("2 separate bodies" in w and "centre of mass may lie between them" in w for w in obj.warnings)
+
+
+def test_separate_bodies_grasp_the_largest_and_say_so(tmp_path):
+    a = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
+    b = trimesh.creation.icosphere(radius=0.03)
+    b.apply_translation([0.3, 0, 0])
+    path = tmp_path / "scene.glb"
+    trimesh.Scene([b, a]).export(path)
+    obj = load_object(path)
+    assert obj.face_count == len(a.faces) and obj.input_face_count == len(a.faces) + len(b.faces)
+    np.testing.assert_allclose(obj.center_of_mass, 0.0, atol=1e-12)  # the box's, not a point between the two
+    (warning,) = [w for w in obj.warnings if "separate bodies" in w]
+    assert f"the largest ({len(a.faces)} faces) is the object" in warning
+    full = obj.labels_for_input(np.arange(obj.face_count))
+    assert (full == -1).sum() == len(b.faces) and (full[obj.input_faces] == np.arange(len(a.faces))).all()
+    np.testing.assert_array_equal(obj.labels_from_input(full), np.arange(obj.face_count))
+
+
+def test_touching_pieces_are_one_body():
+    cup = trimesh.creation.box(extents=[0.1, 0.1, 0.1])
+    handle = trimesh.creation.box(extents=[0.02, 0.02, 0.06])
+    handle.apply_translation([0.06, 0, 0])  # a separate piece, set against the side
+    obj = object_from_mesh(trimesh.util.concatenate([cup, handle]), "cup.stl")
+    assert obj.face_count == 24 and obj.input_faces is None and not any("bodies" in w for w in obj.warnings)
+
+
+def test_inconsistent_winding_is_repaired_and_said():
+    box = trimesh.creation.box(extents=[0.05, 0.06, 0.15])
+    faces = box.faces.copy()
+    faces[:6] = faces[:6, ::-1]
+    obj = object_from_mesh(trimesh.Trimesh(box.vertices, faces, process=False), "box.ply")
+    assert obj.watertight and obj.mesh.volume > 0
+    outward = np.einsum("ij,ij->i", obj.mesh.face_normals, obj.mesh.triangles_center - obj.center_of_mass)
+    assert (outward > 0).all()
+    assert any("6 of 12 faces were wound" in w and "winding repaired" in w for w in obj.warnings)
+    assert not any("not watertight" in w for w in obj.warnings)
 
 
 def test_inverted_mesh_gets_outward_normals():

@@ -65,7 +65,7 @@ def test_grasps_are_ranked_by_epsilon(mug):
 
 
 def test_components_and_largest_pick_the_bigger_box(two_boxes_path):
-    obj = load_object(two_boxes_path)
+    obj = load_object(two_boxes_path, bodies="all")
     result = _run(obj, {"segmenter": {"plugin": "components"}, "selector": {"plugin": "largest"}})
     assert len(result.parts) == 2
     big = max(result.parts, key=lambda p: p.area)

@@ -246,7 +246,7 @@ def test_full_chain_on_catalogue_objects_picks_the_human_choice(name, grasp):
 def test_baseline_selectors(name, manager, two_boxes_path):
     from gbc_framework.meshio import load_object
 
-    obj = load_object(two_boxes_path)
+    obj = load_object(two_boxes_path, bodies="all")
     result = Pipeline(build_config({"stages": {"segmenter": {"plugin": "components"}, "selector": {"plugin": name},
                                                "closure": {"plugin": "prop1", "params": {"max_seconds": 1}}}}, manager), manager).run(obj)
     areas = {p.label: p.area for p in result.parts}

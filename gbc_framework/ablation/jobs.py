@@ -6,43 +6,20 @@ variant. Any failure becomes a row with its error class and message: a job never
 from __future__ import annotations
 
 import os
-import signal
 import time
 import traceback
 from pathlib import Path
-from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 
+from ..timelimit import TimeLimitExceeded, time_limit
+
 _PIPELINES: dict[str, Any] = {}
 
 
-class JobTimeout(Exception):
+class JobTimeout(TimeLimitExceeded):
     """The job ran past the ablation's per-job time limit."""
-
-
-@contextmanager
-def time_limit(seconds: float):
-    """Raise JobTimeout in this (main) thread after ``seconds`` (Unix; no limit elsewhere)."""
-    if not hasattr(signal, "setitimer") or seconds <= 0:
-        yield
-        return
-
-    def _raise(signum, frame):
-        raise JobTimeout(f"job exceeded the time limit of {seconds:g} s")
-
-    try:
-        old = signal.signal(signal.SIGALRM, _raise)
-    except ValueError:  # not in the main thread (e.g. a threaded Dask worker): no limit
-        yield
-        return
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def job_id(variant: str, item: str, seed: int) -> str:
@@ -98,7 +75,7 @@ def run_job(job: dict) -> dict[str, Any]:
                            "settings": job.get("settings")}
     row.update({f"choice_{k}": v for k, v in job["choices"].items()})
     try:
-        with time_limit(job["timeout"]):
+        with time_limit(job["timeout"], JobTimeout, "job"):
             pipeline = _pipeline(job["variant"], job["pipeline"], job["seed"])
             obj = load_object(job["item"]["mesh"])
             row.update(faces=obj.face_count, vertices=obj.vertex_count)
@@ -123,13 +100,14 @@ def run_job(job: dict) -> dict[str, Any]:
         row.update({f"time_{k}": float(v) for k, v in result.timings.items()})
         labels = job["item"].get("labels")
         if labels:
-            row.update(selection_verdict(labels, chosen_parts(labels, result.segmentation.face_labels, result.selection.part_label)))
+            face_labels = obj.labels_for_input(result.segmentation.face_labels)  # labels.json counts the file's faces
+            row.update(selection_verdict(labels, chosen_parts(labels, face_labels, result.selection.part_label)))
         segs = job["item"].get("segmentations")
         if segs:
             from ..evaluation import MeshGeometry, score_against_humans
             from ..output import read_seg
 
-            scores = score_against_humans(result.segmentation.face_labels, [read_seg(s) for s in segs], MeshGeometry.of(obj.mesh))
+            scores = score_against_humans(result.segmentation.face_labels, [obj.labels_from_input(read_seg(s)) for s in segs], MeshGeometry.of(obj.mesh))
             row.update({f"seg_{k}": v for k, v in scores.items()})
     except BaseException as exc:  # a failing job is a row, never the end of the run
         if isinstance(exc, KeyboardInterrupt):

@@ -212,4 +212,5 @@ class OmplApproach:
 
 @hookimpl
 def gbc_approach_planners():
-    yield StagePlugin("ompl", OmplApproach, OmplParams, "OMPL SE(3) approach of the wrist (RRTConnect by default), coal collision checks")
+    yield StagePlugin("ompl", OmplApproach, OmplParams, "OMPL SE(3) approach of the wrist (RRTConnect by default), coal collision checks",
+                      needs=("hand",))

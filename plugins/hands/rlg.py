@@ -21,6 +21,7 @@ The budget is ``max_seconds`` / ``max_poses``; a failed placement says why (coun
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from collections import Counter
 
 import numpy as np
@@ -29,6 +30,7 @@ from pydantic import Field
 
 from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.contacts import sample_surface, unusable_part
+from gbc_framework.errors import ConfigError
 from gbc_framework.records import ClosureResult, FingerContact, HandGrasp, ObjectModel, Part
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import (contact_wrenches, force_closure, friction_cone_edges, hull_quality, may_be_force_closure,
@@ -36,7 +38,7 @@ from gbc_framework.wrench import (contact_wrenches, force_closure, friction_cone
 from gbc_plugins.closure.wrench_basis import BETA_TOLERANCE, basis_inverses, cone_margins
 
 from .collision import HandCollider
-from .hand_cache import resolve_hand
+from .hand_cache import is_description_path, resolve_hand
 from .ik import HandIK
 from .palm_poses import PalmPoses, in_spheres, interleave
 from .workspace import finger_workspaces, reach_maps
@@ -89,9 +91,7 @@ class RlgPlacer:
         self.finger = {f.name: f for f in self.hand.fingers}
         n = self.params.fingers or len(self.hand.fingers)
         if n > len(self.hand.fingers):
-            from gbc_framework.errors import ConfigError
-
-            raise ConfigError(f"hand {self.hand.name!r} has {len(self.hand.fingers)} fingers; fingers: {n} asked")
+            raise ConfigError("stages.hand.params", [f"fingers: hand {self.hand.name!r} has {len(self.hand.fingers)} fingers, {n} asked"])
         names = [f.name for f in self.hand.fingers]
         last = "thumb" if "thumb" in names[:n] else names[n - 1]  # the opposing finger closes the grasp
         self.order = [x for x in names[:n] if x != last] + [last]
@@ -332,6 +332,19 @@ def _draw_sets(reach: list[np.ndarray], points: np.ndarray, gap: float, count: i
     return sets[ok]
 
 
+def check_hand(params: RlgParams, manager) -> list[str]:
+    """The hand must be registered, or a hand description file that exists (checked when the
+    pipeline is validated, before any object is read)."""
+    if is_description_path(params.hand):
+        return [] if Path(params.hand).is_file() else [f"hand: hand description file {params.hand!r} not found"]
+    hands = manager.hands()
+    if params.hand in hands:
+        count = hands[params.hand].spec.fingers
+        return [f"fingers: hand {params.hand!r} has {count} fingers, {params.fingers} asked"] if count and params.fingers > count else []
+    return [f"hand: unknown hand {params.hand!r}; choose one of: {', '.join(hands) or '(none installed)'}, or give a hand description YAML"]
+
+
 @hookimpl
 def gbc_hand_placers():
-    yield StagePlugin("rlg", RlgPlacer, RlgParams, "RLG placement of a real hand: workspace spheres, Prop-1 last finger, IK, coal collisions")
+    yield StagePlugin("rlg", RlgPlacer, RlgParams, "RLG placement of a real hand: workspace spheres, Prop-1 last finger, IK, coal collisions",
+                      check=check_hand)

@@ -120,7 +120,7 @@ def segment_labelled(item: LabelledObject, seed: int, pipeline_config: dict[str,
 
     pm = PluginManager(autoload=False)
     pipeline = Pipeline(build_config({**(pipeline_config or {}), "seed": seed}, pm), pm)
-    obj = load_object(item.path)
+    obj = load_object(item.path, bodies="all")  # labels count every face of the file
     seg = pipeline.segment(obj)
     parts = parts_from_segmentation(obj, seg)
     prims = tuple(pipeline.plugins["primitives"].fit(obj, parts, pipeline.context("primitives")))

@@ -97,6 +97,8 @@ def load_weights(path: str | Path | None = None) -> MLPWeights:
     if meta.get("feature_version") != FEATURE_VERSION or weights.w1.shape[1] != PAIR_FEATURES:
         raise GBCError(f"{p}: weights for feature version {meta.get('feature_version')} ({weights.w1.shape[1]} inputs); "
                        f"this GBC expects version {FEATURE_VERSION} ({PAIR_FEATURES} inputs): retrain with 'gbc train-selector'")
+    if not all(np.isfinite(a).all() for a in (weights.w1, weights.b1, weights.w2, weights.b2, weights.mean, weights.scale)):
+        raise GBCError(f"{p}: the weights hold NaN or infinite values (a corrupt file or a diverged training): retrain with 'gbc train-selector'")
     return weights
 
 

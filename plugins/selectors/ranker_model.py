@@ -73,6 +73,8 @@ def load_weights(path: str | Path | None = None) -> RankerWeights:
             k += 1
         layers.append(tuple(layer))
     meta = {k[5:]: v.item() if v.ndim == 0 else v.tolist() for k, v in data.items() if k.startswith("meta_")}
+    if not all(np.isfinite(np.asarray(a, dtype=float)).all() for a in (data["mean"], data["scale"], *(a for layer in layers for a in layer))):
+        raise GBCError(f"{path}: the ranker weights hold NaN or infinite values (a corrupt file or a diverged training): retrain with 'gbc train-ranker'")
     return RankerWeights(data["mean"], data["scale"], tuple(layers), meta)
 
 
