@@ -183,13 +183,14 @@ def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, ma
 
 
 BODY_GAP = 0.01
-"""Pieces whose bounding boxes come within this fraction of the mesh's diagonal of each other touch:
-they are one body (a CAD handle modelled apart from the cup it sits on)."""
+"""Pieces closer than this fraction of the mesh's diagonal touch: they are one body (a CAD handle
+modelled apart from the cup it sits on)."""
 
 
 def separate_bodies(mesh: trimesh.Trimesh) -> list[np.ndarray]:
-    """Face indices of each separate body: connected pieces grouped when their bounding boxes,
-    grown by BODY_GAP, overlap (so parts modelled apart but touching stay together)."""
+    """Face indices of each separate body. Connected pieces form one body unless a gap of at least
+    BODY_GAP splits them along an axis, recursively (two objects side by side in one file); a
+    triangle soup of touching pieces stays one body. O(n log n) in the number of pieces."""
     count = len(mesh.faces)
     piece = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=count)
     n = int(piece.max()) + 1 if count else 0
@@ -201,14 +202,18 @@ def separate_bodies(mesh: trimesh.Trimesh) -> list[np.ndarray]:
     np.minimum.at(lo, piece, corners.min(axis=1))
     np.maximum.at(hi, piece, corners.max(axis=1))
     gap = BODY_GAP * float(np.linalg.norm(mesh.extents))
-    touching = ((lo[:, None] - gap <= hi[None]) & (lo[None] - gap <= hi[:, None])).all(axis=-1)
-    body = connected_groups(touching)
-    return [np.flatnonzero(body[piece] == b) for b in range(int(body.max()) + 1)]
-
-
-def connected_groups(adjacent: np.ndarray) -> np.ndarray:
-    """Group number of each node of a symmetric boolean adjacency matrix (groups numbered from 0)."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    return connected_components(csr_matrix(adjacent), directed=False)[1]
+    body = np.zeros(n, dtype=np.int64)
+    pending, groups = [np.arange(n)], 0
+    while pending:
+        members = pending.pop()
+        for axis in range(3):
+            order = members[np.argsort(lo[members, axis], kind="stable")]
+            reach = np.maximum.accumulate(hi[order, axis])
+            cuts = np.flatnonzero(lo[order[1:], axis] > reach[:-1] + gap) + 1
+            if len(cuts):
+                pending.extend(np.split(order, cuts))
+                break
+        else:  # no axis separates them: one body
+            body[members] = groups
+            groups += 1
+    return [np.flatnonzero(body[piece] == b) for b in range(groups)]

@@ -24,7 +24,7 @@ def _three_pieces():
     mid.apply_translation([0.3, 0, 0])
     crumb = trimesh.creation.box(extents=[0.005, 0.005, 0.005])
     crumb.apply_translation([0.0, 0.2, 0])
-    return object_from_mesh(trimesh.util.concatenate([big, mid, crumb]), "pieces.stl")
+    return object_from_mesh(trimesh.util.concatenate([big, mid, crumb]), "pieces.stl", bodies="all")
 
 
 def test_components_finds_each_piece():
