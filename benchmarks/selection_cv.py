@@ -127,9 +127,10 @@ TRIED = (
 
 
 def source_key() -> str:
-    """What segmentations and fits depend on: the segmenter, fitter and surface code."""
+    """What segmentations and fits depend on: the mesh reader, the segmenter, fitter and surface code."""
     root = HERE.parent
-    files = sorted([*(root / "plugins" / "segmenters").glob("*.py"), *(root / "plugins" / "primitives").glob("*.py"), root / "gbc_framework" / "surface.py"])
+    files = sorted([*(root / "plugins" / "segmenters").glob("*.py"), *(root / "plugins" / "primitives").glob("*.py"), root / "gbc_framework" / "surface.py",
+                    root / "gbc_framework" / "meshio.py", root / "plugins" / "selectors" / "labelled.py"])
     return hashlib.sha1(b"".join(f.read_bytes() for f in files)).hexdigest()
 
 

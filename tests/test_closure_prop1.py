@@ -175,7 +175,7 @@ def test_a_zero_area_part_is_a_recorded_reason(plugin, mug):
     from gbc_framework.records import Part
 
     tri = trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0.2, 0, 0], [0, 0, 0.1], [0, 0.1, 0.1], [0, 0.2, 0.1]], [[0, 1, 2], [3, 4, 5]], process=False)
-    obj = object_from_mesh(trimesh.util.concatenate([trimesh.creation.box(extents=[0.05, 0.05, 0.05]), tri]), "debris.ply")
+    obj = object_from_mesh(trimesh.util.concatenate([trimesh.creation.box(extents=[0.05, 0.05, 0.05]), tri]), "debris.ply", bodies="all")
     part = Part(1, np.array([12, 13]), 0.0, np.zeros(3), np.zeros(3))
     pm = PluginManager(autoload=False)
     choice = build_config({"stages": {"closure": {"plugin": plugin}}}, pm).stages["closure"]

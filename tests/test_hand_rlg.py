@@ -160,11 +160,13 @@ def test_fallback_to_one_finger_fewer_keeps_the_free_finger_clear(cylinder_path,
         assert g.success or "(4 or 3 fingers)" in g.reason
 
 
-def test_unknown_hand_fails_when_the_pipeline_is_built(manager):
-    from gbc_framework.errors import PluginError
+def test_unknown_hand_fails_when_the_pipeline_is_validated(manager):
+    from gbc_framework.errors import ConfigError
 
-    with pytest.raises(PluginError, match="unknown hand 'robotiq'; choose one of: .*dlr"):
+    with pytest.raises(ConfigError, match="stages.hand.params.hand: unknown hand 'robotiq'; choose one of: .*dlr"):
         _pipeline(manager, hand="robotiq")
+    with pytest.raises(ConfigError, match="stages.hand.params.hand: hand description file 'no/such/hand.yaml' not found"):
+        _pipeline(manager, hand="no/such/hand.yaml")
 
 
 def test_unknown_planner_is_a_config_error(manager):

@@ -90,7 +90,7 @@ def test_disconnected_pieces_and_open_surfaces():
     b = trimesh.creation.icosphere(3, 0.03)
     b.apply_translation([0.2, 0, 0])
     both = trimesh.util.concatenate([a, b])
-    seg = _segment(object_from_mesh(both, "two.stl"))
+    seg = _segment(object_from_mesh(both, "two.stl", bodies="all"))
     assert seg.part_count == 2
     opened = trimesh.Trimesh(a.vertices, a.faces[a.triangles_center[:, 2] < 0.03], process=False)
     assert _segment(object_from_mesh(opened, "open.stl")).part_count == 1

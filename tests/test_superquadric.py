@@ -161,7 +161,7 @@ def test_plugin_marks_unfittable_parts_unknown_and_goes_on(mug):
     flat = trimesh.creation.box(extents=[0.1, 0.1, 0.1]).subdivide().subdivide()
     flat = flat.submesh([np.flatnonzero(flat.triangles_center[:, 2] > 0.049)], append=True)  # the top face only
     flat.apply_translation([0.3, 0, 0])
-    obj = object_from_mesh(trimesh.util.concatenate([trimesh.creation.box(extents=[0.04, 0.05, 0.1]), flat]), "mixed.stl")
+    obj = object_from_mesh(trimesh.util.concatenate([trimesh.creation.box(extents=[0.04, 0.05, 0.1]), flat]), "mixed.stl", bodies="all")
     labels = np.r_[np.zeros(12, dtype=int), np.ones(len(flat.faces), dtype=int)]
     parts = parts_from_segmentation(obj, Segmentation(labels, "test"))
     ctx = RunContext(0, np.random.default_rng(0), "primitives")

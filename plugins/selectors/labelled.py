@@ -147,7 +147,7 @@ def segment_catalogue(template_index: int, variant: int, seed: int = 0) -> Segme
     template = CATALOGUE[template_index]
     rng = np.random.default_rng([seed, template_index, variant])
     placed = place_parts(template, rng)
-    obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"catalogue/{template.name}-{variant}")
+    obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"catalogue/{template.name}-{variant}", bodies="all")
     segmenter, fitter = default_stages()
     seg = segmenter.segment(obj, RunContext(seed, np.random.default_rng([seed, template_index, variant, 0]), "segmenter"))
     parts = parts_from_segmentation(obj, seg)

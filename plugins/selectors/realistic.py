@@ -72,7 +72,7 @@ def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     feats, labels = [], []
     for v in range(variants):
         placed = place_parts(t, rng)
-        obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"{t.name}-{v}")
+        obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"{t.name}-{v}", bodies="all")  # parts are labelled per face
         seg = segmenter.segment(obj, RunContext(seed, np.random.default_rng([seed, ti, v]), "segmenter"))
         parts = parts_from_segmentation(obj, seg)
         prims = fitter.fit(obj, parts, RunContext(seed, np.random.default_rng([seed, ti, v, 1]), "primitives"))
