@@ -172,7 +172,7 @@ def _warn(lines: Sequence[str]) -> None:
 
 def cmd_grasp(args: argparse.Namespace) -> int:
     from .config import load_config
-    from .destinations import atomic_write_text, check_folder
+    from .destinations import check_folder
     from .meshio import load_object
     from .output import RESULT_FILES, write_result
     from .pipeline import Pipeline
@@ -212,6 +212,8 @@ def cmd_grasp(args: argparse.Namespace) -> int:
             status = max(status, 2 if isinstance(exc, MeshError) else 1)
             row.update(ok=False, error=str(exc), error_type=type(exc).__name__)
             batch.append(row)
+            if several:
+                _write_batch(outdir, batch)
             continue
         _warn(result.warnings)
         print(_summary(result))
@@ -225,11 +227,19 @@ def cmd_grasp(args: argparse.Namespace) -> int:
         batch.append(row)
         if not result.success:
             status = max(status, 1)
+        if several:  # after every object: a process killed mid-batch keeps the record of the finished ones
+            _write_batch(outdir, batch)
     if several:
-        atomic_write_text(outdir / "batch.json", json.dumps({"schema": "gbc.batch/1", "objects": batch}, indent=1) + "\n")
+        _write_batch(outdir, batch)
         done = sum(1 for r in batch if r.get("ok"))
         print(f"{done}/{len(batch)} objects grasped; summary: {outdir / 'batch.json'}")
     return status
+
+
+def _write_batch(outdir: Path, batch: list[dict[str, Any]]) -> None:
+    from .destinations import atomic_write_text
+
+    atomic_write_text(outdir / "batch.json", json.dumps({"schema": "gbc.batch/1", "objects": batch}, indent=1) + "\n")
 
 
 def _pictures(json_path: Path, png: bool, glb: bool, page: bool, pm) -> None:

@@ -172,11 +172,11 @@ class PluginManager:
             return
         theirs = f"{other.provider} {other.version}".strip()
         if other.provider == BUILTIN_PROVIDER and entry.provider == BUILTIN_PROVIDER:
-            raise PluginError(f"duplicate {what} {name!r} among the built-in plugins")
+            raise PluginError(f"duplicate {what} plugin {name!r} among the built-in plugins")
         if BUILTIN_PROVIDER in (other.provider, entry.provider):
             builtin, intruder = (other, who) if other.provider == BUILTIN_PROVIDER else (entry, theirs)
             table[name] = builtin
-            self._fail(intruder, f"{what} {name!r}", f"name taken by the built-in {what} of {BUILTIN_PROVIDER}: ignored, the built-in is used")
+            self._fail(intruder, f"{what} {name!r}", f"the name of a built-in {what} plugin of {BUILTIN_PROVIDER}: ignored, the built-in is used")
             return
         del table[name]
         ambiguous[name] = [theirs, who]
@@ -189,12 +189,12 @@ class PluginManager:
             table: dict[str, RegisteredPlugin] = {}
             ambiguous = self._ambiguous.setdefault(stage, {})
             for spec, provider, version in self._collect(hookspecs.PROVIDER_HOOKS[stage], StagePlugin):
-                self._add(table, ambiguous, f"{stage} plugin", RegisteredPlugin(stage, spec, provider, version))
+                self._add(table, ambiguous, stage, RegisteredPlugin(stage, spec, provider, version))
             stages[stage] = dict(sorted(table.items()))
         hands: dict[str, RegisteredHand] = {}
         ambiguous = self._ambiguous.setdefault("hand", {})
         for spec, provider, version in self._collect("gbc_hands", HandModel):
-            self._add(hands, ambiguous, "hand model", RegisteredHand(spec, provider, version))
+            self._add(hands, ambiguous, "hand", RegisteredHand(spec, provider, version))
         self._stages = stages
         self._hands = dict(sorted(hands.items()))
 

@@ -113,7 +113,7 @@ def test_a_third_party_name_clash_with_a_built_in_is_a_warning_and_the_built_in_
     assert pm.get("segmenter", "whole").provider == "gbc-grasping"
     assert pm.get("segmenter", "curvature")  # nothing else breaks
     (err,) = pm.errors
-    assert err.provider == "dup-package 9.9" and "segmenter plugin 'whole'" in err.entry_point and "built-in" in err.error
+    assert err.provider == "dup-package 9.9" and err.entry_point == "segmenter 'whole'" and "built-in" in err.error
     with pytest.raises(PluginError, match="dup-package"):
         PluginManager(autoload=False, strict=True, plugins=[_Dup()]).stage_plugins("segmenter")
 
