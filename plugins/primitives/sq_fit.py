@@ -214,6 +214,11 @@ def _bend_start(rigid: np.ndarray, pts: np.ndarray, angle: float | None = None) 
     return p
 
 
+MIRROR_BELOW = 0.5
+"""A bent fit whose distance is above this fraction of the rigid fit's is tried bent the other way
+too (bent parts found the right way fit 5-10 times better than rigid)."""
+
+
 def mirrored_bend(p: np.ndarray) -> np.ndarray:
     """The bent model ``p`` bent the other way (α + π) over the same region: its apex moved to where
     its ends were. A thick bent part fitted bent the wrong way is a local minimum of the solver."""
@@ -390,10 +395,9 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
         tap, tap_err = min((_solve(_taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
         screen = max(opt.max_nfev // 3, 8)  # bend starts are screened on a short budget
         bent, bent_err = min((_solve(_bend_start(s, sub, a), BENT, sub, opt, screen) for s in starts for a in BEND_STARTS), key=lambda f: f[1])
-        candidates = [_solve(bent, BENT, sub, opt)]
-        if bent[K] * bent[2] >= opt.min_bend:
-            candidates.append(_solve(mirrored_bend(bent), BENT, sub, opt))
-        bent, bent_err = min(candidates, key=lambda f: f[1])
+        bent, bent_err = _solve(bent, BENT, sub, opt)
+        if bent[K] * bent[2] >= opt.min_bend and bent_err > MIRROR_BELOW * rigid_err:  # bent, but fitting poorly
+            bent, bent_err = min((bent, bent_err), _solve(mirrored_bend(bent), BENT, sub, opt), key=lambda f: f[1])
         # a deformed model contains the rigid one (K = 0, k = 0): a deformed fit worse than the
         # rigid fit is a local minimum of the solver, and the rigid fit is the better deformed fit
         if tap_err > rigid_err:
