@@ -86,23 +86,13 @@ def test_budget_in_seconds_is_respected(mug):
     assert result.closure.stats["seconds"] < 1.5
 
 
-class Liar:
-    @hookimpl
-    def gbc_closures(self):
-        class Planner:
-            def __init__(self, params):
-                pass
-
-            def plan(self, obj, part, primitive, ctx):
-                pts, nrm, _ = sample_surface(obj, part, 2, ctx.rng)
-                g = ContactGrasp(pts, nrm, 0.5, np.zeros((2, 8, 3)), force_closure=True, epsilon=1.0, method="liar")
-                return ClosureResult((g,), method="liar")
-
-        yield StagePlugin("liar", Planner, NoParams)
+def _two_contacts_claimed_closed(obj, part, rng):
+    pts, nrm, _ = sample_surface(obj, part, 2, rng)
+    return [ContactGrasp(pts, nrm, 0.5, np.zeros((2, 8, 3)), force_closure=True, epsilon=1.0, method="liar")]
 
 
 def test_a_false_force_closure_claim_is_corrected(mug):
-    result = _run(mug, {"closure": {"plugin": "liar"}}, plugins=[Liar()])
+    result = _run(mug, {"closure": {"plugin": "liar"}}, plugins=[_closure_plugin("liar", _two_contacts_claimed_closed)])
     assert not result.closure.found and result.closure.best.epsilon == 0.0
     assert any("which the exact test fails; verdict corrected" in w for w in result.warnings)
 

@@ -57,7 +57,8 @@ def _worker_main(conn: Connection, parent_pid: int, run: Callable[[dict], dict])
 class _Worker:
     def __init__(self, context, run: Callable[[dict], dict]):
         self.conn, child = context.Pipe()
-        self.process = context.Process(target=_worker_main, args=(child, os.getpid(), run), daemon=True, name="gbc-ablation-worker")
+        # not daemonic: a job may start processes of its own; the worker ends with the parent anyway
+        self.process = context.Process(target=_worker_main, args=(child, os.getpid(), run), daemon=False, name="gbc-ablation-worker")
         self.process.start()
         child.close()
         self.job: dict | None = None
