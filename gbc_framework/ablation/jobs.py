@@ -65,15 +65,21 @@ def selection_verdict(labels: dict, covered: list[str]) -> dict[str, Any]:
     }
 
 
+def start_row(job: dict, worker_pid: int | None) -> dict[str, Any]:
+    """The keys every row of a job begins with, whether it ran or its worker died."""
+    row: dict[str, Any] = {"job": job["id"], "variant": job["variant"], "object": job["item"]["id"], "seed": job["seed"],
+                           "mesh": job["item"]["mesh"], "ok": False, "error_class": None, "error": None, "worker_pid": worker_pid,
+                           "settings": job.get("settings")}
+    row.update({f"choice_{k}": v for k, v in job["choices"].items()})
+    return row
+
+
 def run_job(job: dict) -> dict[str, Any]:
     """Execute one job description; always returns a row."""
     from ..meshio import load_object
 
     start = time.perf_counter()
-    row: dict[str, Any] = {"job": job["id"], "variant": job["variant"], "object": job["item"]["id"], "seed": job["seed"],
-                           "mesh": job["item"]["mesh"], "ok": False, "error_class": None, "error": None, "worker_pid": os.getpid(),
-                           "settings": job.get("settings")}
-    row.update({f"choice_{k}": v for k, v in job["choices"].items()})
+    row = start_row(job, os.getpid())
     try:
         with time_limit(job["timeout"], JobTimeout, "job"):
             pipeline = _pipeline(job["variant"], job["pipeline"], job["seed"])

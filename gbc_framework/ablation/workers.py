@@ -17,6 +17,8 @@ import time
 from multiprocessing.connection import Connection, wait
 from typing import Any, Callable, Iterable, Iterator
 
+from .jobs import start_row
+
 KILL_GRACE_S = 10.0
 """Seconds past a job's own time limit (enforced inside the worker) before the worker is killed."""
 PR_SET_PDEATHSIG = 1
@@ -87,12 +89,8 @@ class _Worker:
 
 def failed_row(job: dict, error_class: str, error: str, seconds: float) -> dict[str, Any]:
     """The row of a job whose worker died or was killed (the same keys run_job starts a row with)."""
-    row: dict[str, Any] = {"job": job["id"], "variant": job["variant"], "object": job["item"]["id"], "seed": job["seed"],
-                           "mesh": job["item"]["mesh"], "ok": False, "error_class": error_class, "error": error, "worker_pid": None}
-    row.update({f"choice_{k}": v for k, v in job["choices"].items()})
-    if "settings" in job:
-        row["settings"] = job["settings"]
-    row["seconds"] = seconds
+    row = start_row(job, None)
+    row.update(error_class=error_class, error=error, seconds=seconds)
     return row
 
 
