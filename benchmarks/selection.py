@@ -190,7 +190,7 @@ def held_out_templates(folds: int = 5, members: int = 5) -> list[str]:
     groups of templates; a model trained (``members`` MLPs, exact descriptions, seed 0) on the
     others is scored on each group's variants, as the shipped model is on all templates."""
     from gbc_plugins.selectors.catalogue import CATALOGUE
-    from gbc_plugins.selectors.mlp_model import train, validate
+    from gbc_plugins.selectors.mlp_training import train, validate
 
     rows = ["Each fold's templates are left out of training (exact catalogue descriptions, `--realistic 0`, "
             f"{members} members, seed 0) and scored on 40 variants each: the tournament's object accuracy, and pair accuracy "

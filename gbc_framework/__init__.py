@@ -16,6 +16,7 @@ except _metadata.PackageNotFoundError:  # running from a source tree that is not
     __version__ = "0+unknown"
 
 from .hookspecs import hookimpl  # noqa: E402
-from .registration import HandModel, NoParams, PluginParams, StagePlugin  # noqa: E402
+from .registration import CommandContext, HandModel, NoParams, PluginParams, StagePlugin, Subcommand  # noqa: E402
 
-__all__ = ["DISTRIBUTION", "__version__", "hookimpl", "HandModel", "NoParams", "PluginParams", "StagePlugin"]
+__all__ = ["DISTRIBUTION", "__version__", "hookimpl", "CommandContext", "HandModel", "NoParams", "PluginParams", "StagePlugin",
+           "Subcommand"]

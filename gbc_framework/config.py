@@ -17,8 +17,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from .errors import ConfigError, PluginError
 from .manager import PluginManager, RegisteredPlugin
-from .records import STAGES
 from .registration import PluginParams
+from .stages import STAGES
 
 SCHEMA_VERSION = 1
 NO_PLUGIN = "none"
@@ -36,16 +36,12 @@ class StageEntry(BaseModel):
     params: dict[str, Any] = Field(default_factory=dict)
 
 
-class StagesEntry(BaseModel):
-    """The ``stages`` mapping; a stage left out takes the default pipeline's choice."""
-
-    model_config = ConfigDict(extra="forbid")
-    segmenter: Optional[StageEntry] = None
-    primitives: Optional[StageEntry] = None
-    selector: Optional[StageEntry] = None
-    closure: Optional[StageEntry] = None
-    hand: Optional[StageEntry] = None
-    approach: Optional[StageEntry] = None
+StagesEntry = create_model(
+    "StagesEntry",
+    __config__=ConfigDict(extra="forbid"),
+    __doc__="The ``stages`` mapping; a stage left out takes the default pipeline's choice.",
+    **{stage: (Optional[StageEntry], None) for stage in STAGES},  # type: ignore[call-overload]
+)
 
 
 class PipelineFile(BaseModel):
@@ -94,7 +90,7 @@ def default_pipeline_text() -> str:
     return resources.files("gbc_framework").joinpath("data/default_pipeline.yaml").read_text(encoding="utf-8")
 
 
-def _format_errors(exc: ValidationError, prefix: tuple[Any, ...] = ()) -> list[str]:
+def format_errors(exc: ValidationError, prefix: tuple[Any, ...] = ()) -> list[str]:
     out = []
     for err in exc.errors():
         loc = ".".join(str(p) for p in prefix + tuple(err["loc"]))
@@ -103,6 +99,11 @@ def _format_errors(exc: ValidationError, prefix: tuple[Any, ...] = ()) -> list[s
             msg = "unknown key"
         out.append(f"{loc or '(top level)'}: {msg}")
     return out
+
+
+def default_pipeline_data() -> dict[str, Any]:
+    """The default pipeline as plain data."""
+    return parse_yaml(default_pipeline_text(), "default pipeline")
 
 
 def read_yaml(path: str | Path) -> Any:
@@ -137,26 +138,14 @@ def _outer(data: Any, source: str) -> PipelineFile:
     try:
         return PipelineFile.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(source, _format_errors(exc)) from None
+        raise ConfigError(source, format_errors(exc)) from None
     except RecursionError:
         raise ConfigError(source, ["(top level): nested too deeply"]) from None
 
 
-def build_config(
-    data: Any,
-    manager: PluginManager,
-    source: str = "<pipeline>",
-    *,
-    seed: int | None = None,
-    fingers: int | None = None,
-    hand: str | None = None,
-) -> PipelineConfig:
+def build_config(data: Any, manager: PluginManager, source: str = "<pipeline>") -> PipelineConfig:
     """Validate pipeline data (parsed YAML) against the registry; fill omitted stages from the default.
-
-    ``hand`` (``--hand``) puts that hand on the object with the ``rlg`` placer and, unless the pipeline
-    already names an approach planner, plans its approach with ``ompl``."""
-    if seed is not None and seed < 0:
-        raise ConfigError(source, [f"--seed: must be a non-negative integer, got {seed}"])
+    Command-line overrides are applied to the data first (:func:`.overrides.apply_overrides`)."""
     user = _outer(data, source)
     default = _outer(parse_yaml(default_pipeline_text(), "default pipeline"), "default pipeline")
     problems: list[str] = []
@@ -165,26 +154,15 @@ def build_config(
         entry: StageEntry | None = getattr(user.stages, stage) or getattr(default.stages, stage)
         assert entry is not None, f"default pipeline lacks stage {stage}"
         params = dict(entry.params)
-        if stage == "closure" and fingers is not None:
-            params["fingers"] = fingers
-        if hand is not None and stage == "hand":
-            params = {**(params if entry.plugin == "rlg" else {}), "hand": hand}
-            entry = StageEntry(plugin="rlg", params=params)
-        if hand is not None and stage == "approach" and entry.plugin == "none":
-            entry = StageEntry(plugin="ompl", params={})
-            params = {}
         try:
             plugin = manager.get(stage, entry.plugin)
         except PluginError as exc:
             problems.append(f"stages.{stage}.plugin: {exc}")
             continue
-        if stage == "closure" and fingers is not None and "fingers" not in plugin.spec.params.model_fields:
-            problems.append(f"--fingers: closure plugin {plugin.name!r} has no 'fingers' parameter")
-            continue
         try:
             stages[stage] = StageChoice(stage, plugin, plugin.spec.params.model_validate(params))
         except ValidationError as exc:
-            problems.extend(_format_errors(exc, ("stages", stage, "params")))
+            problems.extend(format_errors(exc, ("stages", stage, "params")))
             continue
         if plugin.spec.check is not None:
             problems.extend(f"stages.{stage}.params.{p}" for p in plugin.spec.check(stages[stage].params, manager))
@@ -194,21 +172,7 @@ def build_config(
                 problems.append(f"stages.{stage}: plugin {choice.plugin.name!r} needs a {needed} stage, but stages.{needed} is {NO_PLUGIN!r}")
     if problems:
         raise ConfigError(source, problems)
-    return PipelineConfig(source, user.version, user.seed if seed is None else seed, stages, user.fallback_parts)
-
-
-def load_config(
-    path: str | Path | None,
-    manager: PluginManager,
-    *,
-    seed: int | None = None,
-    fingers: int | None = None,
-    hand: str | None = None,
-) -> PipelineConfig:
-    """Load and validate a pipeline file; ``None`` gives the default pipeline."""
-    if path is None:
-        return build_config({}, manager, "default pipeline", seed=seed, fingers=fingers, hand=hand)
-    return build_config(read_yaml(path), manager, str(path), seed=seed, fingers=fingers, hand=hand)
+    return PipelineConfig(source, user.version, user.seed, stages, user.fallback_parts)
 
 
 def pipeline_json_schema(manager: PluginManager) -> dict[str, Any]:

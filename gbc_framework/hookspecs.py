@@ -14,7 +14,7 @@ import pluggy
 
 if TYPE_CHECKING:  # pragma: no cover
     from .records import ObjectModel, PipelineResult
-    from .registration import HandModel, StagePlugin
+    from .registration import HandModel, StagePlugin, Subcommand
 
 PROJECT = "gbc"
 hookspec = pluggy.HookspecMarker(PROJECT)
@@ -62,6 +62,12 @@ def gbc_hands() -> Iterable["HandModel"]:
     """Register hand models: yield HandModel records (name, loader, description)."""
 
 
+@hookspec
+def gbc_subcommands() -> Iterable["Subcommand"]:
+    """Register ``gbc`` subcommands: yield Subcommand records (name, arguments, run). A plugin's own
+    tools (training its model, say) live with the plugin this way; a name the core uses is refused."""
+
+
 # --------------------------------------------------------------------------------------------
 # Observers: the whole pipeline run of one object.
 # --------------------------------------------------------------------------------------------
@@ -100,14 +106,3 @@ def gbc_after_stage(stage: str, plugin: str, obj: "ObjectModel", output: Any, se
 @hookspec
 def gbc_on_stage_error(stage: str, plugin: str, obj: "ObjectModel", error: BaseException) -> None:
     """Called when a stage raised ``error`` (before the pipeline-level error hook)."""
-
-
-PROVIDER_HOOKS: dict[str, str] = {
-    "segmenter": "gbc_segmenters",
-    "primitives": "gbc_primitives",
-    "selector": "gbc_selectors",
-    "closure": "gbc_closures",
-    "hand": "gbc_hand_placers",
-    "approach": "gbc_approach_planners",
-}
-"""Stage name -> the provider hook that registers its plugins."""

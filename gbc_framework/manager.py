@@ -18,8 +18,8 @@ from pydantic import BaseModel
 
 from . import DISTRIBUTION, __version__, hookspecs
 from .errors import PluginError
-from .records import STAGES
-from .registration import HandModel, StagePlugin
+from .registration import HandModel, StagePlugin, Subcommand
+from .stages import PROVIDER_HOOKS, STAGES
 
 ENTRY_POINT_GROUP = "gbc"
 AUTOLOAD_ENV = "GBC_DISABLE_PLUGIN_AUTOLOAD"
@@ -27,11 +27,11 @@ BUILTIN_PROVIDER = DISTRIBUTION
 
 
 @dataclass(frozen=True)
-class RegisteredPlugin:
-    """A stage plugin together with the package that provides it."""
+class Registered:
+    """A registration record (``spec``: a StagePlugin, HandModel or Subcommand) together with the
+    package that provides it."""
 
-    stage: str
-    spec: StagePlugin
+    spec: Any
     provider: str
     version: str
 
@@ -41,16 +41,18 @@ class RegisteredPlugin:
 
 
 @dataclass(frozen=True)
-class RegisteredHand:
-    """A hand model together with the package that provides it."""
+class RegisteredPlugin(Registered):
+    """A stage plugin and its provider; ``stage`` is the stage it belongs to."""
 
-    spec: HandModel
-    provider: str
-    version: str
+    stage: str = ""
 
-    @property
-    def name(self) -> str:
-        return self.spec.name
+
+class RegisteredHand(Registered):
+    """A hand model (``spec``: HandModel) and its provider."""
+
+
+class RegisteredSubcommand(Registered):
+    """A ``gbc`` subcommand (``spec``: Subcommand) and its provider."""
 
 
 @dataclass(frozen=True)
@@ -96,6 +98,7 @@ class PluginManager:
             self._register(plugin, name, getattr(plugin, "gbc_provider", name), getattr(plugin, "gbc_version", ""))
         self._stages: dict[str, dict[str, RegisteredPlugin]] | None = None
         self._hands: dict[str, RegisteredHand] | None = None
+        self._subcommands: dict[str, RegisteredSubcommand] | None = None
         self._ambiguous: dict[str, dict[str, list[str]]] = {}
 
     # ---------------------------------------------------------------- loading
@@ -135,6 +138,7 @@ class PluginManager:
         self._register(plugin, name, provider, version)
         self._stages = None
         self._hands = None
+        self._subcommands = None
 
     # ---------------------------------------------------------------- collecting
 
@@ -188,15 +192,20 @@ class PluginManager:
         for stage in STAGES:
             table: dict[str, RegisteredPlugin] = {}
             ambiguous = self._ambiguous.setdefault(stage, {})
-            for spec, provider, version in self._collect(hookspecs.PROVIDER_HOOKS[stage], StagePlugin):
-                self._add(table, ambiguous, stage, RegisteredPlugin(stage, spec, provider, version))
+            for spec, provider, version in self._collect(PROVIDER_HOOKS[stage], StagePlugin):
+                self._add(table, ambiguous, stage, RegisteredPlugin(spec, provider, version, stage))
             stages[stage] = dict(sorted(table.items()))
         hands: dict[str, RegisteredHand] = {}
         ambiguous = self._ambiguous.setdefault("hand", {})
         for spec, provider, version in self._collect("gbc_hands", HandModel):
             self._add(hands, ambiguous, "hand", RegisteredHand(spec, provider, version))
+        commands: dict[str, RegisteredSubcommand] = {}
+        ambiguous = self._ambiguous.setdefault("subcommand", {})
+        for spec, provider, version in self._collect("gbc_subcommands", Subcommand):
+            self._add(commands, ambiguous, "subcommand", RegisteredSubcommand(spec, provider, version))
         self._stages = stages
         self._hands = dict(sorted(hands.items()))
+        self._subcommands = dict(sorted(commands.items()))
 
     # ---------------------------------------------------------------- lookups
 
@@ -236,6 +245,13 @@ class PluginManager:
             self._refuse_ambiguous("hand", name)
             raise PluginError(f"unknown hand {name!r}; choose one of: {', '.join(hands) or '(none installed)'}")
         return hands[name]
+
+    def subcommands(self) -> dict[str, RegisteredSubcommand]:
+        """The ``gbc`` subcommands plugins provide, by name (sorted)."""
+        if self._subcommands is None:
+            self._build()
+        assert self._subcommands is not None
+        return self._subcommands
 
     # ---------------------------------------------------------------- observers
 
@@ -279,7 +295,9 @@ def _check_record(record: Any, record_type: type, hook_name: str) -> None:
         raise TypeError(f"{hook_name} yielded {type(record).__name__}, expected {record_type.__name__}")
     if not isinstance(record.name, str) or not record.name.strip():
         raise TypeError(f"{hook_name} yielded a {record_type.__name__} without a name")
-    if not callable(getattr(record, "factory", None) or getattr(record, "load", None)):
+    if not callable(getattr(record, "factory", None) or getattr(record, "load", None) or getattr(record, "run", None)):
         raise TypeError(f"{hook_name}: {record.name!r} has no callable factory")
+    if record_type is Subcommand and not callable(record.add_arguments):
+        raise TypeError(f"{hook_name}: {record.name!r} add_arguments is not callable")
     if record_type is StagePlugin and not (isinstance(record.params, type) and issubclass(record.params, BaseModel)):
         raise TypeError(f"{hook_name}: {record.name!r} params must be a pydantic model class")

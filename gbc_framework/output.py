@@ -10,6 +10,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .destinations import atomic_write_text, check_folder
+from .errors import GBCError
 from .records import ClosureResult, ContactGrasp, ObjectModel, PipelineResult
 
 GRASP_SCHEMA = "gbc.grasp/1"
@@ -125,3 +126,38 @@ def write_result(result: PipelineResult, outdir: str | Path) -> tuple[Path, Path
     write_seg(seg_path, result.object.labels_for_input(result.segmentation.face_labels))
     atomic_write_text(json_path, json.dumps(result_dict(result, seg_path.name), indent=1, allow_nan=False) + "\n")
     return json_path, seg_path
+
+
+def read_seg_checked(path: str | Path, faces: int, role: str) -> np.ndarray:
+    """A .seg file that must hold one label per face of a mesh of ``faces`` faces; any problem is a
+    one-line error naming the file (``role``: what the file is, for the message)."""
+    p = Path(path)
+    try:
+        labels = read_seg(p)
+    except FileNotFoundError:
+        raise GBCError(f"{p}: file not found") from None
+    except ValueError as exc:
+        raise GBCError(f"{p}: not a .seg file (one integer label per line): {exc}") from None
+    if labels.shape != (faces,):
+        raise GBCError(f"{p}: {role} has {labels.shape[0]} labels, the mesh has {faces} faces")
+    return labels
+
+
+def summary_line(result: PipelineResult) -> str:
+    """One line saying what a run found: parts, chosen part, force closure, hand and approach, time."""
+    best = result.closure.best
+    n_parts = len(result.parts)
+    parts = f"{n_parts} part{'s' if n_parts != 1 else ''} ({result.segmentation.method})"
+    chosen = f"chose part {result.selection.part_label} ({result.selection.method})"
+    if result.selected_part.label != result.selection.part_label:
+        chosen += f", grasped part {result.selected_part.label} (next in the ranking)"
+    if result.closure.found and best is not None:
+        fc = f"force closure: yes, eps = {best.epsilon:.4f}, {best.fingers} fingers"
+    else:
+        fc = f"force closure: no ({result.closure.reason or 'no grasp'})"
+    extra = ""
+    if result.hand is not None:
+        extra += f", hand {result.hand.hand}: {'ok' if result.hand.success else 'failed (' + result.hand.reason + ')'}"
+    if result.approach is not None:
+        extra += f", approach: {'found' if result.approach.found else 'not found (' + result.approach.reason + ')'}"
+    return f"{result.object.source}: {parts}, {chosen}, {fc}{extra}, {result.timings.get('total', 0.0):.2f} s"

@@ -20,7 +20,6 @@ from .errors import GBCError, PluginError, StageError
 from .manager import PluginManager
 from .parts import check_segmentation, parts_from_segmentation
 from .records import (
-    STAGES,
     ApproachPath,
     ClosureResult,
     HandGrasp,
@@ -32,7 +31,7 @@ from .records import (
     Segmentation,
     Selection,
 )
-from .stages import STAGE_INTERFACES, RunContext
+from .stages import STAGE_INTERFACES, STAGES, RunContext
 
 PROVENANCE_PACKAGES = (DISTRIBUTION, "numpy", "scipy", "trimesh", "pluggy", "pydantic", "torch", "pytorch-kinematics", "coal", "ompl", "manifold3d", "rtree")
 

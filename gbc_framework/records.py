@@ -12,9 +12,6 @@ from typing import Any, Mapping
 import numpy as np
 import trimesh
 
-STAGES: tuple[str, ...] = ("segmenter", "primitives", "selector", "closure", "hand", "approach")
-"""The six stages, in the order the pipeline runs them."""
-
 PRIMITIVE_KINDS: tuple[str, ...] = (
     "box",
     "cylinder",

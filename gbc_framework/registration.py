@@ -1,10 +1,14 @@
 """Small frozen records that provider hooks yield to register plugins (after conda's plugin types)."""
 from __future__ import annotations
 
+import argparse
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
 
 from pydantic import BaseModel, ConfigDict
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .hands.description import HandDescription
 
 
 class PluginParams(BaseModel):
@@ -35,9 +39,31 @@ class StagePlugin:
 
 @dataclass(frozen=True)
 class HandModel:
-    """A hand model: ``load()`` returns its description (kinematics, fingertips, collision shapes)."""
+    """A hand model: ``load()`` returns its :class:`~gbc_framework.hands.description.HandDescription`
+    (URDF, palm and fingertip links, pads, approach)."""
 
     name: str
-    load: Callable[[], Any]
+    load: Callable[[], "HandDescription"]
     description: str = ""
     fingers: int = 0
+
+
+@dataclass(frozen=True)
+class CommandContext:
+    """What a ``gbc`` subcommand gets besides its arguments: the plugin registry, and a way to print
+    warnings the way every command does (``gbc: warning: ...`` on stderr)."""
+
+    manager: Any  # the gbc_framework.manager.PluginManager (not imported: the manager imports this module)
+    warn: Callable[[Sequence[str]], None]
+
+
+@dataclass(frozen=True)
+class Subcommand:
+    """A ``gbc`` subcommand: ``add_arguments(parser)`` declares its options, ``run(args, context)``
+    does the work and returns the exit code (raise :class:`~gbc_framework.errors.GBCError` for a
+    one-line error)."""
+
+    name: str
+    run: Callable[[argparse.Namespace, CommandContext], int]
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    help: str = ""

@@ -176,7 +176,7 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
 
 def hand_meshes(hand: dict[str, Any], manager=None) -> list[SceneMesh]:
     """The hand's collision shapes at the grasp (wrist pose and DOFs of a ``hand`` result)."""
-    from gbc_plugins.hands.hand_cache import resolve_hand
+    from gbc_framework.hands.loading import resolve_hand
 
     if manager is None:
         from .manager import PluginManager

@@ -1,4 +1,6 @@
-"""One small interface per stage; a plugin's factory returns an object with that stage's method.
+"""The stage table and one small interface per stage; a plugin's factory returns an object with
+that stage's method. Everything that lists the stages (their order, provider hooks, config and
+ablation models) is derived from :data:`STAGE_TABLE`.
 
 Every entry method receives a :class:`RunContext` with the run's seed and a random generator of its
 own for that stage (so swapping one stage never changes another stage's random draws).
@@ -78,12 +80,30 @@ class ApproachPlanner(Protocol):
     def plan(self, obj: ObjectModel, grasp: HandGrasp | None, ctx: RunContext) -> ApproachPath | None: ...
 
 
-STAGE_INTERFACES: dict[str, type] = {
-    "segmenter": Segmenter,
-    "primitives": PrimitiveFitter,
-    "selector": Selector,
-    "closure": ClosurePlanner,
-    "hand": HandPlacer,
-    "approach": ApproachPlanner,
-}
+@dataclass(frozen=True)
+class StageSpec:
+    """One stage: its name in pipeline files, the provider hook registering its plugins (declared
+    in :mod:`.hookspecs`), the Protocol its plugins implement, and what it does in a line (the
+    default plugins are in ``data/default_pipeline.yaml``)."""
+
+    name: str
+    hook: str
+    interface: type
+    summary: str
+
+
+STAGE_TABLE: tuple[StageSpec, ...] = (
+    StageSpec("segmenter", "gbc_segmenters", Segmenter, "parts at deep concavities, one label per face"),
+    StageSpec("primitives", "gbc_primitives", PrimitiveFitter, "a primitive per part"),
+    StageSpec("selector", "gbc_selectors", Selector, "the parts to grasp, ranked"),
+    StageSpec("closure", "gbc_closures", ClosurePlanner, "n-finger force-closure contacts on the chosen part"),
+    StageSpec("hand", "gbc_hand_placers", HandPlacer, "a hand placed to realise the contacts"),
+    StageSpec("approach", "gbc_approach_planners", ApproachPlanner, "the wrist's collision-free path to the grasp"),
+)
+"""The pipeline's stages, in run order."""
+
+STAGES: tuple[str, ...] = tuple(s.name for s in STAGE_TABLE)
+STAGE_INTERFACES: dict[str, type] = {s.name: s.interface for s in STAGE_TABLE}
 """Stage name -> the Protocol its plugins implement."""
+PROVIDER_HOOKS: dict[str, str] = {s.name: s.hook for s in STAGE_TABLE}
+"""Stage name -> the provider hook that registers its plugins."""

@@ -21,4 +21,5 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.hands.models",
     "gbc_plugins.hands.rlg",
     "gbc_plugins.hands.approach",
+    "gbc_plugins.selectors.commands",
 )

@@ -162,24 +162,13 @@ def test_shipped_pipeline_files_validate():
     assert run.returncode == 0, run.stderr
 
 
-def test_train_selector_help_states_the_training_defaults():
-    """The help repeats the fragment rate by hand (the parser does not import the plugins): it must
-    be the rate training uses."""
-    from gbc_framework.cli import build_parser
-    from gbc_plugins.selectors.fragments import FRAGMENT_RATE
-
-    sub = next(a for a in build_parser()._actions if a.dest == "command")
-    (fragments,) = [a for a in sub.choices["train-selector"]._actions if a.dest == "fragments"]
-    assert f"default {FRAGMENT_RATE:g};" in fragments.help
-
-
 def test_train_selector_writes_weights_a_pipeline_can_use(tmp_path, demo):
     d, _ = demo
     weights = tmp_path / "w.npz"
     run = gbc("train-selector", "--seed", "1", "--variants", "20", "--epochs", "2", "--members", "2", "--realistic", "0", "--fragments", "0.5", "-o", str(weights))
     assert run.returncode == 0, run.stderr
     assert "trained 2 MLPs" in run.stdout and "held-back variants" in run.stdout and weights.exists()
-    from gbc_plugins.selectors.mlp_model import load_weights
+    from gbc_plugins.selectors.pair_model import load_weights
 
     assert load_weights(weights).meta["fragments"] == 0.5
     assert "--fragments must be a probability" in _one_line_error(gbc("train-selector", "--fragments", "1.5", "-o", str(tmp_path / "none.npz")))

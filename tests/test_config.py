@@ -5,9 +5,10 @@ import json
 
 import pytest
 
-from gbc_framework.config import build_config, load_config, parse_yaml, pipeline_json_schema
+from gbc_framework.config import build_config, parse_yaml, pipeline_json_schema
+from gbc_framework.overrides import load_config
 from gbc_framework.errors import ConfigError
-from gbc_framework.records import STAGES
+from gbc_framework.stages import STAGES
 
 
 def _problems(data, manager, **kw):

@@ -4,8 +4,9 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from gbc_plugins.hands.collision import ObjectCollider
-from gbc_plugins.hands.models import dlr_hand, hand_urdf, link_boxes
+from gbc_framework.hands.collision import ObjectCollider
+from gbc_framework.hands.dh import hand_urdf, link_boxes
+from gbc_plugins.hands.models import dlr_hand
 
 
 def _pose(x, y=0.0, z=0.0):

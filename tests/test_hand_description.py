@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 import trimesh
 
-from gbc_plugins.hands.description import HandDescriptionError, load_description
-from gbc_plugins.hands.urdf_model import UrdfHand
+from gbc_framework.hands.description import HandDescriptionError, load_description
+from gbc_framework.hands.loading import load_hand
+from gbc_framework.hands.urdf_model import UrdfHand
 
 
 def _finger(name: str, y: float, z_axis: str = "0 1 0") -> str:
@@ -107,14 +108,14 @@ def test_malformed_hand_files_name_the_file_and_element(tmp_path, edit, message)
     path = tmp_path / "three.yaml"
     path.write_text(desc)
     with pytest.raises(HandDescriptionError, match=message):
-        load_description(path)
+        load_hand(path)
 
 
 def test_missing_urdf_file_is_named(tmp_path):
     path = tmp_path / "h.yaml"
     path.write_text(DESCRIPTION.replace("three.urdf", "nowhere.urdf"))
     with pytest.raises(HandDescriptionError, match=r"h.yaml: urdf: cannot read nowhere.urdf"):
-        load_description(path)
+        load_hand(path)
 
 
 def _has(dist: str) -> bool:

@@ -4,8 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gbc_plugins.hands.ik import FingerIK
-from gbc_plugins.hands.models import HandKinematics, dlr_hand, rutgers_hand
+from gbc_framework.hands.ik import FingerIK
+from gbc_framework.hands.dh import HandKinematics
+from gbc_plugins.hands.models import dlr_hand, rutgers_hand
 
 
 @pytest.mark.parametrize("spec,finger", [(dlr_hand(), "index"), (dlr_hand(), "thumb"), (rutgers_hand(), "thumb"), (rutgers_hand(), "middle")])

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from gbc_framework.manager import PluginManager
-from gbc_plugins.hands.models import HandKinematics, dlr_hand, hand_urdf, joint_values, rutgers_hand
+from gbc_framework.hands.dh import HandKinematics, hand_urdf, joint_values
+from gbc_plugins.hands.models import dlr_hand, rutgers_hand
 
 TOL = 0.005e-3 + 1e-6
 
@@ -57,7 +58,7 @@ def test_urdf_has_collision_boxes_and_limits():
 def test_hand_models_are_registered_through_the_hook():
     hands = PluginManager(autoload=False).hands()
     assert {"dlr", "rutgers"} <= set(hands)
-    from gbc_plugins.hands.urdf_model import UrdfHand
+    from gbc_framework.hands.urdf_model import UrdfHand
 
     assert hands["dlr"].spec.fingers == 4 and UrdfHand(hands["rutgers"].spec.load()).dofs == 19
 

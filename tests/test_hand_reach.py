@@ -55,7 +55,7 @@ def test_anchored_poses_put_the_prop1_finger_on_the_part_with_the_palm_clear(pla
     from gbc_framework.meshio import load_object
     from gbc_framework.parts import parts_from_segmentation
     from gbc_framework.records import Segmentation
-    from gbc_plugins.hands.collision import HandCollider
+    from gbc_framework.hands.collision import HandCollider
 
     path = tmp_path / "stem.ply"
     trimesh.creation.cylinder(radius=0.006, height=0.05, sections=32).export(path)

@@ -44,7 +44,7 @@ def test_dlr_grasp_is_collision_free_force_closure_and_realised_by_the_joints(dl
     g = result.hand
     assert g.success, g.reason
     assert g.force_closure and g.epsilon > 0 and len(g.contacts) == 4
-    from gbc_plugins.hands.urdf_model import UrdfHand
+    from gbc_framework.hands.urdf_model import UrdfHand
 
     hand = UrdfHand(manager.hand("dlr").spec.load())  # a fresh model: FK of the returned DOFs
     q = np.array(g.dofs)
@@ -71,7 +71,7 @@ def test_no_link_is_inside_or_through_the_object(dlr_result):
 
     manager, pipeline, obj, result = dlr_result
     g = result.hand
-    from gbc_plugins.hands.urdf_model import UrdfHand
+    from gbc_framework.hands.urdf_model import UrdfHand
 
     hand = UrdfHand(manager.hand("dlr").spec.load())
     poses = hand.shape_poses(np.array(g.dofs), np.asarray(g.wrist_pose))
@@ -99,8 +99,8 @@ def test_approach_path_is_exact_collision_free_and_ends_at_the_grasp(dlr_result)
     np.testing.assert_allclose(way[-1], np.asarray(result.hand.wrist_pose), atol=1e-6)
     assert np.linalg.norm(way[0][:3, 3] - way[-1][:3, 3]) >= 0.12 - 1e-6  # starts at the backed-off pre-grasp
     assert a.length >= 0.12 - 1e-6 and a.hand_joints
-    from gbc_plugins.hands.collision import HandCollider
-    from gbc_plugins.hands.urdf_model import UrdfHand
+    from gbc_framework.hands.collision import HandCollider
+    from gbc_framework.hands.urdf_model import UrdfHand
 
     hand = UrdfHand(manager.hand("dlr").spec.load())
     q_open = np.array([a.hand_joints[n] for n in hand.dof_joints])
@@ -146,8 +146,8 @@ def test_rutgers_five_finger_grasp(cylinder_path, manager):
 
 
 def test_fallback_to_one_finger_fewer_keeps_the_free_finger_clear(cylinder_path, manager):
-    from gbc_plugins.hands.collision import HandCollider
-    from gbc_plugins.hands.urdf_model import UrdfHand
+    from gbc_framework.hands.collision import HandCollider
+    from gbc_framework.hands.urdf_model import UrdfHand
 
     result = _pipeline(manager, hand="dlr", max_poses=1, max_seconds=8.0).run(load_object(cylinder_path))  # one pose per try
     g = result.hand
@@ -183,7 +183,7 @@ def test_rlg_is_a_hand_placer_returning_a_hand_grasp(dlr_result):
 
 
 def test_adaptive_roles_still_put_every_pad_on_its_contact(cylinder_path, manager):
-    from gbc_plugins.hands.urdf_model import UrdfHand
+    from gbc_framework.hands.urdf_model import UrdfHand
 
     result = _pipeline(manager, hand="dlr", adaptive_roles=True).run(load_object(cylinder_path))
     g = result.hand

@@ -159,7 +159,7 @@ def test_max_seconds_stops_a_run(tmp_path, meshes):
 
 
 def test_nan_weights_are_an_error_naming_the_file(tmp_path, meshes):
-    from gbc_plugins.selectors.mlp_model import load_weights
+    from gbc_plugins.selectors.pair_model import load_weights
 
     weights = load_weights()
     bad = tmp_path / "nan.npz"

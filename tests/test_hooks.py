@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import REPO
-from gbc_framework import HandModel, NoParams, StagePlugin, hookimpl, hookspecs
+from gbc_framework import CommandContext, HandModel, NoParams, StagePlugin, Subcommand, hookimpl, hookspecs
 from gbc_framework.config import build_config
 from gbc_framework.errors import StageError
 from gbc_framework.manager import PluginManager
@@ -19,7 +19,7 @@ HOOK_NAMES = sorted(n for n in dir(hookspecs) if n.startswith("gbc_") and callab
 
 
 def test_hook_list_is_complete():
-    assert len(HOOK_NAMES) == 13
+    assert len(HOOK_NAMES) == 14
 
 
 @pytest.mark.parametrize("name", HOOK_NAMES)
@@ -172,6 +172,35 @@ def test_hook_gbc_hands():
     hand = pm.hand("toy-gripper")
     assert hand.spec.load() == {"fingers": 2}
     assert "toy-gripper" in {h["name"] for h in pm.describe()["hands"]}
+
+
+class Commands:
+    @hookimpl
+    def gbc_subcommands(self):
+        def arguments(p):
+            p.add_argument("word")
+
+        def run(args, ctx):
+            ctx.warn([f"{len(ctx.manager.hands())} hands"])
+            print(args.word.upper())
+            return 3
+
+        yield Subcommand("shout", run, arguments, "print a word in capitals")
+        yield Subcommand("grasp", run, arguments, "a clash with a core command")
+
+
+def test_hook_gbc_subcommands(capsys):
+    from gbc_framework.cli import build_parser
+
+    pm = PluginManager(autoload=False, plugins=[Commands()])
+    assert set(pm.subcommands()) >= {"shout", "train-selector", "train-ranker", "example"}
+    parser = build_parser(pm)
+    assert "subcommand 'grasp' of" in capsys.readouterr().err  # refused: the core's name
+    args = parser.parse_args(["shout", "hello"])
+    assert args.run(args, CommandContext(pm, lambda lines: print(*lines))) == 3
+    assert capsys.readouterr().out.split("\n")[:2] == [f"{len(pm.hands())} hands", "HELLO"]
+    grasp = parser.parse_args(["grasp", "mesh.ply"])  # the core's grasp, not the plugin's
+    assert grasp.run.__module__ == "gbc_framework.cli.run_commands" and grasp.meshes == ["mesh.ply"]
 
 
 # ---------------------------------------------------------------- observers

@@ -14,7 +14,7 @@ from conftest import REPO
 from gbc_framework import StagePlugin, hookimpl
 from gbc_framework.errors import PluginError
 from gbc_framework.manager import PluginManager, autoload_disabled
-from gbc_framework.records import STAGES
+from gbc_framework.stages import STAGES
 
 EXAMPLE_PLUGIN = REPO / "examples" / "gbc-example-plugin"
 

@@ -1,4 +1,4 @@
-"""The README's commands work as written, and its pipeline listings match the shipped files."""
+"""The commands of the README and docs/ work as written, and their pipeline listings match the shipped files."""
 from __future__ import annotations
 
 import os
@@ -14,11 +14,22 @@ from test_cli import GBC
 from test_manager import EXAMPLE_PLUGIN, make_distribution
 
 README = (REPO / "README.md").read_text()
+DOC_ORDER = ("cli", "pipelines", "segmentation", "primitives", "selection", "closure", "hands", "hooks", "conventions", "install")
+"""docs/*.md pages in the order their commands run (after the README's); every page is listed."""
+DOCS = [README] + [(REPO / "docs" / f"{name}.md").read_text() for name in DOC_ORDER]
+BENCHMARK = ".venv/bin/python benchmarks/"
+"""Benchmark commands are documented, not run by the suite (they take minutes and need ../shared)."""
 
 
 def readme_commands() -> list[str]:
-    blocks = re.findall(r"```[a-z]*\n(.*?)```", README, re.S)
-    return [line.strip() for b in blocks for line in b.splitlines() if line.strip().startswith(".venv/bin/")]
+    """Every `.venv/bin/...` line of a code block in the README and then docs/, in order."""
+    blocks = [b for text in DOCS for b in re.findall(r"```[a-z]*\n(.*?)```", text, re.S)]
+    lines = [line.strip() for b in blocks for line in b.splitlines()]
+    return [line for line in lines if line.startswith(".venv/bin/") and not line.startswith(BENCHMARK)]
+
+
+def test_every_docs_page_is_checked():
+    assert {p.stem for p in (REPO / "docs").glob("*.md")} - {"catalogue"} == set(DOC_ORDER)
 
 
 RUN_ELSEWHERE = {"train-selector": "test_selectors.py::test_the_readme_training_command_reproduces_the_shipped_weights",
@@ -29,14 +40,17 @@ minutes: run once, not twice), the ranker's on two objects (the full training ta
 
 
 def test_readme_documents_every_cli_command():
-    from gbc_framework.cli import COMMANDS
+    from gbc_framework.cli import commands
+    from gbc_framework.manager import PluginManager
 
     documented = {shlex.split(c)[1] for c in readme_commands() if c.startswith(".venv/bin/gbc ")}
-    assert documented >= set(COMMANDS)
+    assert documented >= set(commands(PluginManager(autoload=False)))
 
 
 def test_readme_pipeline_listings_match_the_files():
-    for name, body in re.findall(r"```yaml\n# (examples/pipelines/\S+)\n(.*?)```", README, re.S):
+    listings = [m for text in DOCS for m in re.findall(r"```yaml\n# (examples/pipelines/\S+)\n(.*?)```", text, re.S)]
+    assert len(listings) >= 3
+    for name, body in listings:
         assert (REPO / name).read_text() == body, name
 
 

@@ -18,8 +18,9 @@ from gbc_framework.records import Part, Primitive, Segmentation
 from gbc_framework.stages import RunContext
 from gbc_plugins.selectors.catalogue import CATALOGUE, TEMPLATES, catalogue_table, object_mesh, place_parts, sample_object
 from gbc_plugins.selectors.features import FEATURE_VERSION, PAIR_FEATURES, pair_features, radial_position
-from gbc_plugins.selectors.mlp import MLPParams, MLPSelector, tournament
-from gbc_plugins.selectors.mlp_model import load_weights, make_pairs, train, validate
+from gbc_plugins.selectors.mlp import MLPParams, MLPSelector
+from gbc_plugins.selectors.pair_model import load_weights, tournament
+from gbc_plugins.selectors.mlp_training import make_pairs, train, validate
 
 
 def _ctx():
@@ -153,7 +154,7 @@ def test_plain_fit_sizes_span_the_bent_part():
     """The sizes a plain fit of a bent handle takes: its chord and depth (or more) and its thickness."""
     from gbc_framework.parts import principal_extents
     from gbc_framework.superquadric import superquadric_mesh
-    from gbc_plugins.selectors.mlp_model import plain_fit_sizes
+    from gbc_plugins.selectors.mlp_training import plain_fit_sizes
 
     for name in ("mug", "bucket", "pot"):
         bent = [p for p in place_parts(TEMPLATES[name], np.random.default_rng(4)) if p.part.kind.startswith("bent")][0]
@@ -171,13 +172,13 @@ def test_training_descriptions_confuse_classes_at_the_documented_rates():
     """A perturbed description keeps its class, becomes ``unknown`` (3 %) or takes a confused class
     at its CONFUSION_RATE, drawn by the CONFUSIONS shares: a round part is taken for an ellipsoid or
     a box four times as often as for a tapered or bent cylinder."""
-    from gbc_plugins.selectors.mlp_model import CONFUSION_RATE, CONFUSIONS, DEFAULT_CONFUSION_RATE, _perturb
+    from gbc_plugins.selectors.mlp_training import CONFUSION_RATE, CONFUSIONS, DEFAULT_CONFUSION_RATE, perturb_description
 
     rng = np.random.default_rng(0)
     draws = 40_000
     counts = {}
     for kind in ("cylinder", "box", "bent_cylinder"):
-        got = counts[kind] = Counter(_perturb(kind, np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws))
+        got = counts[kind] = Counter(perturb_description(kind, np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws))
         rate = CONFUSION_RATE.get(kind, DEFAULT_CONFUSION_RATE)
         shares = CONFUSIONS[kind]
         assert got["unknown"] / draws == pytest.approx(0.03, abs=0.005)
@@ -186,7 +187,7 @@ def test_training_descriptions_confuse_classes_at_the_documented_rates():
             assert got[other] / draws == pytest.approx(rate * share / sum(shares.values()), abs=0.01), (kind, other)
     cylinder = counts["cylinder"]
     assert cylinder["sphere"] > 3 * cylinder["tapered_cylinder"] and cylinder["box"] > 3 * cylinder["bent_cylinder"]
-    assert Counter(_perturb("cylinder", np.ones(3), rng, 0.0)[0] for _ in range(100)) == {"cylinder": 100}  # noise 0: exact
+    assert Counter(perturb_description("cylinder", np.ones(3), rng, 0.0)[0] for _ in range(100)) == {"cylinder": 100}  # noise 0: exact
 
 
 def test_missing_or_mismatched_weights_are_clear_errors(tmp_path):
@@ -414,7 +415,7 @@ def test_the_fitters_recorded_margins_give_back_its_class():
 
 def test_the_selector_averages_pair_probabilities_over_a_doubtful_fits_classes():
     from gbc_plugins.selectors.class_uncertainty import class_distribution
-    from gbc_plugins.selectors.mlp import beats
+    from gbc_plugins.selectors.pair_model import beats
 
     w = load_weights()
     kinds = ["tapered_cylinder", "sphere", "box"]

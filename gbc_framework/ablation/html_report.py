@@ -10,16 +10,10 @@ from pathlib import Path
 from typing import Any
 
 from ..destinations import atomic_write_text
-from .report import summary_markdown
-
-
-def _table(markdown: str) -> str:
-    rows = [line.strip().strip("|").split("|") for line in markdown.strip().splitlines() if line.strip().startswith("|")]
-    rows = [r for r in rows if not re.fullmatch(r"[-: ]+", "".join(r))]
-    head, body = rows[0], rows[1:]
-    th = "".join(f"<th>{html.escape(c.strip())}</th>" for c in head)
-    tb = "".join("<tr>" + "".join(f"<td>{html.escape(c.strip())}</td>" for c in r) + "</tr>" for r in body)
-    return f"<table><thead><tr>{th}</tr></thead><tbody>{tb}</tbody></table>"
+from ..render import render_thumbnail
+from ..scene import load_scene
+from ..viewer import write_viewer
+from .summary import summary_table
 
 
 def _img(path: Path, alt: str, width: int | None = None) -> str:
@@ -37,7 +31,7 @@ def write_html_report(rows: list[dict[str, Any]], rundir: str | Path, pictures: 
     """Write ``rundir/report.html`` (and, with ``pictures``, ``thumbs/*.png`` and ``viewers/*.html``)."""
     d = Path(rundir)
     parts = [f"<h1>Ablation report</h1><p>{len(rows)} jobs, run folder <code>{html.escape(str(d))}</code>.</p>",
-             "<h2>Summary</h2>", _table(summary_markdown(rows)), "<h2>Plots</h2>"]
+             "<h2>Summary</h2>", summary_table(rows).html(), "<h2>Plots</h2>"]
     for name in ("time_vs_vertices.png", "success_by_variant.png"):
         if (d / name).is_file():
             parts.append(_img(d / name, name, 480))
@@ -51,10 +45,6 @@ def write_html_report(rows: list[dict[str, Any]], rundir: str | Path, pictures: 
         entry = html.escape(f"seed {r.get('seed')}: {label}")
         result = r.get("result")
         if pictures and result and Path(result).is_file():
-            from ..render import render_thumbnail
-            from ..scene import load_scene
-            from ..viewer import write_viewer
-
             name = safe_name(r["job"])
             try:
                 scene = load_scene(result)

@@ -28,13 +28,15 @@ def job_id(variant: str, item: str, seed: int) -> str:
 
 def _pipeline(variant_name: str, pipeline: dict, seed: int):
     from ..config import build_config
+    from ..overrides import apply_overrides
     from ..manager import PluginManager
     from ..pipeline import Pipeline
 
     key = f"{variant_name}|{seed}"
     if key not in _PIPELINES:
         pm = PluginManager()
-        _PIPELINES[key] = Pipeline(build_config(pipeline, pm, f"variant {variant_name}", seed=seed), pm)
+        source = f"variant {variant_name}"
+        _PIPELINES[key] = Pipeline(build_config(apply_overrides(pipeline, pm, source, seed=seed), pm, source), pm)
     return _PIPELINES[key]
 
 

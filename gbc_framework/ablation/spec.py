@@ -26,14 +26,15 @@ from typing import Any, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..config import StageEntry, _format_errors, build_config, read_yaml
+from ..config import StageEntry, format_errors, build_config, read_yaml
 from ..errors import ConfigError
+from ..stages import STAGES
 from ..manager import PluginManager
 
 
 class AxisEntry(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    stage: Literal["segmenter", "primitives", "selector", "closure", "hand", "approach"]
+    stage: Literal[STAGES]  # type: ignore[valid-type]
     variants: dict[str, StageEntry] = Field(min_length=1)
 
 
@@ -73,6 +74,11 @@ class Ablation:
     raw: dict[str, Any]
 
 
+def is_ablation_data(data: Any) -> bool:
+    """Whether parsed YAML is an ablation file (it has ``axes`` or ``dataset``) rather than a pipeline."""
+    return isinstance(data, dict) and ("axes" in data or "dataset" in data)
+
+
 def load_ablation(path: str | Path, manager: PluginManager) -> Ablation:
     """Read and validate an ablation file and every variant it makes."""
     p = Path(path)
@@ -82,7 +88,7 @@ def load_ablation(path: str | Path, manager: PluginManager) -> Ablation:
     try:
         spec = AblationFile.model_validate(data)
     except ValidationError as exc:
-        raise ConfigError(str(p), _format_errors(exc)) from None
+        raise ConfigError(str(p), format_errors(exc)) from None
     base = spec.pipeline
     if isinstance(base, str):
         base_path = (p.parent / base) if not Path(base).is_absolute() else Path(base)

@@ -20,8 +20,8 @@ from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ApproachPath, HandGrasp, ObjectModel
 from gbc_framework.stages import RunContext
 
-from .collision import HandCollider
-from .hand_cache import resolve_hand
+from gbc_framework.hands.collision import HandCollider
+from gbc_framework.hands.loading import resolve_hand
 
 _SEEDED = False
 

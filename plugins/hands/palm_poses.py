@@ -14,8 +14,8 @@ from scipy.spatial.transform import Rotation
 
 from gbc_framework.wrench import tangent_frames
 
-from .collision import HandCollider
-from .workspace import meeting_point
+from gbc_framework.hands.collision import HandCollider
+from gbc_framework.hands.workspace import meeting_point
 
 RANK_POINTS = 512
 """Part (and other-part) points on which palm poses are ranked by the finger spheres ..."""

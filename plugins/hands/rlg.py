@@ -37,11 +37,11 @@ from gbc_framework.wrench import (contact_wrenches, force_closure, friction_cone
                                   separated_from_origin, soft_contact_wrenches)
 from gbc_plugins.closure.wrench_basis import BETA_TOLERANCE, basis_inverses, cone_margins
 
-from .collision import HandCollider
-from .hand_cache import is_description_path, resolve_hand
-from .ik import HandIK
+from gbc_framework.hands.collision import HandCollider
+from gbc_framework.hands.loading import is_description_path, resolve_hand
+from gbc_framework.hands.ik import HandIK
 from .palm_poses import PalmPoses, in_spheres, interleave
-from .workspace import finger_workspaces, reach_maps
+from gbc_framework.hands.workspace import finger_workspaces, reach_maps
 
 
 class RlgParams(PluginParams):

@@ -29,7 +29,10 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
-from gbc_framework.superquadric import ALPHA, E1, E2, K, KX, KY, R, T, canonical_surface, from_canonical, inside_outside, log_inside_outside, rotation_vector, to_canonical
+from gbc_framework.superquadric import E1, E2, K, KX, KY, R, T, canonical_surface, from_canonical, inside_outside, log_inside_outside, to_canonical
+
+from .sq_noise import denoise_subset, estimate_noise
+from .sq_starts import BEND_STARTS, BENT, BENT_A3, MIRROR_BELOW, RIGID, TAPERED, axis_as_z, bend_start, mirrored_bend, rigid_start, start_frames, taper_start
 
 EPS_RANGE = (0.1, 1.0)
 
@@ -89,12 +92,6 @@ def radial_distance(p: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return np.abs(np.linalg.norm(can, axis=-1) * (1.0 - f ** (-p[E1] / 2.0)))
 
 
-BENT_A3 = 1.2
-"""Upper bound of a bent model's a3 (half its arc length) in units of the part's bounding-box
-diagonal: a C-shaped handle's arc is longer than the box around it (a semicircle's half-arc is 0.7
-diagonals), while straight models stay within half a diagonal (0.6)."""
-
-
 def _bounds(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lo = np.array([0.004] * 3 + [EPS_RANGE[0]] * 2 + [-0.95, -0.95, 0.0, -2 * np.pi] + [-1.0] * 3 + [-2 * np.pi] * 3)
     hi = np.array([0.6] * 3 + [EPS_RANGE[1]] * 2 + [0.95, 0.95, 8.0, 2 * np.pi] + [1.0] * 3 + [2 * np.pi] * 3)
@@ -129,134 +126,6 @@ def _solve(p0: np.ndarray, free: np.ndarray, pts: np.ndarray, opt: FitOptions, m
                         ftol=opt.tolerance, xtol=opt.tolerance, gtol=opt.tolerance)
     p = full(sol.x)
     return p, float(np.mean(radial_distance(p, pts)))
-
-
-RIGID = np.r_[0:5, 9:15]
-TAPERED = np.r_[0:7, 9:15]
-BENT = np.r_[0:5, 7:15]
-
-
-def _frames(pts: np.ndarray) -> list[np.ndarray]:
-    """PCA frames with each principal axis in turn as z (right-handed rotation matrices)."""
-    _, _, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
-    axes = np.zeros((3, 3))
-    axes[: len(vt)] = vt
-    frames = []
-    for zi in range(3):
-        xi, yi = [i for i in range(3) if i != zi]
-        rot = np.stack([axes[xi], axes[yi], axes[zi]], axis=1)
-        if np.linalg.det(rot) < 0:
-            rot[:, 0] = -rot[:, 0]
-        frames.append(rot)
-    return frames
-
-
-def _rigid_start(pts: np.ndarray, rot: np.ndarray) -> np.ndarray:
-    local = pts @ rot
-    lo, hi = local.min(axis=0), local.max(axis=0)
-    p = np.zeros(15)
-    p[:3] = np.maximum((hi - lo) / 2.0, 0.005)
-    p[E1] = p[E2] = 0.6
-    p[T] = rot @ ((lo + hi) / 2.0)
-    p[R] = rotation_vector(rot)
-    return p
-
-
-def _slices(local: np.ndarray, a3: float, n: int = 9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-slice (z centre, xy centroid, xy spread) of points along the local z axis."""
-    edges = np.linspace(-a3, a3, n + 1)
-    idx = np.clip(np.searchsorted(edges, local[:, 2]) - 1, 0, n - 1)
-    counts = np.bincount(idx, minlength=n)
-    keep = counts >= 3
-    zc = 0.5 * (edges[:-1] + edges[1:])
-    cx = np.bincount(idx, local[:, 0], n) / np.maximum(counts, 1)
-    cy = np.bincount(idx, local[:, 1], n) / np.maximum(counts, 1)
-    sx = np.sqrt(np.maximum(np.bincount(idx, local[:, 0] ** 2, n) / np.maximum(counts, 1) - cx**2, 0))
-    sy = np.sqrt(np.maximum(np.bincount(idx, local[:, 1] ** 2, n) / np.maximum(counts, 1) - cy**2, 0))
-    return zc[keep], np.stack([cx, cy], 1)[keep], np.stack([sx, sy], 1)[keep]
-
-
-BEND_STARTS = (None, 0.8, 1.6)
-"""Bend angles k·a3 (rad) the bent fit starts from: the slice centroids' own estimate (None), and a
-moderate and a half-circle bend in the estimated plane. The estimate alone falls short on C-shaped
-handles (a parabola through the slices is flatter than the arc) and the solver then stays near a
-straight model; started at 0.8 rad or more it finds the arc."""
-
-
-def _bend_start(rigid: np.ndarray, pts: np.ndarray, angle: float | None = None) -> np.ndarray:
-    """Bending initialised from the curvature of the slice centroids along z, or (``angle``) at that
-    bend angle in the plane of their curvature."""
-    from gbc_framework.superquadric import rotation_matrices
-
-    p = rigid.copy()
-    rot = rotation_matrices(p[R])
-    local = (pts - p[T]) @ rot
-    z, cen, spread = _slices(local, p[2])
-    if len(z) < 3:
-        p[K] = 0.5
-        return p
-    coef = np.polyfit(z, cen, 2)  # (3, 2): c2, c1, c0 per coordinate
-    c2 = coef[0]
-    curv = 2.0 * np.linalg.norm(c2)
-    p[K] = float(np.clip(curv, 0.05, 6.0))
-    p[ALPHA] = float(np.arctan2(c2[1], c2[0]))
-    p[T] = p[T] + rot @ np.array([coef[2, 0], coef[2, 1], 0.0])
-    half_chord = p[2]
-    if angle is not None:
-        p[K] = float(np.clip(np.sin(angle) / half_chord, 0.05, 7.99))
-        p[2] = min(angle / p[K], BENT_A3 - 0.01)
-    else:
-        s = min(half_chord * p[K], 0.999)
-        p[2] = min(np.arcsin(s) / p[K], BENT_A3 - 0.01)
-    if len(spread):
-        width = np.sqrt(2.0) * np.median(spread, axis=0)
-        p[0:2] = np.clip(width, 0.005, p[0:2])
-    return p
-
-
-MIRROR_BELOW = 0.5
-"""A bent fit whose distance is above this fraction of the rigid fit's is tried bent the other way
-too (bent parts found the right way fit 5-10 times better than rigid)."""
-
-
-def mirrored_bend(p: np.ndarray) -> np.ndarray:
-    """The bent model ``p`` bent the other way (α + π) over the same region: its apex moved to where
-    its ends were. A thick bent part fitted bent the wrong way is a local minimum of the solver."""
-    from gbc_framework.superquadric import rotation_matrices
-
-    q = p.copy()
-    theta = p[K] * p[2]
-    sagitta = (1.0 - np.cos(theta)) / max(p[K], 1e-9)
-    direction = rotation_matrices(p[R]) @ np.array([np.cos(p[ALPHA]), np.sin(p[ALPHA]), 0.0])
-    q[ALPHA] = (p[ALPHA] + 2 * np.pi) % (2 * np.pi) - np.pi  # α + π, wrapped to [-π, π)
-    q[T] = p[T] + sagitta * direction
-    return q
-
-
-def axis_as_z(p: np.ndarray, axis: int) -> np.ndarray:
-    """The same rigid model with its ``axis`` (0: x, 1: y) renamed z by a cyclic permutation of the
-    frame and semi-axes (ε1, ε2 kept): a start for deformations along that axis."""
-    from gbc_framework.superquadric import rotation_matrices
-
-    order = [1, 2, 0] if axis == 0 else [2, 0, 1]
-    q = p.copy()
-    q[:3] = p[order]
-    q[R] = rotation_vector(rotation_matrices(p[R])[:, order])
-    return q
-
-
-def _taper_start(rigid: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    from gbc_framework.superquadric import rotation_matrices
-
-    p = rigid.copy()
-    local = (pts - p[T]) @ rotation_matrices(p[R])
-    z, _, spread = _slices(local, p[2])
-    if len(z) >= 3:
-        for i, ki in ((0, KX), (1, KY)):
-            slope, w0 = np.polyfit(z, spread[:, i], 1)
-            if w0 > 1e-6:
-                p[ki] = float(np.clip(slope * p[2] / w0, -0.9, 0.9))
-    return p
 
 
 ROUND = 0.6
@@ -300,44 +169,6 @@ def model_chamfer(p: np.ndarray, q: np.ndarray, count: int = 4000) -> float:
     return float(0.5 * (radial_distance(q, sp).mean() + radial_distance(p, sq).mean()) / diag)
 
 
-def local_planes(query: np.ndarray, cloud: np.ndarray, tree: cKDTree, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """For each query point: the normal of the plane through its k nearest cloud points and the
-    point's signed offset from that plane."""
-    _, nb = tree.query(query, k=min(k, len(cloud)))
-    nbr = cloud[nb]  # (Q, k, 3)
-    mean = nbr.mean(axis=1)
-    centred = nbr - mean[:, None, :]
-    cov = np.einsum("nki,nkj->nij", centred, centred)
-    normal = np.linalg.eigh(cov)[1][:, :, 0]
-    return normal, np.einsum("ni,ni->n", query - mean, normal)
-
-
-def estimate_noise(sub: np.ndarray, cloud: np.ndarray, tree: cKDTree, k: int = 20) -> float:
-    """Scanner noise σ (units of the bbox diagonal): median over the query points of the residual
-    RMS of a local quadric fit to their k nearest neighbours. A quadric absorbs the surface's own
-    curvature, so sparse clean samples of a curved part do not look noisy."""
-    k = min(k, len(cloud))
-    _, nb = tree.query(sub, k=k)
-    nbr = cloud[nb]
-    centred = nbr - nbr.mean(axis=1, keepdims=True)
-    frames = np.linalg.eigh(np.einsum("nki,nkj->nij", centred, centred))[1]  # columns: normal first
-    local = np.einsum("nki,nij->nkj", centred, frames)
-    h, u, v = local[..., 0], local[..., 1], local[..., 2]
-    design = np.stack([u * u, u * v, v * v, u, v, np.ones_like(u)], axis=-1)  # (Q, k, 6)
-    gram = np.einsum("nki,nkj->nij", design, design) + 1e-12 * np.eye(6)
-    coef = np.linalg.solve(gram, np.einsum("nki,nk->ni", design, h)[..., None])[..., 0]
-    resid = h - np.einsum("nki,ni->nk", design, coef)
-    rms = np.sqrt((resid**2).sum(axis=1) / max(k - 6, 1))
-    return float(np.median(rms))
-
-
-def denoise_subset(cloud: np.ndarray, pick, tree: cKDTree, k: int = 32) -> np.ndarray:
-    """Denoise the fit points only: each is projected on the plane of its k nearest cloud points."""
-    sub = cloud[pick]
-    normal, offset = local_planes(sub, cloud, tree, k)
-    return sub - offset[:, None] * normal
-
-
 def _probabilities(weights: np.ndarray | None, count: int) -> np.ndarray | None:
     """Sampling probabilities from point weights; None (uniform) when there are none or they are unusable."""
     if weights is None:
@@ -375,7 +206,7 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
             sub = denoise_subset(q, pick, tree)
 
     # each principal axis as z: a short fit for each, then the best one is refined
-    rigid_fits = [_solve(_rigid_start(sub, rot), RIGID, sub, opt, max(opt.max_nfev // 3, 8)) for rot in _frames(sub)]
+    rigid_fits = [_solve(rigid_start(sub, rot), RIGID, sub, opt, max(opt.max_nfev // 3, 8)) for rot in start_frames(sub)]
     best = min(range(3), key=lambda i: rigid_fits[i][1])
     rigid_fits[best] = _solve(rigid_fits[best][0], RIGID, sub, opt)
     rigid, rigid_err = rigid_fits[best]
@@ -392,9 +223,9 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
         # then the best fit with that axis renamed z starts the deformations too
         if int(np.argmax(rigid[:3])) != 2:
             starts.append(axis_as_z(rigid, int(np.argmax(rigid[:3]))))
-        tap, tap_err = min((_solve(_taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
+        tap, tap_err = min((_solve(taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
         screen = max(opt.max_nfev // 3, 8)  # bend starts are screened on a short budget
-        bent, bent_err = min((_solve(_bend_start(s, sub, a), BENT, sub, opt, screen) for s in starts for a in BEND_STARTS), key=lambda f: f[1])
+        bent, bent_err = min((_solve(bend_start(s, sub, a), BENT, sub, opt, screen) for s in starts for a in BEND_STARTS), key=lambda f: f[1])
         bent, bent_err = _solve(bent, BENT, sub, opt)
         if bent[K] * bent[2] >= opt.min_bend and bent_err > MIRROR_BELOW * rigid_err:  # bent, but fitting poorly
             bent, bent_err = min((bent, bent_err), _solve(mirrored_bend(bent), BENT, sub, opt), key=lambda f: f[1])

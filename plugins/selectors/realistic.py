@@ -9,6 +9,8 @@ import numpy as np
 
 from .catalogue import CATALOGUE, Template, place_parts, placed_mesh
 from .features import PAIR_FEATURES, pair_features, position_features
+from .pair_model import fitted_parameters, part_description
+from .training_pool import run_here
 
 
 def face_parts(mesh, placed) -> np.ndarray:
@@ -27,9 +29,7 @@ def face_parts(mesh, placed) -> np.ndarray:
 def realistic_samples(templates: tuple[Template, ...] = CATALOGUE, variants: int = 3, seed: int = 0, min_area_fraction: float = 0.01, run=None):
     """(features, labels, template index) of pairs from segmented and fitted catalogue meshes. Each
     template has its own seed ([seed, template index]); ``run(fn, jobs)`` may map the templates
-    over worker processes (:func:`.mlp_model.worker_pool`)."""
-    from .mlp_model import run_here
-
+    over worker processes (:func:`.training_pool.worker_pool`)."""
     return combine_samples((run or run_here)(template_samples, realistic_jobs(templates, variants, seed, min_area_fraction)))
 
 
@@ -64,8 +64,6 @@ def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from gbc_framework.parts import parts_from_segmentation
     from gbc_framework.stages import RunContext
 
-    from .mlp import _model_or_nan, part_description
-
     t, ti, variants, seed, min_area_fraction = job
     segmenter, fitter = default_stages()
     rng = np.random.default_rng([seed, ti])
@@ -88,7 +86,7 @@ def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             continue
         desc = [part_description(p, by_label.get(p.label)) for p in keep]
         cent = np.array([p.centroid for p in keep])
-        params = np.array([_model_or_nan(by_label.get(p.label)) for p in keep])
+        params = np.array([fitted_parameters(by_label.get(p.label)) for p in keep])
         g = np.array(grasp)
         i, j = np.nonzero(g[:, None] != g[None, :])  # every ordered (grasp, other) and (other, grasp) pair
         kinds, sizes = np.array([d[0] for d in desc]), np.array([d[1] for d in desc])

@@ -1,8 +1,6 @@
-"""The one-hidden-layer MLP that decides, for a pair of parts, which one people grasp: training
-(torch, backpropagation) on the synthetic catalogue, and inference (numpy) from a small weights file
-shipped with the package. The shipped model averages a few such MLPs (``members``) trained from
-different draws and initialisations: one network's choice between two close parts flipped with the
-seed on real objects, the average did not.
+"""Training of the ``mlp`` selector's pair model (torch, backpropagation) on the synthetic catalogue;
+inference lives in :mod:`.pair_model`. Several members are trained from different draws and
+initialisations and averaged.
 
 Training data: variants of every catalogue template; each pair of parts where exactly one is a
 grasp part gives two samples (both orders). To make the model robust to real segmentations and
@@ -12,23 +10,17 @@ people do not grasp are cut into pieces, as real segmentations cut them (:mod:`.
 """
 from __future__ import annotations
 
-import json
-import os
 import time
-from contextlib import contextmanager
-from dataclasses import dataclass
-from importlib import resources
-from pathlib import Path
 
 import numpy as np
 
-from gbc_framework.errors import GBCError
-
 from .catalogue import CATALOGUE, Template, place_parts
-from .fragments import FRAGMENT_RATE, fragment_parts
 from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, position_features
+from .fragments import FRAGMENT_RATE, fragment_parts
+from .pair_model import MLPWeights, tournament
+from .realistic import combine_samples, realistic_jobs, template_samples
+from .training_pool import call_task, worker_pool
 
-WEIGHTS_NAME = "mlp_selector.npz"
 CONFUSIONS: dict[str, dict[str, float]] = {
     "box": {"cylinder": 1, "tapered_box": 1, "bent_box": 1},
     # a real round handle has rounded ends (an ellipsoid to the fitter) or a fluted, faceted or
@@ -42,64 +34,6 @@ CONFUSIONS: dict[str, dict[str, float]] = {
 }
 """Class → the classes a fit of it is taken for, with their relative shares."""
 _CONFUSION_DRAW = {k: (list(v), np.array(list(v.values()), dtype=float) / sum(v.values())) for k, v in CONFUSIONS.items()}
-
-
-@dataclass(frozen=True)
-class MLPWeights:
-    """Weights of the pair model (M one-hidden-layer members: w1 (M, F, H), b1 (M, H), w2 (M, H),
-    b2 (M,)) and what they were trained with."""
-
-    w1: np.ndarray
-    b1: np.ndarray
-    w2: np.ndarray
-    b2: np.ndarray
-    mean: np.ndarray
-    scale: np.ndarray
-    meta: dict
-
-    def __post_init__(self):  # a single network (2-D w1) is an ensemble of one
-        if np.ndim(self.w1) == 2:
-            object.__setattr__(self, "w1", np.asarray(self.w1)[None])
-            object.__setattr__(self, "b1", np.asarray(self.b1)[None])
-            object.__setattr__(self, "w2", np.asarray(self.w2)[None])
-            object.__setattr__(self, "b2", np.atleast_1d(np.asarray(self.b2, dtype=float)))
-
-    @property
-    def members(self) -> int:
-        return int(self.w1.shape[0])
-
-    def predict(self, features: np.ndarray) -> np.ndarray:
-        """P(first part of each pair is the grasp part), (N,): the members' mean."""
-        x = (features - self.mean) / self.scale
-        h = np.tanh(np.einsum("nf,mfh->mnh", x, self.w1) + self.b1[:, None, :])
-        logits = np.einsum("mnh,mh->mn", h, self.w2) + self.b2[:, None]
-        return (1.0 / (1.0 + np.exp(-logits))).mean(axis=0)
-
-    def save(self, path: str | Path) -> None:
-        np.savez(path, w1=self.w1, b1=self.b1, w2=self.w2, b2=self.b2, mean=self.mean, scale=self.scale, meta=json.dumps(self.meta))
-
-
-def default_weights_path() -> Path:
-    return Path(str(resources.files("gbc_plugins.selectors").joinpath("data", WEIGHTS_NAME)))
-
-
-def load_weights(path: str | Path | None = None) -> MLPWeights:
-    """Load a weights file; a missing file or another feature version is a clear error."""
-    p = Path(path) if path else default_weights_path()
-    if not p.exists():
-        raise GBCError(f"{p}: selector weights not found (train them with 'gbc train-selector -o {p}')")
-    try:
-        data = np.load(p, allow_pickle=False)
-        meta = json.loads(str(data["meta"]))
-        weights = MLPWeights(data["w1"], data["b1"], data["w2"], data["b2"], data["mean"], data["scale"], meta)
-    except Exception as exc:
-        raise GBCError(f"{p}: not a GBC selector weights file ({type(exc).__name__}: {exc})") from None
-    if meta.get("feature_version") != FEATURE_VERSION or weights.w1.shape[1] != PAIR_FEATURES:
-        raise GBCError(f"{p}: weights for feature version {meta.get('feature_version')} ({weights.w1.shape[1]} inputs); "
-                       f"this GBC expects version {FEATURE_VERSION} ({PAIR_FEATURES} inputs): retrain with 'gbc train-selector'")
-    if not all(np.isfinite(a).all() for a in (weights.w1, weights.b1, weights.w2, weights.b2, weights.mean, weights.scale)):
-        raise GBCError(f"{p}: the weights hold NaN or infinite values (a corrupt file or a diverged training): retrain with 'gbc train-selector'")
-    return weights
 
 
 UNKNOWN_RATE = 0.03
@@ -132,7 +66,7 @@ PLAIN_FIT_SHARE = 0.5
 """Share of a bent part's confusions with a plain class that also take the plain fit's sizes."""
 
 
-def _perturb(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: float, params: np.ndarray | None = None) -> tuple[str, np.ndarray]:
+def perturb_description(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: float, params: np.ndarray | None = None) -> tuple[str, np.ndarray]:
     sizes = sizes * np.exp(rng.normal(0.0, 0.15 * noise, 3))
     r = rng.random()
     if r < UNKNOWN_RATE * noise:
@@ -157,8 +91,8 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
                 for j, b in enumerate(placed):
                     if i == j or (a.part.name in t.grasp) == (b.part.name in t.grasp):
                         continue
-                    k1, s1 = _perturb(a.part.kind, a.part.sizes, rng, noise, a.params)
-                    k2, s2 = _perturb(b.part.kind, b.part.sizes, rng, noise, b.params)
+                    k1, s1 = perturb_description(a.part.kind, a.part.sizes, rng, noise, a.params)
+                    k2, s2 = perturb_description(b.part.kind, b.part.sizes, rng, noise, b.params)
                     ka.append(k1); sa.append(s1); kb.append(k2); sb.append(s2)
                     ca.append(a.centroid); cb.append(b.centroid); pa.append(a.params); pb.append(b.params)
                     y.append(1.0 if a.part.name in t.grasp else 0.0)
@@ -188,7 +122,6 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
 
     torch.set_num_threads(1)
     start = time.perf_counter()
-    from .realistic import combine_samples, realistic_jobs, template_samples
 
     with worker_pool(workers) as run:
         # the members' draws (the longest jobs) and the realistic templates share one map, so no
@@ -196,7 +129,7 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
         tasks = [(_member_pairs, (templates, variants, seed, m, fragments)) for m in range(members)]
         if realistic > 0:
             tasks += [(template_samples, job) for job in realistic_jobs(templates, realistic, seed)]
-        done = run(_call, tasks)
+        done = run(call_task, tasks)
         pairs = done[:members]
         xr, yr = np.zeros((0, PAIR_FEATURES)), np.zeros(0)
         if realistic > 0:
@@ -214,38 +147,6 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
     figures["train_seconds"] = time.perf_counter() - start
     w.meta.update({k: round(v, 4) for k, v in figures.items()})
     return w, figures
-
-
-@contextmanager
-def worker_pool(workers: int):
-    """A ``run(fn, jobs) -> results`` (in job order) over ``workers`` spawned processes (one torch
-    and BLAS thread each), or in this process when ``workers`` ≤ 1."""
-    if workers <= 1:
-        yield run_here
-        return
-    import multiprocessing as mp
-
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-    with mp.get_context("spawn").Pool(workers, initializer=_one_thread) as pool:
-        yield lambda fn, jobs: pool.map(fn, jobs, chunksize=1) if len(jobs) > 1 else run_here(fn, jobs)
-
-
-def run_here(fn, jobs: list) -> list:
-    """``fn`` of every job in this process, in order (the one-worker ``run``)."""
-    return [fn(j) for j in jobs]
-
-
-def _one_thread() -> None:
-    import torch
-
-    torch.set_num_threads(1)
-
-
-def _call(task: tuple):
-    """``fn(job)`` of a (fn, job) task: lets one map run different kinds of job."""
-    fn, job = task
-    return fn(job)
 
 
 def _member_pairs(job: tuple) -> tuple[np.ndarray, np.ndarray]:
@@ -290,8 +191,6 @@ def validate(w: MLPWeights, seed: int, templates: tuple[Template, ...] = CATALOG
     xn, yn, _ = make_pairs(templates, 100, rng, noise=1.0)
     noisy = float(((w.predict(xn) > 0.5) == (yn > 0.5)).mean())
     hits = total = 0
-    from .mlp import tournament
-
     for t in templates:
         for _ in range(objects):
             placed = place_parts(t, rng)

@@ -2,7 +2,7 @@
 where each fingertip pad is, and how the hand approaches an object.
 
 A user's hand is a URDF plus a short YAML description (``load_description``); the built-in hands
-produce the same record from their DH figures (``models.describe``), so every hand goes through one
+produce the same record from their DH figures (``dh.describe``), so every hand goes through one
 code path. Units: metres, degrees in YAML (radians nowhere in YAML).
 """
 from __future__ import annotations
@@ -98,7 +98,8 @@ def resolve_package_path(ref: str, base: Path) -> Path:
 
 
 def load_description(path: str | Path) -> HandDescription:
-    """Read a hand description YAML (with its URDF file, relative to the YAML) and check it."""
+    """Parse a hand description YAML (its URDF file is relative to the YAML) and check its fields; the
+    URDF itself is checked when the hand is built (:func:`.loading.load_hand`)."""
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text())
@@ -157,8 +158,4 @@ def load_description(path: str | Path) -> HandDescription:
         open_joints={str(k): float(v) for k, v in open_joints.items()},
         mesh_dir=str(mesh_dir),
     )
-    from .urdf_model import UrdfHand
-
-    desc = replace(desc, source=str(path))
-    UrdfHand(desc)  # parse now: a bad URDF or a link name that does not exist fails here, naming the file
-    return desc
+    return replace(desc, source=str(path))

@@ -8,6 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .dh import HandSpec, describe
+from .urdf_model import UrdfHand
+
 
 @dataclass(frozen=True)
 class IKResult:
@@ -26,8 +29,6 @@ class FingerIK:
         import pytorch_kinematics as pk
         import torch
 
-        from .models import HandSpec, describe
-        from .urdf_model import UrdfHand
 
         torch.set_num_threads(1)
         if isinstance(hand, HandSpec):

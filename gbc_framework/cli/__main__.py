@@ -1,0 +1,4 @@
+"""``python -m gbc_framework.cli``: the ``gbc`` command."""
+from . import main
+
+raise SystemExit(main())

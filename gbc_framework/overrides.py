@@ -1,0 +1,68 @@
+"""Command-line overrides (``--seed``, ``--fingers``, ``--hand``) as a patch of pipeline data, and
+``load_config``: read a pipeline file, patch it, validate it. ``build_config`` never sees a flag."""
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any, Mapping
+
+from .config import NO_PLUGIN, PipelineConfig, build_config, default_pipeline_data, read_yaml
+from .errors import ConfigError, PluginError
+from .manager import PluginManager
+
+HAND_PLACER = "rlg"
+"""The hand stage's plugin that ``--hand`` selects."""
+HAND_APPROACH = "ompl"
+"""The approach planner ``--hand`` adds when the pipeline has none."""
+
+
+def _stage(data: Mapping[str, Any], default: Mapping[str, Any], stage: str) -> dict[str, Any]:
+    """The pipeline's entry for a stage (or the default's), as a fresh dict."""
+    entry = (data.get("stages") or {}).get(stage) or default["stages"][stage]
+    if not isinstance(entry, Mapping):
+        return dict(default["stages"][stage])
+    return {"plugin": entry.get("plugin"), "params": dict(entry.get("params") or {})}
+
+
+def apply_overrides(data: Any, manager: PluginManager, source: str, *, seed: int | None = None,
+                    fingers: int | None = None, hand: str | None = None) -> Any:
+    """Pipeline data with the overrides written in: ``seed``; ``fingers`` into the closure plugin's
+    params; ``hand`` puts that hand on the object with the ``rlg`` placer and, unless the pipeline
+    names an approach planner, adds ``ompl``. Data that is not a mapping is returned as it is, for
+    validation to report."""
+    if seed is not None and seed < 0:
+        raise ConfigError(source, [f"--seed: must be a non-negative integer, got {seed}"])
+    if seed is None and fingers is None and hand is None or not isinstance(data if data is not None else {}, Mapping):
+        return data
+    patched = copy.deepcopy(dict(data or {}))
+    if not isinstance(patched.get("stages") or {}, Mapping):
+        return patched
+    stages = patched["stages"] = dict(patched.get("stages") or {})
+    default = default_pipeline_data()
+    if seed is not None:
+        patched["seed"] = seed
+    if fingers is not None:
+        closure = _stage(patched, default, "closure")
+        try:
+            plugin = manager.get("closure", str(closure["plugin"]))
+        except PluginError:
+            plugin = None  # validation names the unknown plugin
+        if plugin is not None and "fingers" not in plugin.spec.params.model_fields:
+            raise ConfigError(source, [f"--fingers: closure plugin {plugin.name!r} has no 'fingers' parameter"])
+        closure["params"]["fingers"] = fingers
+        stages["closure"] = closure
+    if hand is not None:
+        placer = _stage(patched, default, "hand")
+        params = placer["params"] if placer["plugin"] == HAND_PLACER else {}
+        stages["hand"] = {"plugin": HAND_PLACER, "params": {**params, "hand": hand}}
+        if _stage(patched, default, "approach")["plugin"] == NO_PLUGIN:
+            stages["approach"] = {"plugin": HAND_APPROACH, "params": {}}
+    return patched
+
+
+def load_config(path: str | Path | None, manager: PluginManager, *, seed: int | None = None,
+                fingers: int | None = None, hand: str | None = None) -> PipelineConfig:
+    """Load a pipeline file (``None``: the default pipeline), apply the overrides, and validate."""
+    source = "default pipeline" if path is None else str(path)
+    data = {} if path is None else read_yaml(path)
+    return build_config(apply_overrides(data, manager, source, seed=seed, fingers=fingers, hand=hand), manager, source)
