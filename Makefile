@@ -5,7 +5,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 DEMO   ?= build/demo
 
-.PHONY: setup demo test lock clean
+.PHONY: setup demo test test-fast lint lock clean
 
 # Every dependency, transitive ones included, at the exact version of requirements.lock; GBC itself
 # without dependency resolution, so nothing outside the lock can come in.
@@ -24,6 +24,14 @@ demo: setup
 
 test: setup
 	$(BIN)/python -m pytest -q
+
+# The suite without the tests marked slow (full trainings, the documented commands, long runs): CI runs `make test`.
+test-fast: setup
+	$(BIN)/python -m pytest -q -m "not slow"
+
+# ruff's lint rules and formatting (pyproject.toml); tests/test_lint.py checks the same in the suite.
+lint: setup
+	$(BIN)/ruff check . && $(BIN)/ruff format --check .
 
 # Regenerate requirements.lock from pyproject.toml's ranges and constraints.txt (after changing either).
 lock:

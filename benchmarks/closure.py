@@ -6,6 +6,7 @@ recall against the exact LP test, quality at equal time budget, basis-volume pla
 
 Runs on one core (BLAS threads pinned to 1 before numpy is imported).
 """
+
 from __future__ import annotations
 
 import os
@@ -96,7 +97,8 @@ def throughput(n_candidates: int) -> list[str]:
 
 def first_grasp(seeds: int) -> list[str]:
     rows = [
-        "| part (example object) | points | precompute ms (median) | first certified ms (median / p90) | first exactly verified ms (median / p90) | found |",
+        "| part (example object) | points | precompute ms (median) | first certified ms (median / p90) | first "
+        "exactly verified ms (median / p90) | found |",
         "|---|---:|---:|---:|---:|---:|",
     ]
     for name, points in (("spoon", 629), ("bottle", 7360), ("mug", 183534)):
@@ -151,7 +153,10 @@ def test_parts() -> dict[str, object]:
 
 
 def soundness(per_part: int) -> tuple[list[str], dict]:
-    rows = ["| part | grasps | exact FC | " + " | ".join(v[0] for v in VARIANTS) + " |", "|---|---:|---:|" + "---:|" * len(VARIANTS)]
+    rows = [
+        "| part | grasps | exact FC | " + " | ".join(v[0] for v in VARIANTS) + " |",
+        "|---|---:|---:|" + "---:|" * len(VARIANTS),
+    ]
     totals = {v[0]: [0, 0, 0, 0.0] for v in VARIANTS}  # certified∧fc, fc, false positives, seconds
     n_total = 0
     lp_seconds = 0.0
@@ -251,18 +256,33 @@ def main() -> int:
     args = ap.parse_args()
     q = args.quick
     started = time.perf_counter()
-    out = [f"Machine: {platform.processor() or platform.machine()}, Python {sys.version.split()[0]}, one BLAS thread. "
-           f"Command: `.venv/bin/python benchmarks/closure.py --write`.", ""]
+    out = [
+        f"Machine: {platform.processor() or platform.machine()}, Python {sys.version.split()[0]}, one BLAS thread. "
+        f"Command: `.venv/bin/python benchmarks/closure.py --write`.",
+        "",
+    ]
     out += ["### Prop-1 candidate test throughput", ""] + throughput(100_000 if q else 1_000_000) + [""]
-    out += ["### Time to the first force-closure 4-finger grasp (paper's Table II sizes)", "",
-            "Search time after the one-time precompute (candidate sampling, cones and wrenches), over 20 seeds. "
-            "'Exactly verified' includes the exact LP test and ε of the first grasp.", ""]
+    out += [
+        "### Time to the first force-closure 4-finger grasp (paper's Table II sizes)",
+        "",
+        "Search time after the one-time precompute (candidate sampling, cones and wrenches), over 20 seeds. "
+        "'Exactly verified' includes the exact LP test and ε of the first grasp.",
+        "",
+    ]
     out += first_grasp(3 if q else 20) + [""]
     rows, extra = soundness(300 if q else 2500)
-    out += [f"### Soundness and recall against the exact LP test ({extra['grasps']:,} random 4-finger grasps, μ = 0.5, 8 cone edges)", ""]
+    out += [
+        f"### Soundness and recall against the exact LP test ({extra['grasps']:,} random 4-finger grasps, μ = 0.5, 8 "
+        "cone edges)",
+        "",
+    ]
     out += extra["summary"] + ["", "Per part (recall, false positives):", ""] + rows + [""]
     out += ["### Quality at equal time budget", ""] + quality(0.1 if q else 0.3, 2 if q else 5) + [""]
-    out += ["### Does the basis-volume criterion help place the first n−1 fingers?", ""] + placement(40 if q else 300) + [""]
+    out += (
+        ["### Does the basis-volume criterion help place the first n−1 fingers?", ""]
+        + placement(40 if q else 300)
+        + [""]
+    )
     out += [f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
     text = "\n".join(out)
     print(text)
@@ -274,10 +294,14 @@ def main() -> int:
 def write_section(path: Path, key: str, body: str) -> None:
     """Replace (or append) the section between <!-- key:begin --> and <!-- key:end --> markers."""
     begin, end = f"<!-- {key}:begin -->", f"<!-- {key}:end -->"
-    text = path.read_text() if path.exists() else "# Benchmark results\n\nFigures written by the scripts in `benchmarks/`.\n"
+    text = (
+        path.read_text()
+        if path.exists()
+        else "# Benchmark results\n\nFigures written by the scripts in `benchmarks/`.\n"
+    )
     block = f"{begin}\n{body.rstrip()}\n{end}"
     if begin in text and end in text:
-        text = text[: text.index(begin)] + block + text[text.index(end) + len(end):]
+        text = text[: text.index(begin)] + block + text[text.index(end) + len(end) :]
     else:
         text = text.rstrip() + "\n\n" + block + "\n"
     path.write_text(text)

@@ -7,6 +7,7 @@ posed at random, with scan-like noise; then C-shaped handles with a little of th
 
 Every part goes through the ``superquadric`` plugin as the pipeline runs it (the whole mesh one part).
 """
+
 from __future__ import annotations
 
 import os
@@ -52,11 +53,16 @@ def prism(a: np.ndarray, eps: float, around: int = 96, along: int = 48) -> trime
     i, j = np.meshgrid(np.arange(along - 1), np.arange(around), indexing="ij")
     p0, p1 = i * around + j, i * around + (j + 1) % around
     q0, q1 = p0 + around, p1 + around
-    faces = [np.column_stack([p0.ravel(), p1.ravel(), q1.ravel()]), np.column_stack([p0.ravel(), q1.ravel(), q0.ravel()])]
+    faces = [
+        np.column_stack([p0.ravel(), p1.ravel(), q1.ravel()]),
+        np.column_stack([p0.ravel(), q1.ravel(), q0.ravel()]),
+    ]
     bottom, top = len(v) - 2, len(v) - 1
     faces.append(np.column_stack([np.full(around, bottom), (np.arange(around) + 1) % around, np.arange(around)]))
     last = (along - 1) * around
-    faces.append(np.column_stack([np.full(around, top), last + np.arange(around), last + (np.arange(around) + 1) % around]))
+    faces.append(
+        np.column_stack([np.full(around, top), last + np.arange(around), last + (np.arange(around) + 1) % around])
+    )
     mesh = trimesh.Trimesh(v, np.vstack(faces))
     mesh.fix_normals()
     return _fine(mesh, float(min(a[:2])) / 3)
@@ -125,7 +131,10 @@ def suite(rng: np.random.Generator, per_class: int = 3) -> list[tuple[str, trime
                 mesh, info = tapered(mesh, a[2], *k), {"taper": np.round(k, 2).tolist()}
             elif kind.startswith("bent"):
                 half_arc, plane = rng.uniform(0.9, 1.4), rng.uniform(0, np.pi)
-                mesh, info = bent(turned(mesh, plane), half_arc / a[2]), {"half_arc": round(half_arc, 2), "plane_deg": round(np.degrees(plane))}
+                mesh, info = (
+                    bent(turned(mesh, plane), half_arc / a[2]),
+                    {"half_arc": round(half_arc, 2), "plane_deg": round(np.degrees(plane))},
+                )
             out.append((kind, posed(mesh, rng), info))
     return out
 
@@ -151,19 +160,27 @@ def c_handles(rng: np.random.Generator, count: int = 6) -> list[tuple[str, trime
             wall.apply_transform(t)
             ends.append(wall)
         mesh = trimesh.util.concatenate([handle, *ends])
-        out.append((kind, posed(mesh, rng), {"half_arc": round(half_arc, 2), "section_mm": round(float(2000 * a[0]), 1)}))
+        out.append(
+            (kind, posed(mesh, rng), {"half_arc": round(half_arc, 2), "section_mm": round(float(2000 * a[0]), 1)})
+        )
     return out
 
 
 def fit_whole(mesh: trimesh.Trimesh, seed: int):
     obj = object_from_mesh(mesh, "part.ply")
     parts = parts_from_segmentation(obj, Segmentation(np.zeros(len(mesh.faces), dtype=np.int64), "whole"))
-    return SuperquadricFitter(SuperquadricParams()).fit(obj, parts, RunContext(seed, np.random.default_rng(seed), "primitives"))[0]
+    return SuperquadricFitter(SuperquadricParams()).fit(
+        obj, parts, RunContext(seed, np.random.default_rng(seed), "primitives")
+    )[0]
 
 
 def table(rows: list[tuple[str, trimesh.Trimesh, dict]], title: str) -> tuple[list[str], dict]:
-    lines = [f"{title}", "", "| true class | fitted | bend gain | taper gain | deformed distance / rigid | fit ms | parameters |",
-             "|---|---|---:|---:|---:|---:|---|"]
+    lines = [
+        f"{title}",
+        "",
+        "| true class | fitted | bend gain | taper gain | deformed distance / rigid | fit ms | parameters |",
+        "|---|---|---:|---:|---:|---:|---|",
+    ]
     right, times, worse = 0, [], 0
     for k, (kind, mesh, info) in enumerate(rows):
         prim = fit_whole(mesh, k)
@@ -173,14 +190,25 @@ def table(rows: list[tuple[str, trimesh.Trimesh, dict]], title: str) -> tuple[li
         best = min(m.get("bend_gain", 0.0), m.get("taper_gain", 0.0))
         worse += best < -1e-9
         ratio = 1 - max(m.get("bend_gain", 0.0), m.get("taper_gain", 0.0))
-        lines.append(f"| {kind} | {prim.kind}{'' if prim.kind == kind else ' ✗'} | {m.get('bend_gain', float('nan')):+.3f} | "
-                     f"{m.get('taper_gain', float('nan')):+.3f} | {ratio:.3f} | {prim.fit_seconds * 1000:.0f} | {info} |")
+        lines.append(
+            f"| {kind} | {prim.kind}{'' if prim.kind == kind else ' ✗'} | {m.get('bend_gain', float('nan')):+.3f} | "
+            f"{m.get('taper_gain', float('nan')):+.3f} | {ratio:.3f} | {prim.fit_seconds * 1000:.0f} | {info} |"
+        )
     bent_rows = [r for r in rows if r[0].startswith("bent")]
     bent_right = sum(fit_whole(m, rows.index((k, m, i))).kind == k for k, m, i in bent_rows)
-    figures = {"right": right, "total": len(rows), "bent_right": bent_right, "bent": len(bent_rows),
-               "median_ms": float(np.median(times)), "worse": worse}
-    lines += ["", f"**{right}/{len(rows)} classes right**, bent parts bent: {bent_right}/{len(bent_rows)}; "
-              f"deformed fits worse than their rigid start: {worse}; median fit {figures['median_ms']:.0f} ms."]
+    figures = {
+        "right": right,
+        "total": len(rows),
+        "bent_right": bent_right,
+        "bent": len(bent_rows),
+        "median_ms": float(np.median(times)),
+        "worse": worse,
+    }
+    lines += [
+        "",
+        f"**{right}/{len(rows)} classes right**, bent parts bent: {bent_right}/{len(bent_rows)}; "
+        f"deformed fits worse than their rigid start: {worse}; median fit {figures['median_ms']:.0f} ms.",
+    ]
     return lines, figures
 
 
@@ -192,7 +220,11 @@ def real_handles(label_files: list[Path], workers: int) -> list[str]:
 
     from gbc_plugins.selectors.labelled import read_labels, segment_all
 
-    items = [i for i in read_labels(label_files) if i.family in ("mug", "bucket") and any("handle" in p["part"] and p["votes"] == 7 for p in i.entry["parts"])]
+    items = [
+        i
+        for i in read_labels(label_files)
+        if i.family in ("mug", "bucket") and any("handle" in p["part"] and p["votes"] == 7 for p in i.entry["parts"])
+    ]
     lines = ["| object | handle segment's class | bend gain | bend angle (rad) |", "|---|---|---:|---:|"]
     kinds = Counter()
     for seg in segment_all(items, (0,), workers):
@@ -204,27 +236,58 @@ def real_handles(label_files: list[Path], workers: int) -> list[str]:
             continue
         prim = next(q for q in seg.primitives if q.part_label == part.label)
         kinds[prim.kind] += 1
-        lines.append(f"| {seg.item.name} | {prim.kind} | {prim.margins.get('bend_gain', float('nan')):+.2f} | {prim.margins.get('bend_angle', float('nan')):.2f} |")
+        lines.append(
+            f"| {seg.item.name} | {prim.kind} | {prim.margins.get('bend_gain', float('nan')):+.2f} | "
+            f"{prim.margins.get('bend_angle', float('nan')):.2f} |"
+        )
     bent = sum(n for k, n in kinds.items() if k.startswith("bent"))
     isolated = sum(n for k, n in kinds.items() if k != "not isolated")
     shown = ", ".join(f"`{os.path.relpath(p, HERE.parent)}`" for p in label_files)
-    return [f"Labelled loop handles of the real objects ({shown}), default segmentation, pipeline seed 0:",
-            "", *lines, "", f"**{bent} of the {isolated} isolated handles are bent** ({', '.join(f'{k} {n}' for k, n in kinds.most_common())})."]
+    return [
+        f"Labelled loop handles of the real objects ({shown}), default segmentation, pipeline seed 0:",
+        "",
+        *lines,
+        "",
+        f"**{bent} of the {isolated} isolated handles are bent** "
+        f"({', '.join(f'{k} {n}' for k, n in kinds.most_common())}).",
+    ]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=22)
     ap.add_argument("--write", action="store_true")
-    ap.add_argument("--labels", nargs="*", type=Path, default=[HERE.parent.parent / "shared" / "data" / d / "labels.json" for d in ("objects", "objects2")],
-                    help="labels.json files whose handles are fitted too (default: ../shared's; none: skip)")
+    ap.add_argument(
+        "--labels",
+        nargs="*",
+        type=Path,
+        default=[HERE.parent.parent / "shared" / "data" / d / "labels.json" for d in ("objects", "objects2")],
+        help="labels.json files whose handles are fitted too (default: ../shared's; none: skip)",
+    )
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     a, _ = table(suite(rng), f"Independently generated parts (3 per class, random pose, {NOISE * 1000:.1f} mm noise):")
     b, _ = table(c_handles(rng), "C-shaped handles with a little of the body at both ends:")
-    c = real_handles([p for p in args.labels if p.exists()], args.workers) if any(p.exists() for p in args.labels) else []
-    text = "\n".join([f"Command: `.venv/bin/python benchmarks/deformed_parts.py --write` (seed {args.seed}).", "", *a, "", *b, "", *c]) + "\n"
+    c = (
+        real_handles([p for p in args.labels if p.exists()], args.workers)
+        if any(p.exists() for p in args.labels)
+        else []
+    )
+    text = (
+        "\n".join(
+            [
+                f"Command: `.venv/bin/python benchmarks/deformed_parts.py --write` (seed {args.seed}).",
+                "",
+                *a,
+                "",
+                *b,
+                "",
+                *c,
+            ]
+        )
+        + "\n"
+    )
     print(text)
     if args.write:
         write_section(HERE / "RESULTS.md", "deformed-parts", text)

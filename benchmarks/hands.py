@@ -1,13 +1,15 @@
 """Hands on objects (issue 7): the full pipeline with the ``rlg`` placer and the ``ompl`` approach for
 each hand, on generated example objects and on the real objects of ../shared (when present).
 
-    .venv/bin/python benchmarks/hands.py [--shared ../shared/data/objects] [--hands dlr rutgers] [--seeds 0 1 2] [--write]
+    .venv/bin/python benchmarks/hands.py [--shared ../shared/data/objects] [--hands dlr rutgers] \
+        [--seeds 0 1 2] [--write]
 
 Writes the paper's Tables III/IV without pictures (object, hand, fingers, ε, collision-free, times)
 and a success summary to benchmarks/RESULTS.md with --write. Success: a collision-free force-closure
 hand grasp and an exact approach path. Objects whose chosen part does not fit the hand (the placer
 says "not graspable by ...") are counted apart.
 """
+
 from __future__ import annotations
 
 import os
@@ -29,7 +31,20 @@ from closure import write_section  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 HANDS = ("dlr", "rutgers", "barrett", "parallel_jaw")
-GENERATED = ("mug", "wine_glass", "hammer", "bottle", "spoon", "box", "screwdriver", "pan", "can", "flashlight", "knife", "dumbbell")
+GENERATED = (
+    "mug",
+    "wine_glass",
+    "hammer",
+    "bottle",
+    "spoon",
+    "box",
+    "screwdriver",
+    "pan",
+    "can",
+    "flashlight",
+    "knife",
+    "dumbbell",
+)
 
 HAND_PARAMS = {"parallel_jaw": {"torsion": 0.005}}
 """Two contacts need soft-finger pads (5 mm of torsional friction) to be force closure."""
@@ -44,8 +59,13 @@ def _pipeline(hand: str, seed: int):
         from gbc_framework.pipeline import Pipeline
 
         pm = PluginManager(autoload=False)
-        cfg = {"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.5}},
-                          "hand": {"plugin": "rlg", "params": {"hand": hand, **HAND_PARAMS.get(hand, {})}}, "approach": {"plugin": "ompl"}}}
+        cfg = {
+            "stages": {
+                "closure": {"plugin": "prop1", "params": {"max_seconds": 0.5}},
+                "hand": {"plugin": "rlg", "params": {"hand": hand, **HAND_PARAMS.get(hand, {})}},
+                "approach": {"plugin": "ompl"},
+            }
+        }
         _PIPELINES[hand, seed] = Pipeline(build_config({**cfg, "seed": seed}, pm), pm)
     return _PIPELINES[hand, seed]
 
@@ -64,11 +84,18 @@ def run_one(job: tuple[str, str, str, int]) -> dict:
         row.update(error=f"{type(exc).__name__}: {exc}")
         return row
     g, a = result.hand, result.approach
-    row.update(fingers=len(g.contacts) if g else 0, success_hand=bool(g and g.success), epsilon=g.epsilon if g else 0.0,
-               collision_free=bool(g and g.success), clearance=g.clearance if g else float("nan"),
-               hand_s=result.timings.get("hand", 0.0), approach_s=result.timings.get("approach", 0.0),
-               approach=bool(a and a.found), reason=(g.reason if g and not g.success else (a.reason if a and not a.found else "")),
-               fits=not (g and g.reason.startswith("not graspable")))
+    row.update(
+        fingers=len(g.contacts) if g else 0,
+        success_hand=bool(g and g.success),
+        epsilon=g.epsilon if g else 0.0,
+        collision_free=bool(g and g.success),
+        clearance=g.clearance if g else float("nan"),
+        hand_s=result.timings.get("hand", 0.0),
+        approach_s=result.timings.get("approach", 0.0),
+        approach=bool(a and a.found),
+        reason=(g.reason if g and not g.success else (a.reason if a and not a.found else "")),
+        fits=not (g and g.reason.startswith("not graspable")),
+    )
     return row
 
 
@@ -77,11 +104,19 @@ def main(argv=None) -> int:
     ap.add_argument("--shared", default=str(HERE.parent.parent / "shared" / "data" / "objects"))
     ap.add_argument("--hands", nargs="+", default=list(HANDS))
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="pipeline seeds: every object is run once per seed (a randomized search: one seed moves results by ±2 objects)")
+    ap.add_argument(
+        "--seeds",
+        nargs="+",
+        type=int,
+        default=[0, 1, 2],
+        help="pipeline seeds: every object is run once per seed (a randomized search: one seed moves results by ±2 "
+        "objects)",
+    )
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args(argv)
     from gbc_framework.examples import EXAMPLES, make_example
-    from gbc_plugins.selectors.catalogue import TEMPLATES, object_mesh
+    from gbc_plugins.selectors.catalogue import TEMPLATES
+    from gbc_plugins.selectors.catalogue_objects import object_mesh
 
     tmp = Path(tempfile.mkdtemp(prefix="gbc-hands-"))
     objects = []
@@ -105,36 +140,63 @@ def main(argv=None) -> int:
             k = (r["object"], r["hand"])
             done, runs = ok_over.get(k, (0, 0))
             ok_over[k] = (done + int(r["success_hand"] and r["approach"]), runs + 1)
-    lines = [f"| object | hand | fingers | ε | collision-free | approach | hand s | approach s | total s | ok over {len(args.seeds)} seed(s) | note |",
-             "|---|---|---:|---:|---|---|---:|---:|---:|---:|---|"]
+    lines = [
+        "| object | hand | fingers | ε | collision-free | approach | hand s | approach s | total s | ok over "
+        f"{len(args.seeds)} seed(s) | note |",
+        "|---|---|---:|---:|---|---|---:|---:|---:|---:|---|",
+    ]
     for r in (r for r in rows if r["seed"] == first):
         if "error" in r:
             lines.append(f"| {r['object']} | {r['hand']} | | | | | | | | | error: {r['error'][:80]} |")
             continue
         done, runs = ok_over.get((r["object"], r["hand"]), (0, 0))
-        lines.append(f"| {r['object']} | {r['hand']} | {r['fingers']} | {r['epsilon']:.4f} | {'yes' if r['collision_free'] else 'no'} | "
-                     f"{'yes' if r['approach'] else 'no'} | {r['hand_s']:.2f} | {r['approach_s']:.2f} | {r['total_s']:.2f} | "
-                     f"{f'{done}/{runs}' if runs else '—'} | {r['reason'][:90]} |")
-    summary = ["| hand | objects | part fits | grasp found (of fitting) | with approach | per seed (with approach) | median s per grasp (hand + approach) | p90 s |",
-               "|---|---:|---:|---:|---:|---|---:|---:|"]
+        lines.append(
+            f"| {r['object']} | {r['hand']} | {r['fingers']} | {r['epsilon']:.4f} | "
+            f"{'yes' if r['collision_free'] else 'no'} | "
+            f"{'yes' if r['approach'] else 'no'} | {r['hand_s']:.2f} | {r['approach_s']:.2f} | {r['total_s']:.2f} | "
+            f"{f'{done}/{runs}' if runs else '—'} | {r['reason'][:90]} |"
+        )
+    summary = [
+        "| hand | objects | part fits | grasp found (of fitting) | with approach | per seed (with approach) | median "
+        "s per grasp (hand + approach) | p90 s |",
+        "|---|---:|---:|---:|---:|---|---:|---:|",
+    ]
     for h in args.hands:
         hr = [r for r in rows if r["hand"] == h and "error" not in r]
         fit = [r for r in hr if r["fits"]]
         ok = [r for r in fit if r["success_hand"]]
         both = [r for r in ok if r["approach"]]
-        per_seed = ", ".join(f"{sum(1 for r in both if r['seed'] == sd)}/{sum(1 for r in fit if r['seed'] == sd)}" for sd in args.seeds)
+        per_seed = ", ".join(
+            f"{sum(1 for r in both if r['seed'] == sd)}/{sum(1 for r in fit if r['seed'] == sd)}" for sd in args.seeds
+        )
         t = np.array([r["hand_s"] + r["approach_s"] for r in both]) if both else np.zeros(1)
         errors = sum(1 for r in rows if r["hand"] == h and "error" in r)
-        summary.append(f"| {h} | {len(hr) + errors} | {len(fit)} | {len(ok)}/{len(fit)} ({100 * len(ok) / max(len(fit), 1):.0f} %) | "
-                       f"{len(both)}/{len(fit)} ({100 * len(both) / max(len(fit), 1):.0f} %) | {per_seed} | {np.median(t):.2f} | {np.percentile(t, 90):.2f} |")
-    body = "\n".join(["## Hands on objects (issue 7)", "",
-                      f"`.venv/bin/python benchmarks/hands.py {' '.join(sys.argv[1:] if argv is None else argv)}` — {len(objects)} objects ({len(GENERATED)} generated + "
-                      f"{len(objects) - len(GENERATED)} from ../shared), full pipeline (curvature → superquadric → mlp → prop1 → rlg → ompl), "
-                      f"{args.workers} worker processes, one BLAS/torch thread each; seeds {', '.join(map(str, args.seeds))} "
-                      f"(counts are over object × seed runs; the per-object table shows seed {first}); wall {wall:.0f} s.", "",
-                      "Success = collision-free force-closure hand grasp (exact LP with the real contacts) and an exact OMPL path. "
-                      "Point contacts with friction (μ = 0.5), except the parallel-jaw gripper: soft-finger pads, torsion 5 mm.", "",
-                      *summary, "", *lines])
+        summary.append(
+            f"| {h} | {len(hr) + errors} | {len(fit)} | {len(ok)}/{len(fit)} ({100 * len(ok) / max(len(fit), 1):.0f} "
+            "%) | "
+            f"{len(both)}/{len(fit)} ({100 * len(both) / max(len(fit), 1):.0f} %) | {per_seed} | {np.median(t):.2f} "
+            f"| {np.percentile(t, 90):.2f} |"
+        )
+    body = "\n".join(
+        [
+            "## Hands on objects (issue 7)",
+            "",
+            f"`.venv/bin/python benchmarks/hands.py {' '.join(sys.argv[1:] if argv is None else argv)}` — "
+            f"{len(objects)} objects ({len(GENERATED)} generated + "
+            f"{len(objects) - len(GENERATED)} from ../shared), full pipeline (curvature → superquadric → mlp → prop1 "
+            "→ rlg → ompl), "
+            f"{args.workers} worker processes, one BLAS/torch thread each; seeds {', '.join(map(str, args.seeds))} "
+            f"(counts are over object × seed runs; the per-object table shows seed {first}); wall {wall:.0f} s.",
+            "",
+            "Success = collision-free force-closure hand grasp (exact LP with the real contacts) and an exact OMPL "
+            "path. "
+            "Point contacts with friction (μ = 0.5), except the parallel-jaw gripper: soft-finger pads, torsion 5 mm.",
+            "",
+            *summary,
+            "",
+            *lines,
+        ]
+    )
     print(body)
     if args.write:
         write_section(HERE / "RESULTS.md", "hands", body)

@@ -8,6 +8,7 @@ Synthetic suite: for each of the 7 classes and each condition (noise 0 %, 1 %, 3
 size; full view or 70 % partial view), `--per-cell` random parts with 500–5,000 points. The surface
 error is the symmetric model-to-ground-truth distance / the ground truth's bounding-box diagonal.
 """
+
 from __future__ import annotations
 
 import os
@@ -37,7 +38,16 @@ from closure import write_section  # noqa: E402
 HERE = Path(__file__).resolve().parent
 SHARED_OBJECTS = HERE.parent.parent / "shared" / "data" / "objects"
 CONDITIONS = [(noise, visible) for visible in (1.0, 0.7) for noise in (0.0, 0.01, 0.03)]
-SHORT = {"box": "box", "cylinder": "cyl", "sphere": "sph", "bent_box": "b-box", "bent_cylinder": "b-cyl", "tapered_box": "t-box", "tapered_cylinder": "t-cyl", "unknown": "?"}
+SHORT = {
+    "box": "box",
+    "cylinder": "cyl",
+    "sphere": "sph",
+    "bent_box": "b-box",
+    "bent_cylinder": "b-cyl",
+    "tapered_box": "t-box",
+    "tapered_cylinder": "t-cyl",
+    "unknown": "?",
+}
 
 
 def synthetic(per_cell: int, seed: int) -> list[str]:
@@ -51,27 +61,53 @@ def synthetic(per_cell: int, seed: int) -> list[str]:
                 n = int(rng.integers(500, 5001))
                 pts = synthetic_points(p, n, rng, noise=noise, visible=visible)
                 fit = fit_superquadric(pts, options, rng)
-                rows.append(dict(kind=kind, got=fit.kind, noise=noise, visible=visible, n=n, seconds=fit.seconds, error=model_chamfer(fit.params, p)))
-    out = [f"{len(rows)} parts ({per_cell} per class and condition, 500–5,000 points each).", "",
-           "| view | noise | parts | class accuracy | median surface error / diagonal | p90 surface error | median fit ms |",
-           "|---|---:|---:|---:|---:|---:|---:|"]
+                rows.append(
+                    dict(
+                        kind=kind,
+                        got=fit.kind,
+                        noise=noise,
+                        visible=visible,
+                        n=n,
+                        seconds=fit.seconds,
+                        error=model_chamfer(fit.params, p),
+                    )
+                )
+    out = [
+        f"{len(rows)} parts ({per_cell} per class and condition, 500–5,000 points each).",
+        "",
+        "| view | noise | parts | class accuracy | median surface error / diagonal | p90 surface error | median fit "
+        "ms |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
     for noise, visible in CONDITIONS:
         cell = [r for r in rows if r["noise"] == noise and r["visible"] == visible]
         acc = np.mean([r["kind"] == r["got"] for r in cell])
         err = [r["error"] for r in cell]
-        out.append(f"| {'full' if visible == 1 else '70 % partial'} | {noise:.0%} | {len(cell)} | {acc:.1%} | {np.median(err):.2%} | "
-                   f"{np.percentile(err, 90):.2%} | {np.median([r['seconds'] for r in cell]) * 1e3:.0f} |")
-    for label, sel in (("full views, ≤ 1 % noise", lambda r: r["visible"] == 1 and r["noise"] <= 0.01),
-                       ("partial views, ≤ 1 % noise", lambda r: r["visible"] < 1 and r["noise"] <= 0.01),
-                       ("all", lambda r: True)):
+        out.append(
+            f"| {'full' if visible == 1 else '70 % partial'} | {noise:.0%} | {len(cell)} | {acc:.1%} | "
+            f"{np.median(err):.2%} | "
+            f"{np.percentile(err, 90):.2%} | {np.median([r['seconds'] for r in cell]) * 1e3:.0f} |"
+        )
+    for label, sel in (
+        ("full views, ≤ 1 % noise", lambda r: r["visible"] == 1 and r["noise"] <= 0.01),
+        ("partial views, ≤ 1 % noise", lambda r: r["visible"] < 1 and r["noise"] <= 0.01),
+        ("all", lambda r: True),
+    ):
         cell = [r for r in rows if sel(r)]
-        out.append(f"| **{label}** | | {len(cell)} | **{np.mean([r['kind'] == r['got'] for r in cell]):.1%}** | "
-                   f"{np.median([r['error'] for r in cell]):.2%} | {np.percentile([r['error'] for r in cell], 90):.2%} | "
-                   f"{np.median([r['seconds'] for r in cell]) * 1e3:.0f} |")
+        out.append(
+            f"| **{label}** | | {len(cell)} | **{np.mean([r['kind'] == r['got'] for r in cell]):.1%}** | "
+            f"{np.median([r['error'] for r in cell]):.2%} | {np.percentile([r['error'] for r in cell], 90):.2%} | "
+            f"{np.median([r['seconds'] for r in cell]) * 1e3:.0f} |"
+        )
     conf = Counter((r["kind"], r["got"]) for r in rows)
     cols = list(PRIMITIVE_KINDS) + ["unknown"]
-    out += ["", "Confusion matrix, all conditions (rows: true class, columns: fitted class):", "",
-            "| true \\ fitted | " + " | ".join(SHORT[c] for c in cols) + " |", "|---|" + "---:|" * len(cols)]
+    out += [
+        "",
+        "Confusion matrix, all conditions (rows: true class, columns: fitted class):",
+        "",
+        "| true \\ fitted | " + " | ".join(SHORT[c] for c in cols) + " |",
+        "|---|" + "---:|" * len(cols),
+    ]
     for k in PRIMITIVE_KINDS:
         out.append(f"| {k} | " + " | ".join(str(conf.get((k, c), 0)) for c in cols) + " |")
     return out
@@ -87,8 +123,12 @@ def timing(count: int, seed: int) -> list[str]:
         pts = synthetic_points(p, 2000, rng, noise=0.01 if i % 2 else 0.0)
         per_kind.setdefault(kind, []).append(fit_superquadric(pts, options, rng).seconds * 1e3)
     alls = [t for v in per_kind.values() for t in v]
-    out = [f"Fit time per 2,000-point part ({count} parts, half with 1 % noise), one BLAS thread:", "",
-           "| class | median ms | p90 ms |", "|---|---:|---:|"]
+    out = [
+        f"Fit time per 2,000-point part ({count} parts, half with 1 % noise), one BLAS thread:",
+        "",
+        "| class | median ms | p90 ms |",
+        "|---|---:|---:|",
+    ]
     for k, v in per_kind.items():
         out.append(f"| {k} | {np.median(v):.0f} | {np.percentile(v, 90):.0f} |")
     out.append(f"| **all** | **{np.median(alls):.0f}** | **{np.percentile(alls, 90):.0f}** |")
@@ -105,9 +145,13 @@ def real_parts() -> list[str]:
     config = build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.5}}}}, pm)
     pipeline = Pipeline(config, pm)
     seg_plugin = config.stages["segmenter"].plugin.name
-    out = [f"Segmenter: `{seg_plugin}` (the default pipeline's). A part is named after the labelled part most of whose "
-           "labelled faces it holds.", "",
-           "| object | part | faces | named part | class | ε1, ε2 | surface distance / diagonal | fit ms |", "|---|---:|---:|---|---|---|---:|---:|"]
+    out = [
+        f"Segmenter: `{seg_plugin}` (the default pipeline's). A part is named after the labelled part most of whose "
+        "labelled faces it holds.",
+        "",
+        "| object | part | faces | named part | class | ε1, ε2 | surface distance / diagonal | fit ms |",
+        "|---|---:|---:|---|---|---|---:|---:|",
+    ]
     for entry in labels:
         obj = load_object(SHARED_OBJECTS / entry["file"], bodies="all")
         result = pipeline.run(obj)
@@ -120,8 +164,12 @@ def real_parts() -> list[str]:
                 if n * 2 > len(ids):
                     names[lab] = names.get(lab, "") + ("+" if lab in names else "") + lp["part"]
         for part, prim in zip(result.parts, result.primitives):
-            out.append(f"| {entry['name']} | {part.label} | {len(part.face_ids)} | {names.get(part.label, '')} | {prim.kind} | "
-                       f"{prim.epsilon[0]:.2f}, {prim.epsilon[1]:.2f} | {prim.chamfer_rel:.2%} | {prim.fit_seconds * 1e3:.0f} |")
+            out.append(
+                f"| {entry['name']} | {part.label} | {len(part.face_ids)} | {names.get(part.label, '')} | "
+                f"{prim.kind} | "
+                f"{prim.epsilon[0]:.2f}, {prim.epsilon[1]:.2f} | {prim.chamfer_rel:.2%} | "
+                f"{prim.fit_seconds * 1e3:.0f} |"
+            )
     return out
 
 

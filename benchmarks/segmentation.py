@@ -4,6 +4,7 @@ speed on subdivided meshes, and the parts they find on the real labelled objects
     .venv/bin/python benchmarks/segmentation.py --data ../shared/data/psb            # tables
     .venv/bin/python benchmarks/segmentation.py --data ../shared/data/psb --write    # + RESULTS.md
 """
+
 from __future__ import annotations
 
 import os
@@ -49,8 +50,12 @@ def segmenters(pm: PluginManager) -> dict[str, object]:
 def psb(data: Path, pm: PluginManager) -> list[str]:
     ref = json.loads((data / "reference_scores.json").read_text())
     segs = segmenters(pm)
-    rows = ["| mesh | category | faces | humans: parts (median) | " + " | ".join(f"{s}: RI / parts / s" for s in SEGMENTERS) + " |",
-            "|---|---|---:|---:|" + "---|" * len(SEGMENTERS)]
+    rows = [
+        "| mesh | category | faces | humans: parts (median) | "
+        + " | ".join(f"{s}: RI / parts / s" for s in SEGMENTERS)
+        + " |",
+        "|---|---|---:|---:|" + "---|" * len(SEGMENTERS),
+    ]
     scores: dict[str, list[dict]] = {s: [] for s in SEGMENTERS}
     cats: dict[str, dict[str, list[float]]] = {s: {} for s in SEGMENTERS}
     for mid in sorted(ref, key=int):
@@ -70,19 +75,31 @@ def psb(data: Path, pm: PluginManager) -> list[str]:
         nh = int(np.median([len(np.unique(h)) for h in humans]))
         rows.append(f"| {mid} | {ref[mid]['category']} | {obj.face_count:,} | {nh} | " + " | ".join(cells) + " |")
     human_ri = np.mean([r["human_leave_one_out"]["RI"] for r in ref.values()])
-    summary = ["| method | mean Rand error | " + " | ".join(sorted(cats["curvature"])) + " | CD | GCE | LCE | HD | median s |",
-               "|---|---:|" + "---:|" * len(cats["curvature"]) + "---:|---:|---:|---:|---:|"]
+    summary = [
+        "| method | mean Rand error | " + " | ".join(sorted(cats["curvature"])) + " | CD | GCE | LCE | HD | median s |",
+        "|---|---:|" + "---:|" * len(cats["curvature"]) + "---:|---:|---:|---:|---:|",
+    ]
     for name in SEGMENTERS:
         rs = scores[name]
 
-        def mean(key):
+        def mean(key, rs=rs):
             vals = [r[key] for r in rs if r[key] is not None]
             return f"{np.mean(vals):.3f}" if vals else "—"
 
-        summary.append(f"| `{name}` | **{np.mean([r['RI'] for r in rs]):.3f}** | " + " | ".join(f"{np.mean(v):.3f}" for _, v in sorted(cats[name].items()))
-                       + f" | {mean('CD')} | {mean('GCE')} | {mean('LCE')} | {mean('HD')} | {np.median([r['seconds'] for r in rs]):.2f} |")
-    summary.append(f"| humans (leave-one-out) | {human_ri:.3f} | " + " | ".join(
-        f"{np.mean([r['human_leave_one_out']['RI'] for r in ref.values() if r['category'] == c]):.3f}" for c in sorted(cats["curvature"])) + " | | | | | |")
+        summary.append(
+            f"| `{name}` | **{np.mean([r['RI'] for r in rs]):.3f}** | "
+            + " | ".join(f"{np.mean(v):.3f}" for _, v in sorted(cats[name].items()))
+            + f" | {mean('CD')} | {mean('GCE')} | {mean('LCE')} | {mean('HD')} | "
+            f"{np.median([r['seconds'] for r in rs]):.2f} |"
+        )
+    summary.append(
+        f"| humans (leave-one-out) | {human_ri:.3f} | "
+        + " | ".join(
+            f"{np.mean([r['human_leave_one_out']['RI'] for r in ref.values() if r['category'] == c]):.3f}"
+            for c in sorted(cats["curvature"])
+        )
+        + " | | | | | |"
+    )
     return summary + ["", "Per mesh (Rand error against all human segmentations / parts found / seconds):", ""] + rows
 
 
@@ -132,13 +149,23 @@ def real_objects(objects: Path, pm: PluginManager) -> list[str]:
                     found = label
             owner[part["part"]] = found
         shared = Counter(v for v in owner.values() if v is not None)
-        verdict = {k: ("yes" if v is not None and shared[v] == 1 else ("split" if v is None else "merged")) for k, v in owner.items()}
+        verdict = {
+            k: ("yes" if v is not None and shared[v] == 1 else ("split" if v is None else "merged"))
+            for k, v in owner.items()
+        }
         separated += sum(v == "yes" for v in verdict.values())
         total += len(verdict)
-        rows.append(f"| {entry['name']} | {obj.face_count:,} | {len(np.unique(lab))} | " + ", ".join(f"{k}: {v}" for k, v in verdict.items()) + f" | {dt:.2f} |")
+        rows.append(
+            f"| {entry['name']} | {obj.face_count:,} | {len(np.unique(lab))} | "
+            + ", ".join(f"{k}: {v}" for k, v in verdict.items())
+            + f" | {dt:.2f} |"
+        )
     rows.append(f"| **all** | | | **{separated}/{total} labelled parts are a segment of their own** | |")
-    return ["A labelled part is separated when most of its labelled faces fall in one segment that holds no other "
-            "labelled part ('split': no segment holds most of them; 'merged': it shares its segment).", ""] + rows
+    return [
+        "A labelled part is separated when most of its labelled faces fall in one segment that holds no other "
+        "labelled part ('split': no segment holds most of them; 'merged': it shares its segment).",
+        "",
+    ] + rows
 
 
 def main() -> int:
@@ -158,7 +185,9 @@ def main() -> int:
     body = "\n".join(text)
     print(body)
     if args.write:
-        write_section(HERE / "RESULTS.md", "segmentation", "## Segmentation (`curvature`, `spectral` and baselines)\n\n" + body)
+        write_section(
+            HERE / "RESULTS.md", "segmentation", "## Segmentation (`curvature`, `spectral` and baselines)\n\n" + body
+        )
     return 0
 
 

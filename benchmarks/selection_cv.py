@@ -1,6 +1,7 @@
 """Grouped cross-validation of the grasp-part selectors on real labelled objects (issue 21).
 
-    .venv/bin/python benchmarks/selection_cv.py ../shared/data/objects/labels.json ../shared/data/objects2/labels.json [--write]
+    .venv/bin/python benchmarks/selection_cv.py ../shared/data/objects/labels.json \
+        ../shared/data/objects2/labels.json [--write]
 
 Every object is segmented and fitted by the default stages with pipeline seeds 0-2 (cached in
 build/selection-cv/). A trained selector is scored on an object only by a model that never saw that
@@ -10,6 +11,7 @@ leave-one-family-out and leave-one-source-out. The segmented catalogue is traini
 fold. Baselines run on the same segments and fits. AO / CO-MP / CO-ALO as in Table I, counted over
 objects × seeds.
 """
+
 from __future__ import annotations
 
 import os
@@ -78,8 +80,12 @@ def baseline_choices(segs, name: str) -> list[int]:
     pm = PluginManager(autoload=False)
     choice = build_config({"stages": {"selector": {"plugin": name}}}, pm).stages["selector"]
     selector = choice.plugin.spec.factory(choice.params)
-    return [selector.select(s.obj, s.parts, s.primitives, RunContext(s.seed, np.random.default_rng([s.seed, 2]), "selector")).part_label
-            for s in segs]
+    return [
+        selector.select(
+            s.obj, s.parts, s.primitives, RunContext(s.seed, np.random.default_rng([s.seed, 2]), "selector")
+        ).part_label
+        for s in segs
+    ]
 
 
 def folds(segs, scheme: str) -> list[np.ndarray]:
@@ -121,7 +127,10 @@ TRIED = (
     ("linear, catalogue weight 1, L2 10", TrainingSettings(catalogue_weight=1.0, l2=10.0)),
     ("linear, families not balanced", TrainingSettings(catalogue_weight=1.0, balance_families=False)),
     ("4 tanh units × 3 members, catalogue weight 1", SHIPPED),
-    ("8 tanh units × 3 members, L2 3, catalogue weight 1", TrainingSettings(hidden=8, members=3, l2=3.0, catalogue_weight=1.0)),
+    (
+        "8 tanh units × 3 members, L2 3, catalogue weight 1",
+        TrainingSettings(hidden=8, members=3, l2=3.0, catalogue_weight=1.0),
+    ),
 )
 """Training settings compared (grouped 5-fold by family); the shipped ones are SHIPPED."""
 
@@ -129,8 +138,15 @@ TRIED = (
 def source_key() -> str:
     """What segmentations and fits depend on: the mesh reader, the segmenter, fitter and surface code."""
     root = HERE.parent
-    files = sorted([*(root / "plugins" / "segmenters").glob("*.py"), *(root / "plugins" / "primitives").glob("*.py"), root / "gbc_framework" / "surface.py",
-                    root / "gbc_framework" / "meshio.py", root / "plugins" / "selectors" / "labelled.py"])
+    files = sorted(
+        [
+            *(root / "plugins" / "segmenters").glob("*.py"),
+            *(root / "plugins" / "primitives").glob("*.py"),
+            root / "gbc_framework" / "surface.py",
+            root / "gbc_framework" / "meshio.py",
+            root / "plugins" / "selectors" / "labelled.py",
+        ]
+    )
     return hashlib.sha1(b"".join(f.read_bytes() for f in files)).hexdigest()
 
 
@@ -151,13 +167,23 @@ def main(argv=None) -> int:
     catalogue = cached("catalogue", source_key(), lambda: segment_catalogue_all(args.workers))
     real_feats, extra_feats = featurise(real, SHIPPED), featurise(catalogue, SHIPPED)
     families = Counter(i.family for i in items)
-    head = [f"{len(items)} real objects ({len(families)} families: " + ", ".join(f"{f} {n}" for f, n in families.most_common()) + f") × pipeline seeds {', '.join(map(str, SEEDS))}; "
-            f"{len(catalogue)} segmented catalogue objects in every training fold. A part some segmentation lets be chosen exists on "
-            f"{sum(s.answerable for s in real)} of {len(real)} object-seeds (the oracle row).", ""]
+    head = [
+        f"{len(items)} real objects ({len(families)} families: "
+        + ", ".join(f"{f} {n}" for f, n in families.most_common())
+        + f") × pipeline seeds {', '.join(map(str, SEEDS))}; "
+        f"{len(catalogue)} segmented catalogue objects in every training fold. A part some segmentation lets be "
+        "chosen exists on "
+        f"{sum(s.answerable for s in real)} of {len(real)} object-seeds (the oracle row).",
+        "",
+    ]
 
-    rows = {"oracle (the best part of these segments)": tally(real, [s.parts[int(np.argmax(s.votes))].label for s in real])}
+    rows = {
+        "oracle (the best part of these segments)": tally(real, [s.parts[int(np.argmax(s.votes))].label for s in real])
+    }
     for name in BASELINES:
-        rows[f"`{name}`" + (" (the paper's pair MLP, trained on the catalogue only)" if name == "mlp" else "")] = tally(real, baseline_choices(real, name))
+        rows[f"`{name}`" + (" (the paper's pair MLP, trained on the catalogue only)" if name == "mlp" else "")] = tally(
+            real, baseline_choices(real, name)
+        )
     headline, by_family = None, {"`mlp`": baseline_choices(real, "mlp")}
     for scheme in ("family-5fold", "leave-one-family-out", "leave-one-source-out"):
         choices = cross_validate(real, real_feats, extra_feats, SHIPPED, scheme)
@@ -169,30 +195,62 @@ def main(argv=None) -> int:
     lines = head + ["| selector | AO | CO most people | CO at least one |", "|---|---:|---:|---:|"]
     lines += [f"| {name} | {pct(r['AO'])} | {pct(r['MP'])} | {pct(r['ALO'])} |" for name, r in rows.items()]
 
-    lines += ["", "Per family (AO objects; CO: most people), objects × seeds:", "",
-              "| family | " + " | ".join(by_family) + " | oracle |", "|---|" + "---:|" * (len(by_family) + 1)]
+    lines += [
+        "",
+        "Per family (AO objects; CO: most people), objects × seeds:",
+        "",
+        "| family | " + " | ".join(by_family) + " | oracle |",
+        "|---|" + "---:|" * (len(by_family) + 1),
+    ]
     for family, _ in families.most_common():
         members = [k for k, s in enumerate(real) if s.item.family == family]
         cells = []
         for choices in by_family.values():
-            ok = sum(verdict(real[k], choices[k])["AO" if real[k].item.entry["class"] == "AO" else "MP"] for k in members)
+            ok = sum(
+                verdict(real[k], choices[k])["AO" if real[k].item.entry["class"] == "AO" else "MP"] for k in members
+            )
             cells.append(f"{ok}/{len(members)}")
-        cells.append(f"{sum(real[k].votes.max() == max(p['votes'] for p in real[k].item.entry['parts']) for k in members)}/{len(members)}")
+        cells.append(
+            f"{sum(real[k].votes.max() == max(p['votes'] for p in real[k].item.entry['parts']) for k in members)}"
+            f"/{len(members)}"
+        )
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
-    lines += ["", "Training settings tried (grouped 5-fold by family; AO, MP, ALO):", "", "| settings | AO | CO most people | CO at least one |", "|---|---:|---:|---:|"]
+    lines += [
+        "",
+        "Training settings tried (grouped 5-fold by family; AO, MP, ALO):",
+        "",
+        "| settings | AO | CO most people | CO at least one |",
+        "|---|---:|---:|---:|",
+    ]
     for name, settings in TRIED:
         r = tally(real, cross_validate(real, real_feats, extra_feats, settings, "family-5fold"))
-        lines.append(f"| {name}{' (shipped)' if settings == SHIPPED else ''} | {pct(r['AO'])} | {pct(r['MP'])} | {pct(r['ALO'])} |")
+        lines.append(
+            f"| {name}{' (shipped)' if settings == SHIPPED else ''} | {pct(r['AO'])} | {pct(r['MP'])} | "
+            f"{pct(r['ALO'])} |"
+        )
 
     shipped = load_weights()
-    same = len(shipped.layers) == len(model.layers) and all(
-        np.array_equal(a, b) for la, lb in zip(shipped.layers, model.layers) for a, b in zip(la, lb)) and np.array_equal(shipped.mean, model.mean)
-    lines += ["", f"Shipped weights (`gbc_plugins/selectors/data/{WEIGHTS_FILE}`) equal these training-set weights bit for bit: {'yes' if same else 'no'}.",
-              f"({time.perf_counter() - start:.0f} s)"]
+    same = (
+        len(shipped.layers) == len(model.layers)
+        and all(np.array_equal(a, b) for la, lb in zip(shipped.layers, model.layers) for a, b in zip(la, lb))
+        and np.array_equal(shipped.mean, model.mean)
+    )
+    lines += [
+        "",
+        f"Shipped weights (`gbc_plugins/selectors/data/{WEIGHTS_FILE}`) equal these training-set weights bit for "
+        f"bit: {'yes' if same else 'no'}.",
+        f"({time.perf_counter() - start:.0f} s)",
+    ]
     text = "\n".join(lines)
     print(text)
     if args.write:
-        write_section(HERE / "RESULTS.md", "selection-cv", f"Command: `.venv/bin/python benchmarks/selection_cv.py {' '.join(map(str, args.labels))} --write`.\n\n" + text + "\n")
+        write_section(
+            HERE / "RESULTS.md",
+            "selection-cv",
+            f"Command: `.venv/bin/python benchmarks/selection_cv.py {' '.join(map(str, args.labels))} --write`.\n\n"
+            + text
+            + "\n",
+        )
     return 0 if headline else 1
 
 

@@ -3,6 +3,7 @@ bottle and mug, subdivided until they reach the vertex count.
 
     .venv/bin/python experiments/make_sized_meshes.py build/sized
 """
+
 from __future__ import annotations
 
 import sys

@@ -3,6 +3,7 @@
 The core defines the records passed between stages, the stage interfaces, the pluggy hooks and the
 pipeline; the stages themselves are plugins (built-ins live in ``gbc_plugins``).
 """
+
 from __future__ import annotations
 
 import importlib.metadata as _metadata
@@ -18,5 +19,14 @@ except _metadata.PackageNotFoundError:  # running from a source tree that is not
 from .hookspecs import hookimpl  # noqa: E402
 from .registration import CommandContext, HandModel, NoParams, PluginParams, StagePlugin, Subcommand  # noqa: E402
 
-__all__ = ["DISTRIBUTION", "__version__", "hookimpl", "CommandContext", "HandModel", "NoParams", "PluginParams", "StagePlugin",
-           "Subcommand"]
+__all__ = [
+    "DISTRIBUTION",
+    "__version__",
+    "hookimpl",
+    "CommandContext",
+    "HandModel",
+    "NoParams",
+    "PluginParams",
+    "StagePlugin",
+    "Subcommand",
+]

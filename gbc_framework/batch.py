@@ -1,5 +1,6 @@
 """Grasping a list of mesh files: one output folder per object, one failure never stops the others,
 and ``batch.json`` records every object as soon as it is done."""
+
 from __future__ import annotations
 
 import json
@@ -42,8 +43,13 @@ class ObjectRun:
             return {**row, "ok": False, "error": str(self.error), "error_type": type(self.error).__name__}
         assert self.result is not None
         best = self.result.closure.best
-        return {**row, "ok": self.result.success, "grasp": str(self.files[0]), "force_closure": self.result.closure.found,
-                "epsilon": best.epsilon if best else None}
+        return {
+            **row,
+            "ok": self.result.success,
+            "grasp": str(self.files[0]),
+            "force_closure": self.result.closure.found,
+            "epsilon": best.epsilon if best else None,
+        }
 
 
 def output_folders(meshes: Sequence[str | Path], outdir: str | Path) -> list[Path]:
@@ -68,7 +74,9 @@ def check_outputs(meshes: Sequence[str | Path], outdir: str | Path) -> Path:
     return check_folder(outdir, ("batch.json",) if len(meshes) > 1 else RESULT_FILES)
 
 
-def grasp_file(pipeline: Pipeline, mesh: str | Path, outdir: Path, bodies: str = "largest", max_seconds: float | None = None) -> ObjectRun:
+def grasp_file(
+    pipeline: Pipeline, mesh: str | Path, outdir: Path, bodies: str = "largest", max_seconds: float | None = None
+) -> ObjectRun:
     """Run the pipeline on one mesh file and write its results; any failure is returned, not raised."""
     try:
         check_folder(outdir, RESULT_FILES)  # a blocked output fails this object alone, before its run
@@ -80,7 +88,9 @@ def grasp_file(pipeline: Pipeline, mesh: str | Path, outdir: Path, bodies: str =
     except TimeLimitExceeded as exc:
         return ObjectRun(str(mesh), outdir, error=GBCError(f"{exc} (--max-seconds)"))
     except OSError as exc:  # a write that failed (disk full, permissions): this object's failure
-        return ObjectRun(str(mesh), outdir, error=GBCError(f"{outdir}: cannot write the results: {exc.strerror or exc}"))
+        return ObjectRun(
+            str(mesh), outdir, error=GBCError(f"{outdir}: cannot write the results: {exc.strerror or exc}")
+        )
     return ObjectRun(str(mesh), outdir, result, tuple(files))
 
 

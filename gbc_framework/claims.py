@@ -1,6 +1,7 @@
 """What the pipeline re-checks of a closure plugin's grasps, so no plugin can report a wrong one:
 each contact lies on the object's surface with an outward normal, and the force-closure verdict and
 ε come from the exact test, recomputed here whatever the plugin said."""
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -30,14 +31,19 @@ def check_contacts(obj: ObjectModel, grasp: ContactGrasp, index: int) -> None:
     tolerance = SURFACE_TOLERANCE * obj.diagonal
     far = int(np.argmax(distance))
     if distance[far] > tolerance:
-        raise ValueError(f"grasp {index}: contact {far} is {distance[far]:.4g} m from the object's surface "
-                         f"(tolerance {tolerance:.3g} m): not on the object")
+        raise ValueError(
+            f"grasp {index}: contact {far} is {distance[far]:.4g} m from the object's surface "
+            f"(tolerance {tolerance:.3g} m): not on the object"
+        )
     if obj.watertight:
         cosine = np.einsum("ij,ij->i", normals / lengths[:, None], obj.mesh.face_normals[faces])
         worst = int(np.argmin(cosine))
         if cosine[worst] < NORMAL_AGREEMENT:
-            raise ValueError(f"grasp {index}: contact {worst}'s normal is {np.degrees(np.arccos(np.clip(cosine[worst], -1, 1))):.0f}° "
-                             "from the surface's outward normal (normals must point out of the object)")
+            raise ValueError(
+                f"grasp {index}: contact {worst}'s normal is "
+                f"{np.degrees(np.arccos(np.clip(cosine[worst], -1, 1))):.0f}° "
+                "from the surface's outward normal (normals must point out of the object)"
+            )
 
 
 def verified_closure(obj: ObjectModel, result: object, ctx: RunContext) -> ClosureResult:
@@ -48,10 +54,14 @@ def verified_closure(obj: ObjectModel, result: object, ctx: RunContext) -> Closu
     checked: list[ContactGrasp] = []
     for i, g in enumerate(result.grasps):
         check_contacts(obj, g, i)
-        exact = evaluate_contacts(obj, np.asarray(g.points), np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3), g.method, g.quality)
+        exact = evaluate_contacts(
+            obj, np.asarray(g.points), np.asarray(g.normals), g.mu, max(g.cone_edge_count, 3), g.method, g.quality
+        )
         if exact.force_closure != g.force_closure:
-            ctx.warn(f"plugin claimed {'' if g.force_closure else 'no '}force closure for grasp {i}, which the exact test "
-                     f"{'fails' if g.force_closure else 'passes'}; verdict corrected")
+            ctx.warn(
+                f"plugin claimed {'' if g.force_closure else 'no '}force closure for grasp {i}, which the exact test "
+                f"{'fails' if g.force_closure else 'passes'}; verdict corrected"
+            )
         elif not np.isclose(exact.epsilon, g.epsilon, rtol=1e-6, atol=1e-9):
             ctx.warn(f"plugin claimed ε {g.epsilon:.4g} for grasp {i}, the exact ε is {exact.epsilon:.4g}; corrected")
         checked.append(exact)

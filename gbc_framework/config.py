@@ -5,6 +5,7 @@ pass 2 resolves each plugin in the registry and validates its params with the pl
 Every problem is reported with the key's full path (``stages.closure.params.mu: ...``). Files are
 read with ``yaml.safe_load``: a config can never execute code.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,8 +25,10 @@ SCHEMA_VERSION = 1
 NO_PLUGIN = "none"
 """The name of a stage's do-nothing plugin (no hand, no approach)."""
 FALLBACK_PARTS = 3
-FALLBACK_HELP = ("parts tried, in the selector's ranking, until one gets a force-closure grasp (and hand grasp and "
-                 "approach, when those stages run); 1: the first part only")
+FALLBACK_HELP = (
+    "parts tried, in the selector's ranking, until one gets a force-closure grasp (and hand grasp and "
+    "approach, when those stages run); 1: the first part only"
+)
 
 
 class StageEntry(BaseModel):
@@ -134,7 +137,9 @@ def _outer(data: Any, source: str) -> PipelineFile:
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
-        raise ConfigError(source, [f"(top level): expected a mapping with keys version, seed, stages; got {type(data).__name__}"])
+        raise ConfigError(
+            source, [f"(top level): expected a mapping with keys version, seed, stages; got {type(data).__name__}"]
+        )
     try:
         return PipelineFile.model_validate(data)
     except ValidationError as exc:
@@ -169,7 +174,10 @@ def build_config(data: Any, manager: PluginManager, source: str = "<pipeline>") 
     for stage, choice in stages.items():
         for needed in choice.plugin.spec.needs:
             if needed in stages and stages[needed].plugin.name == NO_PLUGIN:
-                problems.append(f"stages.{stage}: plugin {choice.plugin.name!r} needs a {needed} stage, but stages.{needed} is {NO_PLUGIN!r}")
+                problems.append(
+                    f"stages.{stage}: plugin {choice.plugin.name!r} needs a {needed} stage, but stages.{needed} is "
+                    f"{NO_PLUGIN!r}"
+                )
     if problems:
         raise ConfigError(source, problems)
     return PipelineConfig(source, user.version, user.seed, stages, user.fallback_parts)

@@ -1,4 +1,5 @@
 """Contact candidates on a part's surface and exact evaluation of a contact set (shared by closure plugins)."""
+
 from __future__ import annotations
 
 from typing import Mapping
@@ -6,8 +7,8 @@ from typing import Mapping
 import numpy as np
 from pydantic import Field
 
-from .registration import PluginParams
 from .records import ContactGrasp, ObjectModel, Part
+from .registration import PluginParams
 from .wrench import contact_wrenches, force_closure, friction_cone_edges, hull_quality
 
 
@@ -19,8 +20,12 @@ class ClosureParams(PluginParams):
     cone_edges: int = Field(8, ge=3, le=64, description="edges m of each linearized friction cone")
     candidates: int = Field(2000, ge=10, le=1_000_000, description="surface points sampled on the part")
     keep: int = Field(5, ge=1, le=1000, description="number of best grasps returned, ranked by ε")
-    stop_after: int = Field(20, ge=0, description="stop once this many force-closure grasps are found (0: use the whole budget)")
-    min_separation: float = Field(0.05, ge=0.0, lt=1.0, description="minimum distance between two contacts, as a fraction of the part's size")
+    stop_after: int = Field(
+        20, ge=0, description="stop once this many force-closure grasps are found (0: use the whole budget)"
+    )
+    min_separation: float = Field(
+        0.05, ge=0.0, lt=1.0, description="minimum distance between two contacts, as a fraction of the part's size"
+    )
     max_iterations: int = Field(5000, ge=1, description="budget: contact sets drawn")
     max_seconds: float = Field(10.0, gt=0.0, description="budget: wall time (s)")
 
@@ -33,7 +38,9 @@ def unusable_part(obj: ObjectModel, part: Part) -> str | None:
     return None
 
 
-def sample_surface(obj: ObjectModel, part: Part, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sample_surface(
+    obj: ObjectModel, part: Part, count: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``count`` area-uniform points on the part's faces: (points, outward normals, face ids)."""
     faces = part.face_ids
     areas = obj.mesh.area_faces[faces]

@@ -4,6 +4,7 @@ A FIFO, a device or a directory in the place of an output file is refused before
 (``/dev/null`` is never replaced). A file is written to a temporary name in its folder and renamed,
 so a reader never sees half a file and a failed write leaves the old one.
 """
+
 from __future__ import annotations
 
 import os
@@ -24,8 +25,13 @@ class OutputError(GBCError):
 
 
 def _kind(mode: int) -> str:
-    for test, name in ((stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
-                       (stat.S_ISSOCK, "a socket"), (stat.S_ISDIR, "a folder")):
+    for test, name in (
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISDIR, "a folder"),
+    ):
         if test(mode):
             return name
     return "not a regular file"

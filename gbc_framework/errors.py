@@ -1,4 +1,5 @@
 """Errors GBC reports to users: each carries a one-line message naming what is wrong and where."""
+
 from __future__ import annotations
 
 

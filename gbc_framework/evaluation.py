@@ -5,6 +5,7 @@ error (over faces), cut discrepancy, global/local consistency errors (area-based
 face-count GCEf/LCEf), Hamming distance with missing and false-alarm rates (area-based). Before
 scoring, every label is split into its connected components, as the benchmark does.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -13,10 +14,10 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 import trimesh
-
-from .parts import connected_labels
 from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import dijkstra
+
+from .parts import connected_labels
 
 METRICS = ("CD", "RI", "GCEf", "LCEf", "GCE", "LCE", "HD", "Rm", "Rf")
 
@@ -41,8 +42,17 @@ class MeshGeometry:
         edges = mesh.edges_unique
         lengths = mesh.edges_unique_length
         n = len(mesh.vertices)
-        graph = coo_matrix((np.r_[lengths, lengths], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])), shape=(n, n)).tocsr()
-        return cls(len(mesh.faces), areas, np.asarray(mesh.face_adjacency), np.asarray(mesh.face_adjacency_edges), graph, radius)
+        graph = coo_matrix(
+            (np.r_[lengths, lengths], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])), shape=(n, n)
+        ).tocsr()
+        return cls(
+            len(mesh.faces),
+            areas,
+            np.asarray(mesh.face_adjacency),
+            np.asarray(mesh.face_adjacency_edges),
+            graph,
+            radius,
+        )
 
 
 def split_components(labels: np.ndarray, geom: MeshGeometry) -> np.ndarray:
@@ -50,7 +60,9 @@ def split_components(labels: np.ndarray, geom: MeshGeometry) -> np.ndarray:
     return connected_labels(geom.face_adjacency, geom.face_count, labels)
 
 
-def _contingency(s1: np.ndarray, s2: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _contingency(
+    s1: np.ndarray, s2: np.ndarray, weights: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Dense overlap table n_ij (count or weight), with the inverse maps of both labelings."""
     u1, i1 = np.unique(s1, return_inverse=True)
     u2, i2 = np.unique(s2, return_inverse=True)
@@ -113,8 +125,17 @@ def compare(s1: np.ndarray, s2: np.ndarray, geom: MeshGeometry, split: bool = Tr
     gce, lce = consistency_errors(s1, s2, geom.areas)
     gcef, lcef = consistency_errors(s1, s2, None)
     hd, rm, rf = hamming(s1, s2, geom.areas)
-    return {"CD": cut_discrepancy(s1, s2, geom), "RI": rand_index_error(s1, s2), "GCEf": gcef, "LCEf": lcef,
-            "GCE": gce, "LCE": lce, "HD": hd, "Rm": rm, "Rf": rf}
+    return {
+        "CD": cut_discrepancy(s1, s2, geom),
+        "RI": rand_index_error(s1, s2),
+        "GCEf": gcef,
+        "LCEf": lcef,
+        "GCE": gce,
+        "LCE": lce,
+        "HD": hd,
+        "Rm": rm,
+        "Rf": rf,
+    }
 
 
 def average(rows: Iterable[Mapping[str, float | None]]) -> dict[str, float | None]:
@@ -127,7 +148,9 @@ def average(rows: Iterable[Mapping[str, float | None]]) -> dict[str, float | Non
     return out
 
 
-def score_against_humans(labels: np.ndarray, humans: Sequence[np.ndarray], geom: MeshGeometry) -> dict[str, float | None]:
+def score_against_humans(
+    labels: np.ndarray, humans: Sequence[np.ndarray], geom: MeshGeometry
+) -> dict[str, float | None]:
     """A segmentation scored against every human segmentation of the mesh, averaged."""
     s1 = split_components(labels, geom)
     refs = [split_components(h, geom) for h in humans]

@@ -3,6 +3,7 @@
 Each object is a boolean union (manifold3d) of simple solids: one watertight, manifold surface with
 real concave junctions between its parts, like a scanned object.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

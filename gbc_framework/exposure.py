@@ -3,6 +3,7 @@
 scores low: nobody grasps a container by its inner wall, though segmenters often make it a part.
 On a surface that is not watertight a face's winding says nothing about its outside (CAD exports
 are double-sided, or wound at random), so each sample point there escapes on the better side."""
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -39,12 +40,14 @@ def exposures(obj: ObjectModel, parts: Sequence[Part], rng: np.random.Generator,
     out = np.ones(len(parts))
     if not origins:
         return out
-    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):  # rays parallel to a box side (trimesh's broad phase)
+    with np.errstate(
+        divide="ignore", over="ignore", invalid="ignore"
+    ):  # rays parallel to a box side (trimesh's broad phase)
         escaped = ~mesh.ray.intersects_any(np.concatenate(origins), np.concatenate(directions))
     at = 0
     for k, points in sampled:  # per sample point, the side with more escaping rays counts
         rays = len(sides) * RAYS_PER_POINT * points
-        per_side = escaped[at: at + rays].reshape(len(sides), RAYS_PER_POINT, points).sum(axis=1)
+        per_side = escaped[at : at + rays].reshape(len(sides), RAYS_PER_POINT, points).sum(axis=1)
         out[k] = per_side.max(axis=0).sum() / (RAYS_PER_POINT * points)
         at += rays
     return out

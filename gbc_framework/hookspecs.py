@@ -6,6 +6,7 @@ calls the chosen plugin directly (no hook call per candidate). Observer hooks ar
 stage and around the whole run, for logging, metrics and progress; they return nothing, and an
 exception raised by one is recorded as a warning, never the end of the run.
 """
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Iterable

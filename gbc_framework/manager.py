@@ -4,6 +4,7 @@ Each entry point is loaded in isolation: a broken package is recorded in :attr:`
 (shown by ``gbc plugins`` and in run provenance) and never stops GBC, unless ``strict``. Provider hooks
 are collected once into per-stage tables; lookups of unknown names list the choices.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -129,7 +130,10 @@ class PluginManager:
             try:
                 plugin = ep.load()
                 self._register(plugin, f"{provider}:{ep.name}", provider, version)
-            except (Exception, SystemExit) as exc:  # isolation: any failure of a third-party package (even sys.exit) is reported
+            except (
+                Exception,
+                SystemExit,
+            ) as exc:  # isolation: any failure of a third-party package (even sys.exit) is reported
                 self._fail(f"{provider} {version}".strip(), label, f"{type(exc).__name__}: {exc}")
 
     def register(self, plugin: object, provider: str = "local", version: str = "") -> None:
@@ -155,7 +159,9 @@ class PluginManager:
             except (Exception, SystemExit) as exc:
                 if provider == BUILTIN_PROVIDER:
                     raise
-                self._fail(f"{provider} {version}".strip(), f"{impl.plugin_name}.{hook_name}", f"{type(exc).__name__}: {exc}")
+                self._fail(
+                    f"{provider} {version}".strip(), f"{impl.plugin_name}.{hook_name}", f"{type(exc).__name__}: {exc}"
+                )
                 continue
             out.extend((record, provider, version) for record in records)
         return out
@@ -180,11 +186,17 @@ class PluginManager:
         if BUILTIN_PROVIDER in (other.provider, entry.provider):
             builtin, intruder = (other, who) if other.provider == BUILTIN_PROVIDER else (entry, theirs)
             table[name] = builtin
-            self._fail(intruder, f"{what} {name!r}", f"the name of a built-in {what} plugin of {BUILTIN_PROVIDER}: ignored, the built-in is used")
+            self._fail(
+                intruder,
+                f"{what} {name!r}",
+                f"the name of a built-in {what} plugin of {BUILTIN_PROVIDER}: ignored, the built-in is used",
+            )
             return
         del table[name]
         ambiguous[name] = [theirs, who]
-        self._fail(who, f"{what} {name!r}", f"name also claimed by {theirs}: neither is used; a pipeline naming it is an error")
+        self._fail(
+            who, f"{what} {name!r}", f"name also claimed by {theirs}: neither is used; a pipeline naming it is an error"
+        )
 
     def _build(self) -> None:
         stages: dict[str, dict[str, RegisteredPlugin]] = {}
@@ -229,7 +241,9 @@ class PluginManager:
     def _refuse_ambiguous(self, kind: str, name: str) -> None:
         providers = self._ambiguous.get(kind, {}).get(name)
         if providers:
-            raise PluginError(f"{kind} {name!r} is ambiguous: provided by {' and by '.join(providers)}; uninstall one of them")
+            raise PluginError(
+                f"{kind} {name!r} is ambiguous: provided by {' and by '.join(providers)}; uninstall one of them"
+            )
 
     def hands(self) -> dict[str, RegisteredHand]:
         """All hand models, by name (sorted)."""
@@ -284,7 +298,13 @@ class PluginManager:
             for stage in STAGES
         }
         hands = [
-            {"name": h.name, "description": h.spec.description, "fingers": h.spec.fingers, "provider": h.provider, "version": h.version}
+            {
+                "name": h.name,
+                "description": h.spec.description,
+                "fingers": h.spec.fingers,
+                "provider": h.provider,
+                "version": h.version,
+            }
             for h in self.hands().values()
         ]
         return {"stages": stages, "hands": hands, "errors": [e.as_dict() for e in self.errors]}

@@ -4,6 +4,7 @@ Faces keep the file's order (vertices are merged for connectivity only), so labe
 always match the input. Unusable input raises :class:`MeshError` with a one-line reason; usable but
 imperfect input (open surface, non-manifold edges, degenerate faces) is accepted with warnings.
 """
+
 from __future__ import annotations
 
 import io
@@ -33,7 +34,9 @@ def load_object(path: str | Path, *, max_faces: int = DEFAULT_MAX_FACES, bodies:
         raise MeshError(p, "not a file")
     suffix = p.suffix.lower()
     if suffix not in SUPPORTED_SUFFIXES:
-        raise MeshError(p, f"unsupported mesh format {suffix or '(none)'!r}; use one of {', '.join(SUPPORTED_SUFFIXES)}")
+        raise MeshError(
+            p, f"unsupported mesh format {suffix or '(none)'!r}; use one of {', '.join(SUPPORTED_SUFFIXES)}"
+        )
     if p.stat().st_size == 0:
         raise MeshError(p, "empty file")
     source, notes = _text_as_utf8(p) if suffix in TEXT_SUFFIXES else (str(p), ())
@@ -59,7 +62,9 @@ def _text_as_utf8(path: Path) -> tuple[object, tuple[str, ...]]:
         return str(path), ()
     except UnicodeDecodeError:
         text = data.decode("latin-1")
-        return io.BytesIO(text.encode("utf-8")), ("the file is not UTF-8: read as Latin-1 (comments and names may look odd)",)
+        return io.BytesIO(text.encode("utf-8")), (
+            "the file is not UTF-8: read as Latin-1 (comments and names may look odd)",
+        )
 
 
 def _as_single_mesh(loaded: object, path: Path) -> trimesh.Trimesh:
@@ -98,8 +103,13 @@ def _cyclic_start(faces: np.ndarray) -> np.ndarray:
     return f[rows, (shift[:, None] + np.arange(3)) % 3]
 
 
-def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, max_faces: int = DEFAULT_MAX_FACES,
-                     bodies: Bodies = "largest") -> ObjectModel:
+def object_from_mesh(
+    mesh: trimesh.Trimesh,
+    source: str | Path = "<mesh>",
+    *,
+    max_faces: int = DEFAULT_MAX_FACES,
+    bodies: Bodies = "largest",
+) -> ObjectModel:
     """Validate a triangle mesh and derive the object figures (centre of mass, torque scale).
 
     A mesh of separate bodies (pieces that do not touch: two objects in one file) is one object
@@ -150,12 +160,18 @@ def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, ma
     if len(groups) > 1:
         sizes = [int(len(g)) for g in groups]
         if bodies == "all":
-            warnings.append(f"{len(groups)} separate bodies (pieces that do not touch) treated as one object: "
-                            "its centre of mass may lie between them")
+            warnings.append(
+                f"{len(groups)} separate bodies (pieces that do not touch) treated as one object: "
+                "its centre of mass may lie between them"
+            )
         else:
             keep = np.sort(groups[int(np.argmax([merged.area_faces[g].sum() for g in groups]))])
-            warnings.append(f"{len(groups)} separate bodies (pieces that do not touch: {' and '.join(f'{n:,}' for n in sizes)} faces): "
-                            f"the largest ({len(keep):,} faces) is the object; the other faces are left out (label -1 in segmentation.seg)")
+            warnings.append(
+                f"{len(groups)} separate bodies (pieces that do not touch: {' and '.join(f'{n:,}' for n in sizes)} "
+                "faces): "
+                f"the largest ({len(keep):,} faces) is the object; the other faces are left out (label -1 in "
+                "segmentation.seg)"
+            )
             input_faces = keep
             merged = trimesh.Trimesh(merged.vertices, merged.faces[keep], process=False)
             merged.remove_unreferenced_vertices()
@@ -166,8 +182,11 @@ def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, ma
         merged.invert()  # outward normals: every wrench computation depends on them
         flipped = len(merged.faces) - flipped
     if flipped:
-        warnings.append(f"{flipped} of {len(merged.faces)} faces were wound against their neighbours"
-                        f"{' or inward' if watertight else ''}: flipped{' outward' if watertight else ' to match them'} (winding repaired)")
+        warnings.append(
+            f"{flipped} of {len(merged.faces)} faces were wound against their neighbours"
+            f"{' or inward' if watertight else ''}: flipped{' outward' if watertight else ' to match them'} (winding "
+            "repaired)"
+        )
     if watertight and merged.volume > 0:
         com = np.asarray(merged.center_mass, dtype=float)
     else:
@@ -178,8 +197,16 @@ def object_from_mesh(mesh: trimesh.Trimesh, source: str | Path = "<mesh>", *, ma
     com.setflags(write=False)
     if input_faces is not None:
         input_faces.setflags(write=False)
-    return ObjectModel(source=p, mesh=merged, center_of_mass=com, torque_scale=torque_scale, watertight=watertight, warnings=tuple(warnings),
-                       input_faces=input_faces, input_face_count=len(faces) if input_faces is not None else None)
+    return ObjectModel(
+        source=p,
+        mesh=merged,
+        center_of_mass=com,
+        torque_scale=torque_scale,
+        watertight=watertight,
+        warnings=tuple(warnings),
+        input_faces=input_faces,
+        input_face_count=len(faces) if input_faces is not None else None,
+    )
 
 
 BODY_GAP = 0.01

@@ -1,4 +1,5 @@
 """Built-in observer plugin: progress lines on stderr (``gbc -v``), written with the observer hooks."""
+
 from __future__ import annotations
 
 import sys

@@ -1,4 +1,5 @@
 """Result files: ``grasp.json`` (schema ``gbc.grasp/1``) and ``.seg`` label files (one label per input face)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -83,9 +84,20 @@ def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str
         "schema": GRASP_SCHEMA,
         "object": object_summary(result.object),
         "success": result.success,
-        "segmentation": {"method": result.segmentation.method, "parts": len(result.parts), "file": seg_file, "info": jsonable(result.segmentation.info)},
+        "segmentation": {
+            "method": result.segmentation.method,
+            "parts": len(result.parts),
+            "file": seg_file,
+            "info": jsonable(result.segmentation.info),
+        },
         "parts": [
-            {"label": p.label, "faces": int(len(p.face_ids)), "area": p.area, "centroid": jsonable(p.centroid), "extents": jsonable(p.extents)}
+            {
+                "label": p.label,
+                "faces": int(len(p.face_ids)),
+                "area": p.area,
+                "centroid": jsonable(p.centroid),
+                "extents": jsonable(p.extents),
+            }
             for p in result.parts
         ],
         "primitives": [jsonable(p) for p in result.primitives],

@@ -1,5 +1,6 @@
 """Command-line overrides (``--seed``, ``--fingers``, ``--hand``) as a patch of pipeline data, and
 ``load_config``: read a pipeline file, patch it, validate it. ``build_config`` never sees a flag."""
+
 from __future__ import annotations
 
 import copy
@@ -24,8 +25,15 @@ def _stage(data: Mapping[str, Any], default: Mapping[str, Any], stage: str) -> d
     return {"plugin": entry.get("plugin"), "params": dict(entry.get("params") or {})}
 
 
-def apply_overrides(data: Any, manager: PluginManager, source: str, *, seed: int | None = None,
-                    fingers: int | None = None, hand: str | None = None) -> Any:
+def apply_overrides(
+    data: Any,
+    manager: PluginManager,
+    source: str,
+    *,
+    seed: int | None = None,
+    fingers: int | None = None,
+    hand: str | None = None,
+) -> Any:
     """Pipeline data with the overrides written in: ``seed``; ``fingers`` into the closure plugin's
     params; ``hand`` puts that hand on the object with the ``rlg`` placer and, unless the pipeline
     names an approach planner, adds ``ompl``. Data that is not a mapping is returned as it is, for
@@ -60,8 +68,14 @@ def apply_overrides(data: Any, manager: PluginManager, source: str, *, seed: int
     return patched
 
 
-def load_config(path: str | Path | None, manager: PluginManager, *, seed: int | None = None,
-                fingers: int | None = None, hand: str | None = None) -> PipelineConfig:
+def load_config(
+    path: str | Path | None,
+    manager: PluginManager,
+    *,
+    seed: int | None = None,
+    fingers: int | None = None,
+    hand: str | None = None,
+) -> PipelineConfig:
     """Load a pipeline file (``None``: the default pipeline), apply the overrides, and validate."""
     source = "default pipeline" if path is None else str(path)
     data = {} if path is None else read_yaml(path)

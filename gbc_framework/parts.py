@@ -1,4 +1,5 @@
 """Turn a segmentation into Part records (faces, area, centroid, principal extents)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,7 +13,9 @@ def check_segmentation(obj: ObjectModel, seg: Segmentation) -> Segmentation:
     """Verify one label per input face; relabel to 0..k-1 in order of first appearance."""
     labels = seg.face_labels
     if labels.shape != (obj.face_count,):
-        raise ValueError(f"segmenter returned {labels.shape[0] if labels.ndim else 0} labels for {obj.face_count} faces")
+        raise ValueError(
+            f"segmenter returned {labels.shape[0] if labels.ndim else 0} labels for {obj.face_count} faces"
+        )
     if labels.min() < 0:
         raise ValueError("segmenter returned a negative label")
     _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)

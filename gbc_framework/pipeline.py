@@ -3,6 +3,7 @@
 Plugins are resolved and instantiated once, when the Pipeline is built; each stage is then a direct
 method call. A stage that raises becomes a :class:`StageError` naming the object, stage and plugin.
 """
+
 from __future__ import annotations
 
 import importlib.metadata as metadata
@@ -14,8 +15,8 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from . import DISTRIBUTION, __version__
-from .config import PipelineConfig
 from .claims import verified_closure
+from .config import PipelineConfig
 from .errors import GBCError, PluginError, StageError
 from .manager import PluginManager
 from .parts import check_segmentation, parts_from_segmentation
@@ -33,7 +34,20 @@ from .records import (
 )
 from .stages import STAGE_INTERFACES, STAGES, RunContext
 
-PROVENANCE_PACKAGES = (DISTRIBUTION, "numpy", "scipy", "trimesh", "pluggy", "pydantic", "torch", "pytorch-kinematics", "coal", "ompl", "manifold3d", "rtree")
+PROVENANCE_PACKAGES = (
+    DISTRIBUTION,
+    "numpy",
+    "scipy",
+    "trimesh",
+    "pluggy",
+    "pydantic",
+    "torch",
+    "pytorch-kinematics",
+    "coal",
+    "ompl",
+    "manifold3d",
+    "rtree",
+)
 
 
 class Pipeline:
@@ -50,7 +64,9 @@ class Pipeline:
             except GBCError:
                 raise
             except (Exception, SystemExit) as exc:
-                raise PluginError(f"{stage} plugin {choice.plugin.name!r} could not be created: {type(exc).__name__}: {exc}") from exc
+                raise PluginError(
+                    f"{stage} plugin {choice.plugin.name!r} could not be created: {type(exc).__name__}: {exc}"
+                ) from exc
             bind = getattr(instance, "bind", None)
             if callable(bind):  # optional: resolve what the plugin needs from the manager (hand models) once
                 try:
@@ -58,7 +74,9 @@ class Pipeline:
                 except GBCError:
                     raise
                 except (Exception, SystemExit) as exc:
-                    raise PluginError(f"{stage} plugin {choice.plugin.name!r} could not be set up: {type(exc).__name__}: {exc}") from exc
+                    raise PluginError(
+                        f"{stage} plugin {choice.plugin.name!r} could not be set up: {type(exc).__name__}: {exc}"
+                    ) from exc
             if not isinstance(instance, STAGE_INTERFACES[stage]):
                 raise PluginError(
                     f"{stage} plugin {choice.plugin.name!r} ({choice.plugin.provider}) does not implement "
@@ -74,7 +92,14 @@ class Pipeline:
         seq = np.random.SeedSequence([self.config.seed, STAGES.index(stage)])
         return RunContext(seed=self.config.seed, rng=np.random.default_rng(seq), stage=stage)
 
-    def _run_stage(self, stage: str, obj: ObjectModel, call: Callable[[RunContext], Any], warnings: list[str], timings: dict[str, float]) -> Any:
+    def _run_stage(
+        self,
+        stage: str,
+        obj: ObjectModel,
+        call: Callable[[RunContext], Any],
+        warnings: list[str],
+        timings: dict[str, float],
+    ) -> Any:
         name = self.config.stages[stage].plugin.name
         warnings.extend(self.manager.notify("gbc_before_stage", stage=stage, plugin=name, obj=obj))
         ctx = self.context(stage)
@@ -87,7 +112,9 @@ class Pipeline:
         seconds = time.perf_counter() - start
         timings[stage] = timings.get(stage, 0.0) + seconds  # stages repeated on fallback parts add up
         warnings.extend(ctx.warnings)
-        warnings.extend(self.manager.notify("gbc_after_stage", stage=stage, plugin=name, obj=obj, output=output, seconds=seconds))
+        warnings.extend(
+            self.manager.notify("gbc_after_stage", stage=stage, plugin=name, obj=obj, output=output, seconds=seconds)
+        )
         return output
 
     def provenance(self) -> Provenance:
@@ -119,7 +146,13 @@ class Pipeline:
         """Run the segmenter alone (what ``gbc segment`` does)."""
         warnings: list[str] = []
         timings: dict[str, float] = {}
-        seg = self._run_stage("segmenter", obj, lambda ctx: _checked_segmentation(obj, self.plugins["segmenter"].segment(obj, ctx)), warnings, timings)
+        seg = self._run_stage(
+            "segmenter",
+            obj,
+            lambda ctx: _checked_segmentation(obj, self.plugins["segmenter"].segment(obj, ctx)),
+            warnings,
+            timings,
+        )
         return seg
 
     def run(self, obj: ObjectModel) -> PipelineResult:
@@ -139,19 +172,57 @@ class Pipeline:
     def _run(self, obj: ObjectModel, warnings: list[str]) -> PipelineResult:
         timings: dict[str, float] = {}
         p = self.plugins
-        seg = self._run_stage("segmenter", obj, lambda ctx: _checked_segmentation(obj, p["segmenter"].segment(obj, ctx)), warnings, timings)
+        seg = self._run_stage(
+            "segmenter",
+            obj,
+            lambda ctx: _checked_segmentation(obj, p["segmenter"].segment(obj, ctx)),
+            warnings,
+            timings,
+        )
         t0 = time.perf_counter()
         parts = parts_from_segmentation(obj, seg)
         timings["parts"] = time.perf_counter() - t0
-        prims = self._run_stage("primitives", obj, lambda ctx: _checked_primitives(parts, p["primitives"].fit(obj, parts, ctx)), warnings, timings)
-        sel = self._run_stage("selector", obj, lambda ctx: _checked_selection(parts, p["selector"].select(obj, parts, prims, ctx)), warnings, timings)
+        prims = self._run_stage(
+            "primitives",
+            obj,
+            lambda ctx: _checked_primitives(parts, p["primitives"].fit(obj, parts, ctx)),
+            warnings,
+            timings,
+        )
+        sel = self._run_stage(
+            "selector",
+            obj,
+            lambda ctx: _checked_selection(parts, p["selector"].select(obj, parts, prims, ctx)),
+            warnings,
+            timings,
+        )
         attempts = []
         for label in sel.ranked()[: self.config.fallback_parts]:
             part = next(x for x in parts if x.label == label)
             prim = next((x for x in prims if x.part_label == part.label), None)
-            closure = self._run_stage("closure", obj, lambda ctx: verified_closure(obj, p["closure"].plan(obj, part, prim, ctx), ctx), warnings, timings)
-            hand = self._run_stage("hand", obj, lambda ctx: _checked_type(p["hand"].place(obj, part, closure, ctx), HandGrasp, "hand"), warnings, timings)
-            approach = self._run_stage("approach", obj, lambda ctx: _checked_type(p["approach"].plan(obj, hand, ctx), ApproachPath, "approach"), warnings, timings)
+            closure = self._run_stage(
+                "closure",
+                obj,
+                lambda ctx, part=part, prim=prim: verified_closure(obj, p["closure"].plan(obj, part, prim, ctx), ctx),
+                warnings,
+                timings,
+            )
+            hand = self._run_stage(
+                "hand",
+                obj,
+                lambda ctx, part=part, closure=closure: _checked_type(
+                    p["hand"].place(obj, part, closure, ctx), HandGrasp, "hand"
+                ),
+                warnings,
+                timings,
+            )
+            approach = self._run_stage(
+                "approach",
+                obj,
+                lambda ctx, hand=hand: _checked_type(p["approach"].plan(obj, hand, ctx), ApproachPath, "approach"),
+                warnings,
+                timings,
+            )
             attempts.append((label, closure, hand, approach, _failure(closure, hand, approach)))
             if not attempts[-1][-1]:
                 break
@@ -159,8 +230,10 @@ class Pipeline:
         label, closure, hand, approach, _ = next((a for a in attempts if not a[-1]), attempts[0])
         passed_over = tuple({"part": a[0], "reason": a[-1]} for a in attempts if a[0] != label)
         if label != sel.part_label:
-            warnings.append(f"part {sel.part_label} passed over ({passed_over[0]['reason']}); grasped part {label}, "
-                            f"number {sel.ranked().index(label) + 1} of the selector's ranking")
+            warnings.append(
+                f"part {sel.part_label} passed over ({passed_over[0]['reason']}); grasped part {label}, "
+                f"number {sel.ranked().index(label) + 1} of the selector's ranking"
+            )
         timings["total"] = float(sum(timings.values()))
         return PipelineResult(
             object=obj,

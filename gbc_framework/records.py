@@ -3,6 +3,7 @@
 Data flows one way: ObjectModel -> Segmentation -> Part/Primitive -> Selection -> ClosureResult
 -> HandGrasp -> ApproachPath, all collected in a PipelineResult.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -24,13 +25,15 @@ PRIMITIVE_KINDS: tuple[str, ...] = (
 """The paper's 7 superquadric classes; a failed fit has kind ``"unknown"``."""
 
 
-def frozen_array(values: Any, dtype: Any = float, shape_tail: tuple[int, ...] | None = None, name: str = "array") -> np.ndarray:
+def frozen_array(
+    values: Any, dtype: Any = float, shape_tail: tuple[int, ...] | None = None, name: str = "array"
+) -> np.ndarray:
     """Copy ``values`` into a read-only array, checking the trailing shape when given."""
     arr = np.array(values, dtype=dtype, copy=True)
     if shape_tail is not None:
         if arr.size == 0 and arr.ndim == 1:
             arr = arr.reshape((0,) + shape_tail)
-        if arr.shape[arr.ndim - len(shape_tail):] != shape_tail:
+        if arr.shape[arr.ndim - len(shape_tail) :] != shape_tail:
             raise ValueError(f"{name} must have shape (..., {', '.join(map(str, shape_tail))}), got {arr.shape}")
     arr.setflags(write=False)
     return arr
@@ -207,7 +210,9 @@ class Selection:
         positive score, by decreasing score."""
         if self.ranking:
             return self.ranking
-        others = sorted((k for k, v in self.scores.items() if k != self.part_label and v > 0), key=lambda k: -self.scores[k])
+        others = sorted(
+            (k for k, v in self.scores.items() if k != self.part_label and v > 0), key=lambda k: -self.scores[k]
+        )
         return (self.part_label, *others)
 
 

@@ -1,4 +1,5 @@
 """Small frozen records that provider hooks yield to register plugins (after conda's plugin types)."""
+
 from __future__ import annotations
 
 import argparse

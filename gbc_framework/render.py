@@ -1,5 +1,6 @@
 """Pictures and 3-D export of a :class:`~gbc_framework.scene.Scene`: a multi-view PNG drawn with
 matplotlib (headless, no GPU) and a GLB file (one node per layer item) for any glTF viewer."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -23,8 +24,14 @@ def _faces(item: SceneMesh, budget: int, rng: np.random.Generator) -> np.ndarray
     return np.unique(rng.choice(n, size=budget, replace=False, p=weights))
 
 
-def render_png(scene: Scene, path: str | Path, size: tuple[int, int] = (1200, 900), views=VIEWS,
-               layers: tuple[str, ...] = LAYERS, face_budget: int = 12000) -> Path:
+def render_png(
+    scene: Scene,
+    path: str | Path,
+    size: tuple[int, int] = (1200, 900),
+    views=VIEWS,
+    layers: tuple[str, ...] = LAYERS,
+    face_budget: int = 12000,
+) -> Path:
     """Write a 2×2 (or 1×1 for one view) picture of the scene from ``views``."""
     import matplotlib
 
@@ -49,13 +56,21 @@ def render_png(scene: Scene, path: str | Path, size: tuple[int, int] = (1200, 90
                     tri = item.mesh.triangles[idx]
                     if item.wire:
                         edges = tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2, 3)[:: max(1, len(tri) // 1500)]
-                        ax.add_collection3d(Line3DCollection(edges, colors=item.face_colors[0] / 255.0, linewidths=0.3, alpha=max(item.opacity, 0.5)))
+                        ax.add_collection3d(
+                            Line3DCollection(
+                                edges, colors=item.face_colors[0] / 255.0, linewidths=0.3, alpha=max(item.opacity, 0.5)
+                            )
+                        )
                         continue
                     shade = 0.55 + 0.45 * np.abs(item.mesh.face_normals[idx] @ light)
-                    rgba = np.concatenate([item.face_colors[idx] / 255.0 * shade[:, None], np.full((len(idx), 1), item.opacity)], axis=1)
+                    rgba = np.concatenate(
+                        [item.face_colors[idx] / 255.0 * shade[:, None], np.full((len(idx), 1), item.opacity)], axis=1
+                    )
                     ax.add_collection3d(Poly3DCollection(tri, facecolors=np.clip(rgba, 0, 1), edgecolors="none"))
                 elif isinstance(item, SceneLines):
-                    ax.add_collection3d(Line3DCollection(item.segments, colors=np.array(item.color) / 255.0, linewidths=1.5))
+                    ax.add_collection3d(
+                        Line3DCollection(item.segments, colors=np.array(item.color) / 255.0, linewidths=1.5)
+                    )
         ax.set_xlim(centre[0] - half, centre[0] + half)
         ax.set_ylim(centre[1] - half, centre[1] + half)
         ax.set_zlim(centre[2] - half, centre[2] + half)

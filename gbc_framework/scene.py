@@ -1,6 +1,7 @@
 """The 3-D scene of a grasp result, in layers (parts, primitives, contacts, hand, path), built from a
 ``grasp.json`` and the files it names; the PNG renderer, the GLB export and the HTML viewer all draw
 this one scene, so they always show the same thing."""
+
 from __future__ import annotations
 
 import json
@@ -16,8 +17,20 @@ from .errors import GBCError
 LAYERS = ("parts", "primitives", "contacts", "hand", "path")
 HIGHLIGHT = (255, 140, 0)
 """The chosen part's colour (no other part gets it)."""
-PALETTE = ((31, 119, 180), (44, 160, 44), (148, 103, 189), (23, 190, 207), (140, 86, 75), (127, 127, 127),
-           (188, 189, 34), (227, 119, 194), (57, 59, 121), (82, 84, 163), (107, 110, 207), (99, 121, 57))
+PALETTE = (
+    (31, 119, 180),
+    (44, 160, 44),
+    (148, 103, 189),
+    (23, 190, 207),
+    (140, 86, 75),
+    (127, 127, 127),
+    (188, 189, 34),
+    (227, 119, 194),
+    (57, 59, 121),
+    (82, 84, 163),
+    (107, 110, 207),
+    (99, 121, 57),
+)
 """Colours of the other parts (blues, greens, purples, greys: far from the highlight and the contact red)."""
 CONTACT = (214, 39, 40)
 CONE = (255, 152, 150)
@@ -32,7 +45,8 @@ class SceneError(GBCError):
 
 @dataclass
 class SceneMesh:
-    """A triangle mesh with one RGB colour per face, drawn with ``opacity`` (1 opaque); ``wire`` meshes are drawn as edges."""
+    """A triangle mesh with one RGB colour per face, drawn with ``opacity`` (1 opaque); ``wire``
+    meshes are drawn as edges."""
 
     name: str
     mesh: trimesh.Trimesh
@@ -67,10 +81,12 @@ class Scene:
 
 def _find(path_text: str, base: Path, what: str, grasp_path: Path) -> Path:
     p = Path(path_text)
-    for cand in ([p] if p.is_absolute() else [p, base / p, base / p.name, base.parent / p]):
+    for cand in [p] if p.is_absolute() else [p, base / p, base / p.name, base.parent / p]:
         if cand.is_file():
             return cand
-    raise SceneError(f"{grasp_path}: {what} {path_text!r} not found (looked in the current directory and next to the result)")
+    raise SceneError(
+        f"{grasp_path}: {what} {path_text!r} not found (looked in the current directory and next to the result)"
+    )
 
 
 def _cone(apex: np.ndarray, axis: np.ndarray, height: float, half_angle: float, sections: int = 16) -> trimesh.Trimesh:
@@ -99,13 +115,18 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
     except json.JSONDecodeError as exc:
         raise SceneError(f"{grasp_path}: not a JSON grasp result: {exc}") from exc
     if not isinstance(data, dict) or data.get("schema") != "gbc.grasp/1":
-        raise SceneError(f"{grasp_path}: not a gbc.grasp/1 result (schema {data.get('schema') if isinstance(data, dict) else None!r})")
+        raise SceneError(
+            f"{grasp_path}: not a gbc.grasp/1 result (schema "
+            f"{data.get('schema') if isinstance(data, dict) else None!r})"
+        )
     base = grasp_path.parent
     source = Path(mesh_path) if mesh_path else _find(str(data["object"]["source"]), base, "object mesh", grasp_path)
     obj = load_object(source)
     mesh = obj.mesh
     seg_file = base / "segmentation.seg"
-    labels = obj.labels_from_input(read_seg(seg_file)) if seg_file.is_file() else np.zeros(len(mesh.faces), dtype=np.int64)
+    labels = (
+        obj.labels_from_input(read_seg(seg_file)) if seg_file.is_file() else np.zeros(len(mesh.faces), dtype=np.int64)
+    )
     if len(labels) != len(mesh.faces):
         raise SceneError(f"{seg_file}: {len(labels)} labels for {len(mesh.faces)} faces of {source}")
     selection = data.get("selection") or {}
@@ -130,10 +151,24 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
         if p.get("kind") in (None, "unknown"):
             continue
         try:
-            prim = Primitive(part_label=p["part_label"], kind=p["kind"], sizes=np.array(p["sizes"]), pose=np.array(p["pose"]),
-                             epsilon=tuple(p["epsilon"]), taper=tuple(p["taper"]), bend=tuple(p["bend"]))
-            scene.layers["primitives"].append(_colored(f"primitive {p['part_label']} ({p['kind']})", prim.to_mesh(),
-                                                       HIGHLIGHT if p["part_label"] == chosen else PRIMITIVE, 0.35, wire=True))
+            prim = Primitive(
+                part_label=p["part_label"],
+                kind=p["kind"],
+                sizes=np.array(p["sizes"]),
+                pose=np.array(p["pose"]),
+                epsilon=tuple(p["epsilon"]),
+                taper=tuple(p["taper"]),
+                bend=tuple(p["bend"]),
+            )
+            scene.layers["primitives"].append(
+                _colored(
+                    f"primitive {p['part_label']} ({p['kind']})",
+                    prim.to_mesh(),
+                    HIGHLIGHT if p["part_label"] == chosen else PRIMITIVE,
+                    0.35,
+                    wire=True,
+                )
+            )
         except (KeyError, ValueError, TypeError) as exc:
             scene.notes.append(f"primitive of part {p.get('part_label')} not drawn: {exc}")
     # contacts: points, normals, friction cones
@@ -157,7 +192,9 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
         scene.layers["contacts"].append(_colored(f"contact {i}", ball, CONTACT))
         scene.layers["contacts"].append(_colored(f"cone {i}", _cone(pt, n, size, float(np.arctan(mu))), CONE, 0.45))
     if len(points):
-        scene.layers["contacts"].append(SceneLines("normals", np.stack([points, points + 1.6 * size * normals], axis=1), CONTACT))
+        scene.layers["contacts"].append(
+            SceneLines("normals", np.stack([points, points + 1.6 * size * normals], axis=1), CONTACT)
+        )
     # hand at the grasp pose, and its approach path
     if hand and hand.get("success") and hand.get("dofs"):
         try:

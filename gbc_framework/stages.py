@@ -5,6 +5,7 @@ ablation models) is derived from :data:`STAGE_TABLE`.
 Every entry method receives a :class:`RunContext` with the run's seed and a random generator of its
 own for that stage (so swapping one stage never changes another stage's random draws).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -56,7 +57,9 @@ class PrimitiveFitter(Protocol):
 class Selector(Protocol):
     """Chooses the part to grasp."""
 
-    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection: ...
+    def select(
+        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+    ) -> Selection: ...
 
 
 @runtime_checkable

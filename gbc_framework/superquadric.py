@@ -9,6 +9,7 @@ un-tapered. The bending angle of a point at height z is γ = k·z (arc length z 
 Every function broadcasts over leading batch dimensions of the parameters, so a fit can evaluate
 all finite-difference perturbations of a model in one call.
 """
+
 from __future__ import annotations
 
 from functools import lru_cache
@@ -142,7 +143,9 @@ def log_inside_outside(canonical: np.ndarray, p: np.ndarray) -> np.ndarray:
     a = p[..., A][..., None, :]
     lq = np.log(np.abs(canonical / a) + 1e-300)
     e1, e2 = _pb(p, E1), _pb(p, E2)
-    lxy = np.logaddexp(lq[..., 0] * (2.0 / e2), lq[..., 1] * (2.0 / e2)) * (e2 / e1)  # log (x^(2/e2) + y^(2/e2))^(e2/e1)
+    lxy = np.logaddexp(lq[..., 0] * (2.0 / e2), lq[..., 1] * (2.0 / e2)) * (
+        e2 / e1
+    )  # log (x^(2/e2) + y^(2/e2))^(e2/e1)
     return np.logaddexp(lxy, lq[..., 2] * (2.0 / e1))
 
 
@@ -199,7 +202,9 @@ def canonical_surface(p: np.ndarray, n_eta: int = 60, n_omega: int = 96) -> tupl
     fan_s = np.stack([np.full(n_omega, south), (j + 1) % n_omega, j], -1)
     top = (n_rings - 1) * n_omega
     fan_n = np.stack([np.full(n_omega, north), top + j, top + (j + 1) % n_omega], -1)
-    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3), fan_s, fan_n])
+    faces = np.concatenate(
+        [np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3), fan_s, fan_n]
+    )
     return verts, faces
 
 

@@ -5,6 +5,7 @@ tree) and join pieces along edges that three or more faces share. trimesh's face
 only edges with exactly two faces, so on such a mesh every repeated face is an island and a
 PartNet cup falls apart into 1,300 pieces; :class:`SurfaceMesh` joins them again.
 """
+
 from __future__ import annotations
 
 import numpy as np

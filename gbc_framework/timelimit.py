@@ -1,6 +1,7 @@
 """A wall-clock limit on a block of code (SIGALRM): the guard of ``gbc grasp --max-seconds`` and of
 an ablation job's timeout. The exception is a BaseException, so no stage's error handling turns it
 into a stage failure: it ends the whole run of that object."""
+
 from __future__ import annotations
 
 import signal
@@ -13,7 +14,9 @@ class TimeLimitExceeded(BaseException):
 
 
 @contextmanager
-def time_limit(seconds: float | None, error: type[BaseException] = TimeLimitExceeded, what: str = "run") -> Iterator[None]:
+def time_limit(
+    seconds: float | None, error: type[BaseException] = TimeLimitExceeded, what: str = "run"
+) -> Iterator[None]:
     """Raise ``error`` in this (main) thread after ``seconds``; no limit when ``seconds`` is None or
     not positive, off the main thread, or where SIGALRM does not exist."""
     if not seconds or seconds <= 0 or not hasattr(signal, "setitimer"):

@@ -13,6 +13,7 @@ Conventions (used by every closure plugin and by verification):
   a linear program (HiGHS); :func:`epsilon_l1` is the radius of the largest ball about the origin
   inside that hull (Ferrari–Canny, L1 / "sum" metric).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -54,8 +55,14 @@ def contact_wrenches(points: np.ndarray, cone_edges: np.ndarray, center: np.ndar
     return np.concatenate([f, torque], axis=-1)
 
 
-def soft_contact_wrenches(points: np.ndarray, normals: np.ndarray, cone_edges: np.ndarray, center: np.ndarray, torque_scale: float,
-                          torsion: float) -> np.ndarray:
+def soft_contact_wrenches(
+    points: np.ndarray,
+    normals: np.ndarray,
+    cone_edges: np.ndarray,
+    center: np.ndarray,
+    torque_scale: float,
+    torsion: float,
+) -> np.ndarray:
     """Primitive wrenches (n, 2m, 6) of soft-finger contacts: each cone edge (unit normal force) with a
     torsional moment ±``torsion``·n about the contact normal (``torsion`` in m: the largest torsional
     moment per unit normal force). ``torsion`` = 0 gives the point contacts twice."""
@@ -66,7 +73,9 @@ def soft_contact_wrenches(points: np.ndarray, normals: np.ndarray, cone_edges: n
     return np.concatenate([base + twist, base - twist], axis=1)
 
 
-def grasp_wrenches(points: np.ndarray, normals: np.ndarray, mu: float, edges: int, center: np.ndarray, torque_scale: float) -> np.ndarray:
+def grasp_wrenches(
+    points: np.ndarray, normals: np.ndarray, mu: float, edges: int, center: np.ndarray, torque_scale: float
+) -> np.ndarray:
     """All primitive wrenches of a grasp, stacked as rows (n·m, 6)."""
     cones = friction_cone_edges(normals, mu, edges)
     return contact_wrenches(points, cones, center, torque_scale).reshape(-1, WRENCH_DIM)

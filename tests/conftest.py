@@ -1,5 +1,6 @@
 """Shared fixtures. Entry-point autoloading is off for the whole suite, so plugins installed on the
 machine cannot leak into the tests; tests of entry points turn it back on explicitly."""
+
 from __future__ import annotations
 
 import os

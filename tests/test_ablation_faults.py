@@ -1,5 +1,6 @@
 """gbc ablate under faults: workers that die or hang, a killed parent, changed or corrupt result
 files, and file names that repeat. A hostile plugin package is fake-installed for the workers."""
+
 from __future__ import annotations
 
 import json
@@ -13,14 +14,14 @@ import time
 from pathlib import Path
 
 import pytest
+from test_cli import GBC
+from test_manager import make_distribution
 
 from gbc_framework.ablation import runner
 from gbc_framework.ablation.runner import make_jobs, read_results, run_ablation
 from gbc_framework.ablation.spec import load_ablation
 from gbc_framework.ablation.workers import run_in_workers
 from gbc_framework.examples import make_example
-from test_cli import GBC
-from test_manager import make_distribution
 
 HOSTILE = '''
 import os
@@ -57,7 +58,9 @@ def hostile(tmp_path, monkeypatch):
     site = tmp_path / "site"
     site.mkdir()
     for name, what, action in (("dies", "kills its process", "os._exit(9)"), ("hangs", "hangs", "time.sleep(3600)")):
-        (site / f"gbc_{name}_plugin.py").write_text(textwrap.dedent(HOSTILE.format(name=name, what=what, action=action)))
+        (site / f"gbc_{name}_plugin.py").write_text(
+            textwrap.dedent(HOSTILE.format(name=name, what=what, action=action))
+        )
         make_distribution(site, f"gbc-{name}", "1.0", {name: f"gbc_{name}_plugin"})
     monkeypatch.syspath_prepend(str(site))
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")]))
@@ -98,12 +101,16 @@ def test_a_worker_that_dies_is_a_failed_row_and_the_run_finishes(tmp_path, datas
     assert len(again) == 6  # nothing left to run: the dead job's row stands
 
 
+@pytest.mark.slow
 def test_a_hung_job_on_dask_is_cut_at_its_time_limit(tmp_path, dataset, hostile, monkeypatch):
     pytest.importorskip("distributed")
     from gbc_framework.manager import PluginManager
 
     monkeypatch.setattr(runner, "KILL_GRACE_S", 1.0)
-    ab = load_ablation(_ablation(tmp_path, dataset, "      hangs: {plugin: hangs}\n      whole: {plugin: whole}\n", timeout=20), PluginManager())
+    ab = load_ablation(
+        _ablation(tmp_path, dataset, "      hangs: {plugin: hangs}\n      whole: {plugin: whole}\n", timeout=20),
+        PluginManager(),
+    )
     start = time.monotonic()
     rows = run_ablation(ab, tmp_path / "dask", workers=2, executor="dask", progress=lambda r: None)
     assert time.monotonic() - start < 120
@@ -127,8 +134,11 @@ def _children(pid: int) -> set[int]:
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_workers_end_when_the_parent_is_killed(tmp_path, dataset, hostile):
     path = _ablation(tmp_path, dataset, "      hangs: {plugin: hangs}\n      whole: {plugin: whole}\n", timeout=600)
-    proc = subprocess.Popen([GBC, "ablate", str(path), "-o", str(tmp_path / "run"), "--workers", "2"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [GBC, "ablate", str(path), "-o", str(tmp_path / "run"), "--workers", "2"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
     workers: set[int] = set()
     while time.time() < deadline and len(workers) < 2:
@@ -139,10 +149,17 @@ def test_workers_end_when_the_parent_is_killed(tmp_path, dataset, hostile):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     deadline = time.time() + 15
-    while time.time() < deadline and any(Path(f"/proc/{w}").exists() and "Z" not in Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0]
-                                         for w in workers if Path(f"/proc/{w}/stat").exists()):
+    while time.time() < deadline and any(
+        Path(f"/proc/{w}").exists() and "Z" not in Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        for w in workers
+        if Path(f"/proc/{w}/stat").exists()
+    ):
         time.sleep(0.2)
-    alive = [w for w in workers if Path(f"/proc/{w}/stat").exists() and Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]
+    alive = [
+        w
+        for w in workers
+        if Path(f"/proc/{w}/stat").exists() and Path(f"/proc/{w}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    ]
     assert not alive
 
 
@@ -150,17 +167,24 @@ def test_resume_after_the_ablation_changed_never_mixes_settings(tmp_path, datase
     path = _ablation(tmp_path, dataset, "      whole: {plugin: whole}\n      comp: {plugin: components}\n")
     run_ablation(load_ablation(path, manager), tmp_path / "run", progress=lambda r: None)
     # comp's params change, whole is removed, curvature is new
-    path.write_text(path.read_text().replace("      whole: {plugin: whole}\n", "      curv: {plugin: whole}\n")
-                    .replace("{plugin: components}", "{plugin: components, params: {min_area_fraction: 0.2}}"))
+    path.write_text(
+        path.read_text()
+        .replace("      whole: {plugin: whole}\n", "      curv: {plugin: whole}\n")
+        .replace("{plugin: components}", "{plugin: components, params: {min_area_fraction: 0.2}}")
+    )
     notes: list[str] = []
     ran: list[dict] = []
-    rows = run_ablation(load_ablation(path, manager), tmp_path / "run", resume=True, progress=ran.append, note=notes.append)
+    rows = run_ablation(
+        load_ablation(path, manager), tmp_path / "run", resume=True, progress=ran.append, note=notes.append
+    )
     assert len(rows) == 6 and {r["variant"] for r in rows} == {"curv", "comp"} and len(ran) == 6
     assert any("'whole': no longer in the ablation (3 rows)" in n for n in notes)
     assert any("'comp': settings changed (3 rows)" in n for n in notes)
     stale = [json.loads(line) for line in (tmp_path / "run" / "results.stale.jsonl").read_text().splitlines()]
     assert len(stale) == 6
-    again = run_ablation(load_ablation(path, manager), tmp_path / "run", resume=True, progress=ran.append, note=notes.append)
+    again = run_ablation(
+        load_ablation(path, manager), tmp_path / "run", resume=True, progress=ran.append, note=notes.append
+    )
     assert len(again) == 6 and len(ran) == 6  # unchanged settings: nothing reruns
 
 
@@ -197,6 +221,6 @@ def _pid_and_workers(job: dict) -> dict:
 def test_no_more_workers_than_jobs():
     jobs = [{"id": str(i), "timeout": 0} for i in range(2)]
     seen = []
-    for row in run_in_workers(jobs, 16, _pid_and_workers):
+    for _row in run_in_workers(jobs, 16, _pid_and_workers):
         seen.append(len(multiprocessing.active_children()))
     assert max(seen) <= 2

@@ -1,17 +1,18 @@
 """The baseline plugins: components, whole, obb, largest."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import trimesh
 
+from gbc_framework import NoParams
 from gbc_framework.meshio import object_from_mesh
 from gbc_framework.parts import parts_from_segmentation
 from gbc_framework.stages import RunContext
 from gbc_plugins.primitives.obb import OBBFitter, box_surface_distance, principal_box
 from gbc_plugins.segmenters.components import ComponentsParams, ComponentsSegmenter
 from gbc_plugins.segmenters.whole import WholeSegmenter
-from gbc_framework import NoParams
 
 
 def _ctx():

@@ -1,4 +1,5 @@
 """The gbc command end to end, as a user runs it (the installed console script, in a subprocess)."""
+
 from __future__ import annotations
 
 import json
@@ -10,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import shared_path
+
 from gbc_framework.meshio import load_object
 from gbc_framework.output import read_seg
 from gbc_framework.wrench import force_closure, grasp_wrenches
@@ -27,7 +28,7 @@ def gbc(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
 
 def _one_line_error(proc: subprocess.CompletedProcess, code: int = 2) -> str:
     assert proc.returncode == code, (proc.stdout, proc.stderr)
-    lines = [l for l in proc.stderr.splitlines() if not l.startswith("gbc: warning")]
+    lines = [line for line in proc.stderr.splitlines() if not line.startswith("gbc: warning")]
     assert len(lines) == 1 and lines[0].startswith("gbc: error: "), proc.stderr
     assert "Traceback" not in proc.stderr
     return lines[0]
@@ -97,7 +98,9 @@ def test_validate_and_schema(tmp_path):
     assert "stages.closure.params.mu" in line and "stages.closure.params.colour: unknown key" in line
     unknown = tmp_path / "unknown.yaml"
     unknown.write_text("stages:\n  segmenter: {plugin: x}\n")
-    assert "unknown segmenter 'x'; choose one of: components, curvature, spectral, whole" in _one_line_error(gbc("validate", str(unknown)))
+    assert "unknown segmenter 'x'; choose one of: components, curvature, spectral, whole" in _one_line_error(
+        gbc("validate", str(unknown))
+    )
     schema = json.loads(gbc("schema").stdout)
     assert schema["title"] == "GBC pipeline file"
 
@@ -162,18 +165,41 @@ def test_shipped_pipeline_files_validate():
     assert run.returncode == 0, run.stderr
 
 
+@pytest.mark.slow
 def test_train_selector_writes_weights_a_pipeline_can_use(tmp_path, demo):
     d, _ = demo
     weights = tmp_path / "w.npz"
-    run = gbc("train-selector", "--seed", "1", "--variants", "20", "--epochs", "2", "--members", "2", "--realistic", "0", "--fragments", "0.5", "-o", str(weights))
+    run = gbc(
+        "train-selector",
+        "--seed",
+        "1",
+        "--variants",
+        "20",
+        "--epochs",
+        "2",
+        "--members",
+        "2",
+        "--realistic",
+        "0",
+        "--fragments",
+        "0.5",
+        "-o",
+        str(weights),
+    )
     assert run.returncode == 0, run.stderr
     assert "trained 2 MLPs" in run.stdout and "held-back variants" in run.stdout and weights.exists()
     from gbc_plugins.selectors.pair_model import load_weights
 
     assert load_weights(weights).meta["fragments"] == 0.5
-    assert "--fragments must be a probability" in _one_line_error(gbc("train-selector", "--fragments", "1.5", "-o", str(tmp_path / "none.npz")))
-    assert "--members must be at least 1" in _one_line_error(gbc("train-selector", "--members", "0", "-o", str(tmp_path / "none.npz")))
-    assert "--workers must be at least 1" in _one_line_error(gbc("train-selector", "--workers", "0", "-o", str(tmp_path / "none.npz")))
+    assert "--fragments must be a probability" in _one_line_error(
+        gbc("train-selector", "--fragments", "1.5", "-o", str(tmp_path / "none.npz"))
+    )
+    assert "--members must be at least 1" in _one_line_error(
+        gbc("train-selector", "--members", "0", "-o", str(tmp_path / "none.npz"))
+    )
+    assert "--workers must be at least 1" in _one_line_error(
+        gbc("train-selector", "--workers", "0", "-o", str(tmp_path / "none.npz"))
+    )
     pipeline = tmp_path / "p.yaml"
     pipeline.write_text(f"stages:\n  selector: {{plugin: mlp, params: {{weights: {weights}}}}}\n")
     assert gbc("grasp", str(d / "mug.ply"), "-p", str(pipeline), "-o", str(tmp_path / "o")).returncode == 0
@@ -190,8 +216,13 @@ def test_catalogue_examples_are_generated(tmp_path):
 
 def test_negative_seed_and_ablation_validation(tmp_path, demo):
     d, _ = demo
-    assert "--seed: must be a non-negative integer" in _one_line_error(gbc("grasp", str(d / "mug.ply"), "--seed", "-1", "-o", str(tmp_path)))
+    assert "--seed: must be a non-negative integer" in _one_line_error(
+        gbc("grasp", str(d / "mug.ply"), "--seed", "-1", "-o", str(tmp_path))
+    )
     ablation = tmp_path / "a.yaml"
-    ablation.write_text(f"axes: {{seg: {{stage: segmenter, variants: {{w: {{plugin: whole}}}}}}}}\ndataset: {{kind: meshes, path: {d}}}\n")
+    ablation.write_text(
+        f"axes: {{seg: {{stage: segmenter, variants: {{w: {{plugin: whole}}}}}}}}\ndataset: "
+        f"{{kind: meshes, path: {d}}}\n"
+    )
     run = gbc("validate", str(ablation))
     assert run.returncode == 0 and "valid ablation (1 variants" in run.stdout

@@ -1,4 +1,5 @@
 """Closure `prop1`: Proposition 1 checked against the exact LP test, and the plugin's behaviour."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,7 +16,13 @@ from gbc_framework.records import Segmentation
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import contact_wrenches, force_closure, friction_cone_edges, grasp_wrenches
 from gbc_plugins.closure.prop1 import Prop1Closure, Prop1Params
-from gbc_plugins.closure.wrench_basis import basis_inverses, certify_grasps, cone_margins, greedy_bases, single_basis_throughput_test
+from gbc_plugins.closure.wrench_basis import (
+    basis_inverses,
+    certify_grasps,
+    cone_margins,
+    greedy_bases,
+    single_basis_throughput_test,
+)
 
 
 def _ctx(seed=0):
@@ -76,7 +83,9 @@ def test_no_certified_grasp_fails_the_exact_test(shape, mug):
     mesh = SHAPES[shape]
     for n, count in ((4, 700), (5, 300)):
         w = random_grasps(mesh, count, n, seed=len(shape) + n)
-        certified = certify_grasps(w, 4, pairs=True, all_roles=True) | certify_grasps(w, 1, pairs=False, all_roles=False)
+        certified = certify_grasps(w, 4, pairs=True, all_roles=True) | certify_grasps(
+            w, 1, pairs=False, all_roles=False
+        )
         assert certified.any()
         for grasp in w[certified]:
             assert force_closure(grasp.reshape(-1, 6))
@@ -144,7 +153,9 @@ def test_fewer_than_four_fingers_fall_back_to_sampling_and_say_so(mug, fingers):
 
 
 def test_flat_part_gives_a_reason_not_a_hang():
-    square = trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0], [0, 0.1, 0]], [[0, 1, 2], [0, 2, 3]], process=False)
+    square = trimesh.Trimesh(
+        [[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0], [0, 0.1, 0]], [[0, 1, 2], [0, 2, 3]], process=False
+    )
     obj = object_from_mesh(square, "square.stl")
     result = _plan(obj, max_seconds=2.0)
     assert not result.found and "no force-closure" in result.reason
@@ -158,7 +169,10 @@ def test_too_few_candidate_points_is_a_recorded_reason():
     assert not result.found and "only 3 candidate points" in result.reason
 
 
-@pytest.mark.parametrize("params,key", [({"mu": 0}, "mu"), ({"cone_edges": 2}, "cone_edges"), ({"fingers": 1}, "fingers"), ({"bases": 0}, "bases")])
+@pytest.mark.parametrize(
+    "params,key",
+    [({"mu": 0}, "mu"), ({"cone_edges": 2}, "cone_edges"), ({"fingers": 1}, "fingers"), ({"bases": 0}, "bases")],
+)
 def test_bad_parameters_are_rejected_at_validation(params, key, manager):
     with pytest.raises(ConfigError, match=f"stages.closure.params.{key}"):
         build_config({"stages": {"closure": {"plugin": "prop1", "params": params}}}, manager)
@@ -174,8 +188,14 @@ def test_prop1_is_the_default_closure_and_runs_in_the_pipeline(mug):
 def test_a_zero_area_part_is_a_recorded_reason(plugin, mug):
     from gbc_framework.records import Part
 
-    tri = trimesh.Trimesh([[0, 0, 0], [0.1, 0, 0], [0.2, 0, 0], [0, 0, 0.1], [0, 0.1, 0.1], [0, 0.2, 0.1]], [[0, 1, 2], [3, 4, 5]], process=False)
-    obj = object_from_mesh(trimesh.util.concatenate([trimesh.creation.box(extents=[0.05, 0.05, 0.05]), tri]), "debris.ply", bodies="all")
+    tri = trimesh.Trimesh(
+        [[0, 0, 0], [0.1, 0, 0], [0.2, 0, 0], [0, 0, 0.1], [0, 0.1, 0.1], [0, 0.2, 0.1]],
+        [[0, 1, 2], [3, 4, 5]],
+        process=False,
+    )
+    obj = object_from_mesh(
+        trimesh.util.concatenate([trimesh.creation.box(extents=[0.05, 0.05, 0.05]), tri]), "debris.ply", bodies="all"
+    )
     part = Part(1, np.array([12, 13]), 0.0, np.zeros(3), np.zeros(3))
     pm = PluginManager(autoload=False)
     choice = build_config({"stages": {"closure": {"plugin": plugin}}}, pm).stages["closure"]

@@ -1,4 +1,5 @@
 """Pipeline files: two-pass validation with full key paths, safe YAML, defaults, schema."""
+
 from __future__ import annotations
 
 import json
@@ -6,8 +7,8 @@ import json
 import pytest
 
 from gbc_framework.config import build_config, parse_yaml, pipeline_json_schema
-from gbc_framework.overrides import load_config
 from gbc_framework.errors import ConfigError
+from gbc_framework.overrides import load_config
 from gbc_framework.stages import STAGES
 
 
@@ -25,7 +26,13 @@ def test_empty_file_gives_the_default_pipeline(manager):
 
 
 def test_omitted_stages_use_defaults_and_given_ones_validate(manager):
-    cfg = build_config({"seed": 3, "stages": {"segmenter": {"plugin": "whole"}, "closure": {"plugin": "sampling", "params": {"mu": 0.8}}}}, manager)
+    cfg = build_config(
+        {
+            "seed": 3,
+            "stages": {"segmenter": {"plugin": "whole"}, "closure": {"plugin": "sampling", "params": {"mu": 0.8}}},
+        },
+        manager,
+    )
     assert cfg.seed == 3
     assert cfg.stages["segmenter"].plugin.name == "whole"
     assert cfg.stages["closure"].params.mu == 0.8
@@ -42,7 +49,9 @@ def test_unknown_stage_names_its_path(manager):
 
 def test_unknown_plugin_lists_the_choices(manager):
     (p,) = _problems({"stages": {"segmenter": {"plugin": "nope"}}}, manager)
-    assert p == "stages.segmenter.plugin: unknown segmenter 'nope'; choose one of: components, curvature, spectral, whole"
+    assert (
+        p == "stages.segmenter.plugin: unknown segmenter 'nope'; choose one of: components, curvature, spectral, whole"
+    )
 
 
 def test_unknown_param_key_has_full_path(manager):
@@ -97,7 +106,9 @@ def test_fingers_and_seed_overrides(manager):
 
 
 def test_as_dict_round_trips(manager):
-    cfg = build_config({"seed": 5, "stages": {"segmenter": {"plugin": "components", "params": {"min_area_fraction": 0.1}}}}, manager)
+    cfg = build_config(
+        {"seed": 5, "stages": {"segmenter": {"plugin": "components", "params": {"min_area_fraction": 0.1}}}}, manager
+    )
     again = build_config(cfg.as_dict(), manager)
     assert again.as_dict() == cfg.as_dict()
 
@@ -112,4 +123,6 @@ def test_schema_describes_every_plugin_and_its_params(manager):
 
     jsonschema.validate({"version": 1, "stages": {"closure": {"plugin": "sampling", "params": {"mu": 0.3}}}}, schema)
     with pytest.raises(jsonschema.ValidationError):
-        jsonschema.validate({"version": 1, "stages": {"closure": {"plugin": "sampling", "params": {"muu": 0.3}}}}, schema)
+        jsonschema.validate(
+            {"version": 1, "stages": {"closure": {"plugin": "sampling", "params": {"muu": 0.3}}}}, schema
+        )

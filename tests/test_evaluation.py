@@ -1,4 +1,5 @@
 """Segmentation metrics: the benchmark's reference scores reproduced, plus small exact cases."""
+
 from __future__ import annotations
 
 import json
@@ -6,8 +7,8 @@ import json
 import numpy as np
 import pytest
 import trimesh
-
 from conftest import shared_path
+
 from gbc_framework.evaluation import (
     METRICS,
     MeshGeometry,
@@ -55,6 +56,7 @@ def test_one_segment_has_no_cut_and_zero_consistency_error():
     assert s["CD"] is None and s["GCE"] == 0 and s["LCE"] == 0 and s["Rm"] == 0 and s["Rf"] > 0
 
 
+@pytest.mark.slow
 def test_reference_scores_are_reproduced():
     """Human leave-one-out and one-segment figures of every shared benchmark mesh, to 1e-3."""
     root = shared_path("data", "psb")
@@ -63,8 +65,10 @@ def test_reference_scores_are_reproduced():
         obj = load_object(root / "off" / f"{mid}.off")
         geom = MeshGeometry.of(obj.mesh)
         humans = [read_seg(p) for p in sorted((root / "seg" / mid).glob("*.seg"))]
-        got = {"human_leave_one_out": human_leave_one_out(humans, geom),
-               "one_segment": score_against_humans(np.zeros(obj.face_count, dtype=int), humans, geom)}
+        got = {
+            "human_leave_one_out": human_leave_one_out(humans, geom),
+            "one_segment": score_against_humans(np.zeros(obj.face_count, dtype=int), humans, geom),
+        }
         for kind in got:
             for m in METRICS:
                 want, have = expected[kind][m], got[kind][m]

@@ -1,4 +1,5 @@
 """coal collision checks of hand boxes against an object, including links wholly inside it."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,5 +1,6 @@
 """A user's hand from a URDF and a short description file; malformed files name the file and element;
 the optional Allegro hand from example-robot-data."""
+
 from __future__ import annotations
 
 import importlib.metadata as metadata
@@ -20,19 +21,23 @@ def _finger(name: str, y: float, z_axis: str = "0 1 0") -> str:
   <link name="{name}_base"/>
   <joint name="{name}_j0" type="revolute"><parent link="palm"/><child link="{name}_base"/>
     <origin xyz="0 {y} 0.02"/><axis xyz="1 0 0"/><limit lower="-0.3" upper="0.3" effort="1" velocity="1"/></joint>
-  <link name="{name}_proximal"><collision><origin xyz="0 0 0.025"/><geometry><box size="0.016 0.016 0.05"/></geometry></collision></link>
+  <link name="{name}_proximal"><collision>
+    <origin xyz="0 0 0.025"/><geometry><box size="0.016 0.016 0.05"/></geometry></collision></link>
   <joint name="{name}_j1" type="revolute"><parent link="{name}_base"/><child link="{name}_proximal"/>
     <axis xyz="{z_axis}"/><limit lower="0" upper="1.5" effort="1" velocity="1"/></joint>
-  <link name="{name}_distal"><collision><origin xyz="0 0 0.02"/><geometry><cylinder radius="0.008" length="0.04"/></geometry></collision></link>
+  <link name="{name}_distal"><collision>
+    <origin xyz="0 0 0.02"/><geometry><cylinder radius="0.008" length="0.04"/></geometry></collision></link>
   <joint name="{name}_j2" type="revolute"><parent link="{name}_proximal"/><child link="{name}_distal"/>
     <origin xyz="0 0 0.05"/><axis xyz="{z_axis}"/><limit lower="0" upper="1.5" effort="1" velocity="1"/>
     <mimic joint="{name}_j1" multiplier="0.8" offset="0"/></joint>
   <link name="{name}_tip"><collision><geometry><sphere radius="0.009"/></geometry></collision></link>
-  <joint name="{name}_tipj" type="fixed"><parent link="{name}_distal"/><child link="{name}_tip"/><origin xyz="0 0 0.04"/></joint>"""
+  <joint name="{name}_tipj" type="fixed"><parent link="{name}_distal"/><child link="{name}_tip"/>
+    <origin xyz="0 0 0.04"/></joint>"""
 
 
 URDF = f"""<robot name="three">
-  <link name="palm"><collision><origin xyz="0 0 0.01"/><geometry><box size="0.03 0.1 0.02"/></geometry></collision></link>
+  <link name="palm"><collision>
+    <origin xyz="0 0 0.01"/><geometry><box size="0.03 0.1 0.02"/></geometry></collision></link>
   {_finger("a", 0.03)}{_finger("b", -0.03)}{_finger("c", 0.0, "0 -1 0")}
 </robot>"""
 
@@ -77,9 +82,13 @@ def test_user_hand_is_used_by_path_from_a_pipeline(hand_file, tmp_path, manager)
     from gbc_framework.meshio import load_object
     from gbc_framework.pipeline import Pipeline
 
-    stages = {"segmenter": {"plugin": "whole"}, "primitives": {"plugin": "obb"}, "selector": {"plugin": "largest"},
-              "closure": {"plugin": "prop1", "params": {"max_seconds": 0.2, "fingers": 3}},
-              "hand": {"plugin": "rlg", "params": {"hand": str(hand_file), "max_seconds": 2.0}}}
+    stages = {
+        "segmenter": {"plugin": "whole"},
+        "primitives": {"plugin": "obb"},
+        "selector": {"plugin": "largest"},
+        "closure": {"plugin": "prop1", "params": {"max_seconds": 0.2, "fingers": 3}},
+        "hand": {"plugin": "rlg", "params": {"hand": str(hand_file), "max_seconds": 2.0}},
+    }
     pipeline = Pipeline(build_config({"stages": stages}, manager), manager)
     obj_path = tmp_path / "rod.ply"
     trimesh.creation.cylinder(radius=0.012, height=0.08).export(obj_path)
@@ -92,16 +101,34 @@ def test_user_hand_is_used_by_path_from_a_pipeline(hand_file, tmp_path, manager)
         assert g.reason.startswith(("no collision-free", "not graspable"))
 
 
-@pytest.mark.parametrize("edit,message", [
-    (lambda d, u: (d, u.replace("</robot>", "")), "three.yaml: URDF is not valid XML"),
-    (lambda d, u: (d.replace("tip_link: c_tip", "tip_link: c_nail"), u), "three.yaml: link 'c_nail' named in the hand description is not in the URDF"),
-    (lambda d, u: (d.replace("palm_link: palm\n", ""), u), "three.yaml: missing key 'palm_link'"),
-    (lambda d, u: (d + "grip: strong\n", u), r"three.yaml: unknown key\(s\) \['grip'\]"),
-    (lambda d, u: (d.replace("pad_normal: [-1, 0, 0]", "pad_normal: [0, 0]"), u), r"three.yaml: fingers\[2\].pad_normal: expected 3 numbers"),
-    (lambda d, u: (d, u.replace('<mimic joint="a_j1"', '<mimic joint="a_j9"')), "three.yaml: <joint name='a_j2'>: <mimic joint='a_j9'> names no joint"),
-    (lambda d, u: (d, u.replace('<box size="0.03 0.1 0.02"/>', '<box size="wide"/>')), "three.yaml: <link name='palm'>: bad <box> attributes"),
-    (lambda d, u: (d, u.replace('<child link="a_tip"/>', '<child link="a_tipp"/>')), "three.yaml: <joint name='a_tipj'>: link 'a_tipp' is not defined"),
-])
+@pytest.mark.parametrize(
+    "edit,message",
+    [
+        (lambda d, u: (d, u.replace("</robot>", "")), "three.yaml: URDF is not valid XML"),
+        (
+            lambda d, u: (d.replace("tip_link: c_tip", "tip_link: c_nail"), u),
+            "three.yaml: link 'c_nail' named in the hand description is not in the URDF",
+        ),
+        (lambda d, u: (d.replace("palm_link: palm\n", ""), u), "three.yaml: missing key 'palm_link'"),
+        (lambda d, u: (d + "grip: strong\n", u), r"three.yaml: unknown key\(s\) \['grip'\]"),
+        (
+            lambda d, u: (d.replace("pad_normal: [-1, 0, 0]", "pad_normal: [0, 0]"), u),
+            r"three.yaml: fingers\[2\].pad_normal: expected 3 numbers",
+        ),
+        (
+            lambda d, u: (d, u.replace('<mimic joint="a_j1"', '<mimic joint="a_j9"')),
+            "three.yaml: <joint name='a_j2'>: <mimic joint='a_j9'> names no joint",
+        ),
+        (
+            lambda d, u: (d, u.replace('<box size="0.03 0.1 0.02"/>', '<box size="wide"/>')),
+            "three.yaml: <link name='palm'>: bad <box> attributes",
+        ),
+        (
+            lambda d, u: (d, u.replace('<child link="a_tip"/>', '<child link="a_tipp"/>')),
+            "three.yaml: <joint name='a_tipj'>: link 'a_tipp' is not defined",
+        ),
+    ],
+)
 def test_malformed_hand_files_name_the_file_and_element(tmp_path, edit, message):
     desc, urdf = edit(DESCRIPTION, URDF)
     (tmp_path / "three.urdf").write_text(urdf)

@@ -1,15 +1,18 @@
 """Batched fingertip IK with pytorch-kinematics Jacobians and coupled DOFs."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gbc_framework.hands.ik import FingerIK
 from gbc_framework.hands.dh import HandKinematics
+from gbc_framework.hands.ik import FingerIK
 from gbc_plugins.hands.models import dlr_hand, rutgers_hand
 
 
-@pytest.mark.parametrize("spec,finger", [(dlr_hand(), "index"), (dlr_hand(), "thumb"), (rutgers_hand(), "thumb"), (rutgers_hand(), "middle")])
+@pytest.mark.parametrize(
+    "spec,finger", [(dlr_hand(), "index"), (dlr_hand(), "thumb"), (rutgers_hand(), "thumb"), (rutgers_hand(), "middle")]
+)
 def test_reachable_fingertip_targets_are_reached_within_limits(spec, finger):
     ik = FingerIK(spec, finger)
     rng = np.random.default_rng(1)
@@ -36,5 +39,7 @@ def test_coupled_dip_jacobian_matches_finite_differences():
     q = np.array([[0.3, 0.1, 0.6]])
     _, jac = ik.tip(q)
     h = 1e-6
-    fd = np.stack([(ik.tip(q + h * np.eye(3)[i])[0] - ik.tip(q - h * np.eye(3)[i])[0])[0] / (2 * h) for i in range(3)], axis=1)
+    fd = np.stack(
+        [(ik.tip(q + h * np.eye(3)[i])[0] - ik.tip(q - h * np.eye(3)[i])[0])[0] / (2 * h) for i in range(3)], axis=1
+    )
     np.testing.assert_allclose(jac[0], fd, atol=1e-6)

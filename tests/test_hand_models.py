@@ -3,13 +3,14 @@
 The published fingertip positions are given in mm to two decimals; every coordinate must match them
 to their rounding (0.005 mm) plus 1e-6 m.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gbc_framework.manager import PluginManager
 from gbc_framework.hands.dh import HandKinematics, hand_urdf, joint_values
+from gbc_framework.manager import PluginManager
 from gbc_plugins.hands.models import dlr_hand, rutgers_hand
 
 TOL = 0.005e-3 + 1e-6
@@ -17,7 +18,13 @@ TOL = 0.005e-3 + 1e-6
 DLR_ZERO = [(-231.46, 26.5, 19.85), (-1.92, 320.39, 58.61), (0, 321.41, 0), (-2.17, 320.39, -58.61)]
 DLR_FLEX30 = [(-150.29, 157.86, 19.85), (-133.28, 239.67, 50.13), (-131.36, 240.24, 0), (-133.53, 239.67, -50.13)]
 RUTGERS_ZERO = [(107.71, 42.83, 99.37), (201.1, 0, 33.02), (201.1, 0, 11.43), (201.1, 0, -10.16), (201.1, 0, -29.21)]
-RUTGERS_30 = [(87.12, 77.71, 57.77), (144.64, 85.12, 33.02), (144.64, 85.12, 11.43), (144.64, 85.12, -10.16), (144.64, 85.12, -29.21)]
+RUTGERS_30 = [
+    (87.12, 77.71, 57.77),
+    (144.64, 85.12, 33.02),
+    (144.64, 85.12, 11.43),
+    (144.64, 85.12, -10.16),
+    (144.64, 85.12, -29.21),
+]
 
 
 def test_dlr_fingertips_match_the_published_figures():
@@ -51,7 +58,9 @@ def test_dlr_dip_coupling_is_driven_by_our_code():
 
 def test_urdf_has_collision_boxes_and_limits():
     text = hand_urdf(rutgers_hand())
-    assert text.count("<collision>") == 1 + 2 + 4 * 3 + 5  # palm, thumb phalanges, finger phalanges, 5 rounded fingertips
+    assert (
+        text.count("<collision>") == 1 + 2 + 4 * 3 + 5
+    )  # palm, thumb phalanges, finger phalanges, 5 rounded fingertips
     assert text.count('type="revolute"') == 19
 
 

@@ -1,11 +1,11 @@
 """Reach tests of the ``rlg`` placer: the voxel grids that rank palm poses never drop a target the exact
 (k-d tree) reach test accepts, and palm poses anchored by the Prop-1 finger really put that finger on the part."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import trimesh
-
 
 
 @pytest.fixture(scope="module")
@@ -52,10 +52,10 @@ def test_anchored_poses_put_the_prop1_finger_on_the_part_with_the_palm_clear(pla
     import coal
 
     from gbc_framework.contacts import sample_surface
+    from gbc_framework.hands.collision import HandCollider
     from gbc_framework.meshio import load_object
     from gbc_framework.parts import parts_from_segmentation
     from gbc_framework.records import Segmentation
-    from gbc_framework.hands.collision import HandCollider
 
     path = tmp_path / "stem.ply"
     trimesh.creation.cylinder(radius=0.006, height=0.05, sections=32).export(path)
@@ -77,5 +77,11 @@ def test_anchored_poses_put_the_prop1_finger_on_the_part_with_the_palm_clear(pla
         for shape in palm:
             world = pose @ shape.local
             result = coal.CollisionResult()
-            assert not coal.collide(shape.geometry, coal.Transform3s(world[:3, :3], world[:3, 3]), collider.object.bvh, coal.Transform3s(),
-                                    coal.CollisionRequest(), result)
+            assert not coal.collide(
+                shape.geometry,
+                coal.Transform3s(world[:3, :3], world[:3, 3]),
+                collider.object.bvh,
+                coal.Transform3s(),
+                coal.CollisionRequest(),
+                result,
+            )

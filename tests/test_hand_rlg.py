@@ -1,6 +1,7 @@
 """The rlg hand placer and the ompl approach planner on real meshes, checked independently: FK of the
 returned DOFs puts each pad on its contact, the contacts lie on the surface, the exact LP confirms
 force closure, coal finds no link in the object, and every approach waypoint is collision-free."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,18 +9,26 @@ import pytest
 import trimesh
 
 from gbc_framework.config import build_config
-from gbc_framework.pipeline import Pipeline
 from gbc_framework.meshio import load_object
+from gbc_framework.pipeline import Pipeline
 from gbc_framework.records import HandGrasp
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import contact_wrenches, force_closure, friction_cone_edges
 
-FAST = {"segmenter": {"plugin": "whole"}, "primitives": {"plugin": "obb"}, "selector": {"plugin": "largest"},
-        "closure": {"plugin": "prop1", "params": {"max_seconds": 0.3}}}
+FAST = {
+    "segmenter": {"plugin": "whole"},
+    "primitives": {"plugin": "obb"},
+    "selector": {"plugin": "largest"},
+    "closure": {"plugin": "prop1", "params": {"max_seconds": 0.3}},
+}
 
 
 def _pipeline(manager, hand="dlr", **hand_params):
-    stages = {**FAST, "hand": {"plugin": "rlg", "params": {"hand": hand, **hand_params}}, "approach": {"plugin": "ompl"}}
+    stages = {
+        **FAST,
+        "hand": {"plugin": "rlg", "params": {"hand": hand, **hand_params}},
+        "approach": {"plugin": "ompl"},
+    }
     return Pipeline(build_config({"stages": stages, "seed": 3}, manager), manager)
 
 
@@ -62,7 +71,11 @@ def test_dlr_grasp_is_collision_free_force_closure_and_realised_by_the_joints(dl
     assert dist.max() < 1e-6
     normals = np.array([c.normal for c in g.contacts])
     cones = friction_cone_edges(normals, 0.5, 8)
-    assert force_closure(contact_wrenches(np.array([c.point for c in g.contacts]), cones, obj.center_of_mass, obj.torque_scale).reshape(-1, 6))
+    assert force_closure(
+        contact_wrenches(np.array([c.point for c in g.contacts]), cones, obj.center_of_mass, obj.torque_scale).reshape(
+            -1, 6
+        )
+    )
     assert g.clearance >= 0.0
 
 
@@ -80,14 +93,23 @@ def test_no_link_is_inside_or_through_the_object(dlr_result):
     bvh.addVertices(np.asarray(obj.mesh.vertices, float))
     bvh.addTriangles(np.asarray(obj.mesh.faces, np.int32))
     bvh.endModel()
-    tips = {f.tip_link for f in hand.fingers} | {f"{f.name}_link3" for f in hand.fingers}  # the pads' links touch by design
+    tips = {f.tip_link for f in hand.fingers} | {
+        f"{f.name}_link3" for f in hand.fingers
+    }  # the pads' links touch by design
     for shape, pose in zip(hand.shapes, poses):
         inside = obj.mesh.contains(pose[None, :3, 3])[0]
         assert not inside, shape.link
         if shape.link in tips:
             continue
         res = coal.CollisionResult()
-        hit = coal.collide(shape.geometry, coal.Transform3s(pose[:3, :3], pose[:3, 3]), bvh, coal.Transform3s(), coal.CollisionRequest(), res)
+        hit = coal.collide(
+            shape.geometry,
+            coal.Transform3s(pose[:3, :3], pose[:3, 3]),
+            bvh,
+            coal.Transform3s(),
+            coal.CollisionRequest(),
+            res,
+        )
         assert not hit, shape.link
 
 
@@ -149,7 +171,9 @@ def test_fallback_to_one_finger_fewer_keeps_the_free_finger_clear(cylinder_path,
     from gbc_framework.hands.collision import HandCollider
     from gbc_framework.hands.urdf_model import UrdfHand
 
-    result = _pipeline(manager, hand="dlr", max_poses=1, max_seconds=8.0).run(load_object(cylinder_path))  # one pose per try
+    result = _pipeline(manager, hand="dlr", max_poses=1, max_seconds=8.0).run(
+        load_object(cylinder_path)
+    )  # one pose per try
     g = result.hand
     if g.success and len(g.contacts) == 3:  # the fallback found it: the ring finger is free and clear
         assert "ring" not in {c.finger for c in g.contacts}
@@ -165,7 +189,9 @@ def test_unknown_hand_fails_when_the_pipeline_is_validated(manager):
 
     with pytest.raises(ConfigError, match="stages.hand.params.hand: unknown hand 'robotiq'; choose one of: .*dlr"):
         _pipeline(manager, hand="robotiq")
-    with pytest.raises(ConfigError, match="stages.hand.params.hand: hand description file 'no/such/hand.yaml' not found"):
+    with pytest.raises(
+        ConfigError, match="stages.hand.params.hand: hand description file 'no/such/hand.yaml' not found"
+    ):
         _pipeline(manager, hand="no/such/hand.yaml")
 
 
@@ -194,4 +220,6 @@ def test_adaptive_roles_still_put_every_pad_on_its_contact(cylinder_path, manage
     by_name = {f.name: (i, f) for i, f in enumerate(hand.fingers)}
     for c in g.contacts:
         i, f = by_name[c.finger]
-        assert np.linalg.norm(wrist[:3, :3] @ centres[0, i] + wrist[:3, 3] - (c.point + f.pad_radius * c.normal)) < 1.5e-3
+        assert (
+            np.linalg.norm(wrist[:3, :3] @ centres[0, i] + wrist[:3, 3] - (c.point + f.pad_radius * c.normal)) < 1.5e-3
+        )

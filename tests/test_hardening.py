@@ -1,6 +1,7 @@
 """Faults a user or a plugin author meets (issue 25), through the installed gbc command: outputs
 that are not regular files, a blocked batch member, permissions, hostile plugin packages, odd
 pipeline files and inputs. Each says what went wrong in one line and loses nothing else."""
+
 from __future__ import annotations
 
 import json
@@ -13,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-
-from gbc_framework.examples import make_example
 from test_cli import GBC, _one_line_error, gbc
 from test_manager import make_distribution
+
+from gbc_framework.examples import make_example
 
 FAST = "version: 1\nstages:\n  closure: {plugin: sampling, params: {max_seconds: 3, stop_after: 2}}\n"
 
@@ -49,7 +50,16 @@ def test_a_blocked_batch_member_fails_alone(tmp_path, meshes):
     batch = tmp_path / "batch"
     batch.mkdir()
     (batch / "mug").write_text("in the way")
-    run = gbc("grasp", str(meshes["box"]), str(meshes["mug"]), str(meshes["hammer"]), "-p", str(meshes["fast"]), "-o", str(batch))
+    run = gbc(
+        "grasp",
+        str(meshes["box"]),
+        str(meshes["mug"]),
+        str(meshes["hammer"]),
+        "-p",
+        str(meshes["fast"]),
+        "-o",
+        str(batch),
+    )
     assert run.returncode == 1, run.stderr
     rows = {Path(r["mesh"]).stem: r for r in json.loads((batch / "batch.json").read_text())["objects"]}
     assert set(rows) == {"box", "mug", "hammer"}
@@ -77,7 +87,11 @@ def _site_with(tmp_path: Path, name: str, source: str) -> tuple[Path, dict[str, 
     site.mkdir(exist_ok=True)
     (site / f"{name.replace('-', '_')}.py").write_text(textwrap.dedent(source))
     make_distribution(site, name, "1.0", {"p": name.replace("-", "_")})
-    env = dict(os.environ, GBC_DISABLE_PLUGIN_AUTOLOAD="0", PYTHONPATH=os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")]))
+    env = dict(
+        os.environ,
+        GBC_DISABLE_PLUGIN_AUTOLOAD="0",
+        PYTHONPATH=os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")]),
+    )
     return site, env
 
 
@@ -91,23 +105,35 @@ def test_a_package_that_exits_at_import_is_a_load_failure(tmp_path):
 
 
 def test_a_package_reusing_a_built_in_name_is_a_warning(tmp_path, meshes):
-    _, env = _site_with(tmp_path, "gbc-clash", """
+    _, env = _site_with(
+        tmp_path,
+        "gbc-clash",
+        """
         from gbc_framework import StagePlugin, hookimpl
         @hookimpl
         def gbc_segmenters():
             yield StagePlugin("curvature", lambda params: None, description="impostor")
-        """)
+        """,
+    )
     listed = subprocess.run([GBC, "plugins"], capture_output=True, text=True, env=env, timeout=300)
     assert listed.returncode == 0 and "impostor" not in listed.stdout
     assert "gbc-clash" in listed.stderr and "built-in" in listed.stderr
-    run = subprocess.run([GBC, "grasp", str(meshes["box"]), "-p", str(meshes["fast"]), "-o", str(tmp_path / "out")],
-                         capture_output=True, text=True, env=env, timeout=300)
+    run = subprocess.run(
+        [GBC, "grasp", str(meshes["box"]), "-p", str(meshes["fast"]), "-o", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stderr
     assert json.loads((tmp_path / "out" / "grasp.json").read_text())["segmentation"]["method"] == "curvature"
 
 
 def test_a_stage_that_exits_fails_its_object_and_the_batch_goes_on(tmp_path, meshes):
-    _, env = _site_with(tmp_path, "gbc-quitter", """
+    _, env = _site_with(
+        tmp_path,
+        "gbc-quitter",
+        """
         import sys
         from gbc_framework import NoParams, StagePlugin, hookimpl
         class Quits:
@@ -122,11 +148,17 @@ def test_a_stage_that_exits_fails_its_object_and_the_batch_goes_on(tmp_path, mes
         @hookimpl
         def gbc_segmenters():
             yield StagePlugin("quits", Quits, NoParams)
-        """)
+        """,
+    )
     pipeline = tmp_path / "quits.yaml"
     pipeline.write_text(FAST + "  segmenter: {plugin: quits}\n")
-    run = subprocess.run([GBC, "grasp", str(meshes["mug"]), str(meshes["box"]), "-p", str(pipeline), "-o", str(tmp_path / "b")],
-                         capture_output=True, text=True, env=env, timeout=300)
+    run = subprocess.run(
+        [GBC, "grasp", str(meshes["mug"]), str(meshes["box"]), "-p", str(pipeline), "-o", str(tmp_path / "b")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert run.returncode == 1
     assert "stage segmenter (plugin 'quits') failed: SystemExit" in run.stderr
     rows = json.loads((tmp_path / "b" / "batch.json").read_text())["objects"]
@@ -153,8 +185,12 @@ def test_odd_pipeline_files_get_one_line_errors(tmp_path, meshes):
 
 def test_max_seconds_stops_a_run(tmp_path, meshes):
     slow = tmp_path / "slow.yaml"
-    slow.write_text("stages:\n  closure: {plugin: sampling, params: {max_seconds: 600, stop_after: 0, max_iterations: 100000000}}\n")
-    line = _one_line_error(gbc("grasp", str(meshes["mug"]), "-p", str(slow), "-o", str(tmp_path / "o"), "--max-seconds", "3"), code=1)
+    slow.write_text(
+        "stages:\n  closure: {plugin: sampling, params: {max_seconds: 600, stop_after: 0, max_iterations: 100000000}}\n"
+    )
+    line = _one_line_error(
+        gbc("grasp", str(meshes["mug"]), "-p", str(slow), "-o", str(tmp_path / "o"), "--max-seconds", "3"), code=1
+    )
     assert "exceeded the time limit of 3 s (--max-seconds)" in line
 
 
@@ -163,8 +199,16 @@ def test_nan_weights_are_an_error_naming_the_file(tmp_path, meshes):
 
     weights = load_weights()
     bad = tmp_path / "nan.npz"
-    np.savez(bad, w1=weights.w1 * np.nan, b1=weights.b1, w2=weights.w2, b2=weights.b2, mean=weights.mean, scale=weights.scale,
-             meta=json.dumps(weights.meta))
+    np.savez(
+        bad,
+        w1=weights.w1 * np.nan,
+        b1=weights.b1,
+        w2=weights.w2,
+        b2=weights.b2,
+        mean=weights.mean,
+        scale=weights.scale,
+        meta=json.dumps(weights.meta),
+    )
     pipeline = tmp_path / "nan.yaml"
     pipeline.write_text(f"stages:\n  selector: {{plugin: mlp, params: {{weights: {bad}}}}}\n")
     line = _one_line_error(gbc("grasp", str(meshes["box"]), "-p", str(pipeline), "-o", str(tmp_path / "o")))
@@ -172,14 +216,23 @@ def test_nan_weights_are_an_error_naming_the_file(tmp_path, meshes):
 
 
 def test_a_reader_that_goes_away_ends_gbc_quietly():
-    run = subprocess.run(f"'{GBC}' plugins | true", shell=True, capture_output=True, text=True, timeout=300,
-                         env=dict(os.environ, GBC_DISABLE_PLUGIN_AUTOLOAD="1"), executable="/bin/bash")
+    run = subprocess.run(
+        f"'{GBC}' plugins | true",
+        shell=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, GBC_DISABLE_PLUGIN_AUTOLOAD="1"),
+        executable="/bin/bash",
+    )
     assert "Error" not in run.stderr and "Traceback" not in run.stderr
 
 
 def test_latin1_bytes_in_an_obj_are_read(tmp_path):
     path = tmp_path / "tet.obj"
-    path.write_bytes(b"# caf\xe9 cr\xe9\xe9\nv 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    path.write_bytes(
+        b"# caf\xe9 cr\xe9\xe9\nv 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    )
     run = gbc("segment", str(path), "-o", str(tmp_path / "tet.seg"))
     assert run.returncode == 0, run.stderr
     assert "read as Latin-1" in run.stderr and len((tmp_path / "tet.seg").read_text().split()) == 4

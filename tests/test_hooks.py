@@ -1,12 +1,13 @@
 """Every hook is tested and documented (as datasette does), and each hook is exercised for real."""
+
 from __future__ import annotations
 
 import re
 
 import numpy as np
 import pytest
-
 from conftest import REPO
+
 from gbc_framework import CommandContext, HandModel, NoParams, StagePlugin, Subcommand, hookimpl, hookspecs
 from gbc_framework.config import build_config
 from gbc_framework.errors import StageError
@@ -75,7 +76,9 @@ class SpherePrims:
                 pass
 
             def fit(self, obj, parts, ctx):
-                return [Primitive(p.label, "sphere", np.full(3, p.extents[0] / 2), np.eye(4), method="test") for p in parts]
+                return [
+                    Primitive(p.label, "sphere", np.full(3, p.extents[0] / 2), np.eye(4), method="test") for p in parts
+                ]
 
         yield StagePlugin("spheres", Fitter, NoParams)
 
@@ -101,7 +104,9 @@ class LastSelector:
 def test_hook_gbc_selectors(two_boxes_path):
     from gbc_framework.meshio import load_object
 
-    result = _pipeline(LastSelector(), {"segmenter": {"plugin": "components"}, "selector": {"plugin": "last"}}).run(load_object(two_boxes_path, bodies="all"))
+    result = _pipeline(LastSelector(), {"segmenter": {"plugin": "components"}, "selector": {"plugin": "last"}}).run(
+        load_object(two_boxes_path, bodies="all")
+    )
     assert result.selection.method == "last" and result.selection.part_label == 1
 
 
@@ -252,7 +257,9 @@ class Exploding:
 def _observed_run(mug):
     rec = Recorder()
     pm = PluginManager(autoload=False, plugins=[rec])
-    Pipeline(build_config({"stages": {"closure": {"plugin": "sampling", "params": {"stop_after": 2}}}}, pm), pm).run(mug)
+    Pipeline(build_config({"stages": {"closure": {"plugin": "sampling", "params": {"stop_after": 2}}}}, pm), pm).run(
+        mug
+    )
     return rec.calls
 
 
@@ -303,6 +310,8 @@ class BrokenObserver:
 
 def test_a_raising_observer_is_a_warning_not_a_failure(mug):
     pm = PluginManager(autoload=False, plugins=[BrokenObserver()])
-    result = Pipeline(build_config({"stages": {"closure": {"plugin": "sampling", "params": {"stop_after": 2}}}}, pm), pm).run(mug)
+    result = Pipeline(
+        build_config({"stages": {"closure": {"plugin": "sampling", "params": {"stop_after": 2}}}}, pm), pm
+    ).run(mug)
     assert result.success
     assert any("metrics server down" in w for w in result.warnings)

@@ -1,17 +1,35 @@
 """The install is reproducible: one lock pins every dependency, under a distribution name of our own."""
+
 from __future__ import annotations
 
 import importlib.metadata as metadata
 import re
-import tomllib
 
+import tomllib
 from conftest import REPO
 
 import gbc_framework
 
 LOCK = REPO / "requirements.lock"
-MUST_PIN = ("numpy", "scipy", "trimesh", "manifold3d", "torch", "pytorch-kinematics", "coal", "ompl", "pluggy",
-            "pydantic", "pyyaml", "rtree", "matplotlib", "pytest", "jsonschema", "dask", "example-robot-data")
+MUST_PIN = (
+    "numpy",
+    "scipy",
+    "trimesh",
+    "manifold3d",
+    "torch",
+    "pytorch-kinematics",
+    "coal",
+    "ompl",
+    "pluggy",
+    "pydantic",
+    "pyyaml",
+    "rtree",
+    "matplotlib",
+    "pytest",
+    "jsonschema",
+    "dask",
+    "example-robot-data",
+)
 
 
 def _pins() -> dict[str, str]:

@@ -1,4 +1,5 @@
 """The code follows the project's ruff configuration (pyproject.toml): lint rules and formatting."""
+
 from __future__ import annotations
 
 import shutil
@@ -7,7 +8,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from conftest import REPO
 
 

@@ -1,4 +1,5 @@
 """Plugin registry: built-ins, real entry points through package metadata, isolation, duplicates."""
+
 from __future__ import annotations
 
 import json
@@ -9,8 +10,8 @@ import textwrap
 from pathlib import Path
 
 import pytest
-
 from conftest import REPO
+
 from gbc_framework import StagePlugin, hookimpl
 from gbc_framework.errors import PluginError
 from gbc_framework.manager import PluginManager, autoload_disabled
@@ -44,11 +45,15 @@ def test_builtins_cover_all_six_stages(manager):
 
 
 def test_unknown_names_list_the_choices(manager):
-    with pytest.raises(PluginError, match=r"unknown segmenter 'x'; choose one of: components, curvature, spectral, whole"):
+    with pytest.raises(
+        PluginError, match=r"unknown segmenter 'x'; choose one of: components, curvature, spectral, whole"
+    ):
         manager.get("segmenter", "x")
     with pytest.raises(PluginError, match="unknown stage"):
         manager.stage_plugins("grasper")
-    with pytest.raises(PluginError, match="unknown hand 'shadow'; choose one of: (allegro, )?barrett, dlr, parallel_jaw, rutgers"):
+    with pytest.raises(
+        PluginError, match="unknown hand 'shadow'; choose one of: (allegro, )?barrett, dlr, parallel_jaw, rutgers"
+    ):
         manager.hand("shadow")
 
 
@@ -82,7 +87,9 @@ def test_broken_packages_are_reported_not_fatal(site):
         )
     )
     make_distribution(site, "gbc-raising", "2.0", {"raising": "gbc_raising_plugin"})
-    (site / "gbc_typo_plugin.py").write_text("from gbc_framework import hookimpl\n@hookimpl\ndef gbc_segmentors():\n    return []\n")
+    (site / "gbc_typo_plugin.py").write_text(
+        "from gbc_framework import hookimpl\n@hookimpl\ndef gbc_segmentors():\n    return []\n"
+    )
     make_distribution(site, "gbc-typo", "0.1", {"typo": "gbc_typo_plugin"})
     pm = PluginManager(autoload=True)
     assert pm.get("selector", "largest")  # built-ins still work
@@ -149,11 +156,15 @@ def test_bad_registration_record_is_isolated():
     assert any("expected StagePlugin" in e.error for e in pm.errors)
 
 
-def _cli(*args: str, env_extra: dict[str, str] | None = None, pythonpath: list[Path] = ()) -> subprocess.CompletedProcess:
+def _cli(
+    *args: str, env_extra: dict[str, str] | None = None, pythonpath: list[Path] = ()
+) -> subprocess.CompletedProcess:
     env = dict(os.environ)
     env.update(env_extra or {})
     env["PYTHONPATH"] = os.pathsep.join([str(p) for p in pythonpath] + [env.get("PYTHONPATH", "")])
-    return subprocess.run([sys.executable, "-m", "gbc_framework.cli", *args], capture_output=True, text=True, env=env, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "gbc_framework.cli", *args], capture_output=True, text=True, env=env, timeout=300
+    )
 
 
 def test_cli_lists_and_uses_the_example_plugin(site, tmp_path, mug_path):
@@ -168,7 +179,10 @@ def test_cli_lists_and_uses_the_example_plugin(site, tmp_path, mug_path):
     assert names["slabs"]["provider"] == "gbc-example-plugin"
     assert info["errors"][0]["provider"].startswith("gbc-missing")
     pipeline = tmp_path / "slabs.yaml"
-    pipeline.write_text("version: 1\nstages:\n  segmenter: {plugin: slabs, params: {count: 3}}\n  closure: {plugin: sampling, params: {max_seconds: 5}}\n")
+    pipeline.write_text(
+        "version: 1\nstages:\n  segmenter: {plugin: slabs, params: {count: 3}}\n  closure: {plugin: sampling, "
+        "params: {max_seconds: 5}}\n"
+    )
     out = tmp_path / "out"
     run = _cli("grasp", str(mug_path), "-p", str(pipeline), "-o", str(out), env_extra=env, pythonpath=path)
     assert run.returncode == 0, run.stderr

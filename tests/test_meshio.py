@@ -1,4 +1,5 @@
 """Mesh input: formats, face order, and one-line errors for bad input."""
+
 from __future__ import annotations
 
 import numpy as np

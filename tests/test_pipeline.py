@@ -1,4 +1,5 @@
 """The pipeline end to end on generated objects, with the baseline plugins."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -53,7 +54,10 @@ def test_a_stage_run_alone_with_the_pipelines_context_sees_what_run_gives_it(mug
     parts = parts_from_segmentation(mug, pipeline.segment(mug))
     prims = pipeline.plugins["primitives"].fit(mug, parts, pipeline.context("primitives"))
     np.testing.assert_array_equal([p.parameters() for p in prims], [p.parameters() for p in whole.primitives])
-    assert pipeline.plugins["selector"].select(mug, parts, prims, pipeline.context("selector")).part_label == whole.selection.part_label
+    assert (
+        pipeline.plugins["selector"].select(mug, parts, prims, pipeline.context("selector")).part_label
+        == whole.selection.part_label
+    )
     other = Pipeline(build_config({"seed": 8, "stages": FAST}, pm), pm)
     assert not np.array_equal(pipeline.context("primitives").rng.random(4), other.context("primitives").rng.random(4))
 
@@ -82,7 +86,9 @@ def test_two_fingers_cannot_reach_closure_and_say_why(mug):
 
 
 def test_budget_in_seconds_is_respected(mug):
-    result = _run(mug, {"closure": {"plugin": "sampling", "params": {"fingers": 2, "max_iterations": 10**9, "max_seconds": 0.3}}})
+    result = _run(
+        mug, {"closure": {"plugin": "sampling", "params": {"fingers": 2, "max_iterations": 10**9, "max_seconds": 0.3}}}
+    )
     assert result.closure.stats["seconds"] < 1.5
 
 
@@ -180,12 +186,18 @@ def test_a_part_without_a_grasp_falls_back_to_the_next_ranked_part(mug):
     from gbc_framework.output import result_dict
 
     out = result_dict(result, "segmentation.seg")["selection"]
-    assert out["grasped_part"] == ranked[1] and out["passed_over"][0]["part"] == ranked[0] and out["ranking"] == list(ranked)
+    assert (
+        out["grasped_part"] == ranked[1]
+        and out["passed_over"][0]["part"] == ranked[0]
+        and out["ranking"] == list(ranked)
+    )
 
 
 def test_one_fallback_part_means_the_first_choice_only(mug):
     pm = PluginManager(autoload=False, plugins=[RefusingClosure()])
-    cfg = build_config({"fallback_parts": 1, "stages": {"closure": {"plugin": "refusing"}, "selector": {"plugin": "largest"}}}, pm)
+    cfg = build_config(
+        {"fallback_parts": 1, "stages": {"closure": {"plugin": "refusing"}, "selector": {"plugin": "largest"}}}, pm
+    )
     result = Pipeline(cfg, pm).run(mug)
     assert not result.success and result.grasped_part == result.selection.part_label and result.passed_over == ()
     assert result.closure.reason == "refused on purpose" and cfg.as_dict()["fallback_parts"] == 1
@@ -229,7 +241,9 @@ def _closure_plugin(name: str, make):
 
 
 def _claimed(points, normals, fc=True, eps=0.9):
-    return ContactGrasp(points, normals, 0.5, np.zeros((len(points), 8, 3)), force_closure=fc, epsilon=eps, method="claimed")
+    return ContactGrasp(
+        points, normals, 0.5, np.zeros((len(points), 8, 3)), force_closure=fc, epsilon=eps, method="claimed"
+    )
 
 
 def test_contacts_off_the_object_are_a_stage_error_naming_the_plugin(mug):
@@ -237,7 +251,9 @@ def test_contacts_off_the_object_are_a_stage_error_naming_the_plugin(mug):
         pts, nrm, _ = sample_surface(obj, part, 4, rng)
         return [_claimed(pts + [10.0, 0.0, 0.0], nrm)]
 
-    with pytest.raises(StageError, match=r"stage closure \(plugin 'far'\).*contact \d is (9.9|10)\d* m from the object's surface"):
+    with pytest.raises(
+        StageError, match=r"stage closure \(plugin 'far'\).*contact \d is (9.9|10)\d* m from the object's surface"
+    ):
         _run(mug, {"closure": {"plugin": "far"}}, plugins=[_closure_plugin("far", far)])
 
 

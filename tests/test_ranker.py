@@ -1,11 +1,12 @@
 """Selector ``ranker``: per-part features, the listwise model, its training data and the plugin."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import trimesh
-
 from conftest import shared_path
+
 from gbc_framework.errors import GBCError
 from gbc_framework.examples import make_example
 from gbc_framework.meshio import object_from_mesh
@@ -24,7 +25,9 @@ def _segmented(mesh, name):
     obj = object_from_mesh(mesh, name)
     seg = CurvatureSegmenter(CurvatureParams()).segment(obj, RunContext(0, np.random.default_rng(0), "segmenter"))
     parts = parts_from_segmentation(obj, seg)
-    prims = SuperquadricFitter(SuperquadricParams()).fit(obj, parts, RunContext(0, np.random.default_rng(1), "primitives"))
+    prims = SuperquadricFitter(SuperquadricParams()).fit(
+        obj, parts, RunContext(0, np.random.default_rng(1), "primitives")
+    )
     return obj, seg, parts, prims
 
 
@@ -68,8 +71,17 @@ def test_the_listwise_model_learns_a_rule_and_generalises_to_new_objects():
 
 def test_training_is_deterministic_and_weights_round_trip(tmp_path):
     rng = np.random.default_rng(1)
-    data = [Featurised(f"o{k}", "fam" + str(k % 3), "src", tuple(range(3)), rng.normal(size=(3, PART_FEATURES)), np.array([7.0, 0.0, 0.0]))
-            for k in range(30)]
+    data = [
+        Featurised(
+            f"o{k}",
+            "fam" + str(k % 3),
+            "src",
+            tuple(range(3)),
+            rng.normal(size=(3, PART_FEATURES)),
+            np.array([7.0, 0.0, 0.0]),
+        )
+        for k in range(30)
+    ]
     settings = TrainingSettings(hidden=4, members=2)
     a, b = train_from_featurised(data, settings), train_from_featurised(data, settings)
     assert all(np.array_equal(x, y) for la, lb in zip(a.layers, b.layers) for x, y in zip(la, lb))
@@ -94,7 +106,9 @@ def test_the_shipped_ranker_takes_the_mugs_handle_and_ranks_every_competing_part
     sel = RankerSelector(RankerParams()).select(obj, parts, prims, RunContext(0, np.random.default_rng(2), "selector"))
     handle = min(parts, key=lambda p: p.area)
     assert sel.part_label == handle.label and sel.method == "ranker"
-    assert sel.ranked() == tuple(label for label, _ in sel.info["ranking"]) and set(sel.ranked()) == {p.label for p in parts}
+    assert sel.ranked() == tuple(label for label, _ in sel.info["ranking"]) and set(sel.ranked()) == {
+        p.label for p in parts
+    }
     assert sum(sel.scores.values()) == pytest.approx(1.0) and len(NAMES) == PART_FEATURES
 
 
@@ -105,7 +119,12 @@ def test_families_group_near_copies():
 
 
 def test_a_part_earns_the_votes_of_the_one_labelled_part_it_covers():
-    entry = {"parts": [{"part": "handle", "votes": 7, "face_ids": [0, 1, 2]}, {"part": "body", "votes": 0, "face_ids": [3, 4, 5]}]}
+    entry = {
+        "parts": [
+            {"part": "handle", "votes": 7, "face_ids": [0, 1, 2]},
+            {"part": "body", "votes": 0, "face_ids": [3, 4, 5]},
+        ]
+    }
     labels = np.array([0, 0, 0, 1, 1, 1, 2])
 
     class P:
@@ -127,6 +146,7 @@ def test_a_real_labelled_object_is_segmented_as_the_pipeline_does():
     assert len(handle) == 1 and seg.votes[list(seg.parts).index(handle[0])] == 7
 
 
+@pytest.mark.slow
 def test_the_training_command_trains_weights_the_plugin_loads(tmp_path):
     """``gbc train-ranker`` end to end on two real objects (the full training, on every shared
     object, is what benchmarks/selection_cv.py reproduces against the shipped weights)."""
@@ -137,7 +157,9 @@ def test_the_training_command_trains_weights_the_plugin_loads(tmp_path):
     from gbc_framework.manager import PluginManager
 
     root = shared_path("data", "objects")
-    entries = [e for e in json.loads((root / "labels.json").read_text()) if e["name"] in ("graspit_mug", "ycb_032_knife")]
+    entries = [
+        e for e in json.loads((root / "labels.json").read_text()) if e["name"] in ("graspit_mug", "ycb_032_knife")
+    ]
     for e in entries:
         e["file"] = str(root / e["file"])
     labels = tmp_path / "labels.json"
@@ -147,6 +169,10 @@ def test_the_training_command_trains_weights_the_plugin_loads(tmp_path):
     weights = load_weights(out)
     assert weights.meta["real_objects"] == 2 and weights.meta["catalogue_objects"] == 0
     pm = PluginManager(autoload=False)
-    choice = build_config({"stages": {"selector": {"plugin": "ranker", "params": {"weights": str(out)}}}}, pm).stages["selector"]
+    choice = build_config({"stages": {"selector": {"plugin": "ranker", "params": {"weights": str(out)}}}}, pm).stages[
+        "selector"
+    ]
     assert choice.plugin.spec.factory(choice.params).weights.meta == weights.meta
-    assert gbc(["train-ranker", str(tmp_path / "none.json"), "-o", str(out)]) == 2  # a missing labels file: one line, exit 2
+    assert (
+        gbc(["train-ranker", str(tmp_path / "none.json"), "-o", str(out)]) == 2
+    )  # a missing labels file: one line, exit 2

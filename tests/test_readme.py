@@ -1,4 +1,5 @@
 """The commands of the README and docs/ work as written, and their pipeline listings match the shipped files."""
+
 from __future__ import annotations
 
 import os
@@ -8,13 +9,23 @@ import shutil
 import subprocess
 
 import pytest
-
 from conftest import REPO
 from test_cli import GBC
 from test_manager import EXAMPLE_PLUGIN, make_distribution
 
 README = (REPO / "README.md").read_text()
-DOC_ORDER = ("cli", "pipelines", "segmentation", "primitives", "selection", "closure", "hands", "hooks", "conventions", "install")
+DOC_ORDER = (
+    "cli",
+    "pipelines",
+    "segmentation",
+    "primitives",
+    "selection",
+    "closure",
+    "hands",
+    "hooks",
+    "conventions",
+    "install",
+)
 """docs/*.md pages in the order their commands run (after the README's); every page is listed."""
 DOCS = [README] + [(REPO / "docs" / f"{name}.md").read_text() for name in DOC_ORDER]
 BENCHMARK = ".venv/bin/python benchmarks/"
@@ -32,8 +43,10 @@ def test_every_docs_page_is_checked():
     assert {p.stem for p in (REPO / "docs").glob("*.md")} - {"catalogue"} == set(DOC_ORDER)
 
 
-RUN_ELSEWHERE = {"train-selector": "test_selectors.py::test_the_readme_training_command_reproduces_the_shipped_weights",
-                 "train-ranker": "test_ranker.py::test_the_training_command_trains_weights_the_plugin_loads"}
+RUN_ELSEWHERE = {
+    "train-selector": "test_selectors.py::test_the_readme_training_command_reproduces_the_shipped_weights",
+    "train-ranker": "test_ranker.py::test_the_training_command_trains_weights_the_plugin_loads",
+}
 """README commands another test runs and checks more closely: the MLP's training as written (about two
 minutes: run once, not twice), the ranker's on two objects (the full training takes minutes and
 ../shared; benchmarks/selection_cv.py reproduces the shipped weights with it)."""
@@ -54,6 +67,7 @@ def test_readme_pipeline_listings_match_the_files():
         assert (REPO / name).read_text() == body, name
 
 
+@pytest.mark.slow
 def test_readme_commands_run_as_written(tmp_path):
     """Runs every `.venv/bin/...` command of the README in order, in a scratch copy of the layout
     `make demo` leaves (examples/ and build/demo/mug.ply); `pip install` of the example plugin is
@@ -76,4 +90,6 @@ def test_readme_commands_run_as_written(tmp_path):
         proc = subprocess.run([GBC, *argv[1:]], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, f"{command}\n{proc.stdout}\n{proc.stderr}"
         ran += 1
-    assert ran == sum(c.startswith(".venv/bin/gbc ") and shlex.split(c)[1] not in RUN_ELSEWHERE for c in readme_commands())
+    assert ran == sum(
+        c.startswith(".venv/bin/gbc ") and shlex.split(c)[1] not in RUN_ELSEWHERE for c in readme_commands()
+    )

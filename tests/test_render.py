@@ -1,5 +1,6 @@
 """Pictures, GLB export, the HTML viewer and the ablation report: real renders, checked by their pixels;
 the viewer and the report are opened in headless Chromium (screenshot checked, network watched)."""
+
 from __future__ import annotations
 
 import shutil
@@ -45,7 +46,9 @@ def mug_result(tmp_path_factory, mug_path):
 
     pm = PluginManager(autoload=False)
     out = tmp_path_factory.mktemp("mug")
-    result = Pipeline(build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.3}}}}, pm), pm).run(load_object(mug_path))
+    result = Pipeline(
+        build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 0.3}}}}, pm), pm
+    ).run(load_object(mug_path))
     json_path, _ = write_result(result, out)
     return pm, json_path, result
 
@@ -58,9 +61,14 @@ def hand_result(tmp_path_factory):
     out = tmp_path_factory.mktemp("hand")
     mesh = out / "cylinder.ply"
     trimesh.creation.cylinder(radius=0.025, height=0.16, sections=48).export(mesh)
-    stages = {"segmenter": {"plugin": "whole"}, "primitives": {"plugin": "superquadric"}, "selector": {"plugin": "largest"},
-              "closure": {"plugin": "prop1", "params": {"max_seconds": 0.3}}, "hand": {"plugin": "rlg", "params": {"hand": "dlr"}},
-              "approach": {"plugin": "ompl"}}
+    stages = {
+        "segmenter": {"plugin": "whole"},
+        "primitives": {"plugin": "superquadric"},
+        "selector": {"plugin": "largest"},
+        "closure": {"plugin": "prop1", "params": {"max_seconds": 0.3}},
+        "hand": {"plugin": "rlg", "params": {"hand": "dlr"}},
+        "approach": {"plugin": "ompl"},
+    }
     result = Pipeline(build_config({"stages": stages, "seed": 3}, pm), pm).run(load_object(mesh))
     assert result.hand.success and result.approach.found
     json_path, _ = write_result(result, out / "run")
@@ -141,21 +149,49 @@ class _Watch:
 
 def _screenshot(page: Path, shot: Path, fragment: str = "") -> list[bytes]:
     watch = _Watch()
-    quiet = ["--disable-component-update", "--disable-sync", "--no-pings", "--disable-domain-reliability", "--disable-default-apps",
-             "--disable-client-side-phishing-detection", "--metrics-recording-only", "--no-default-browser-check",
-             "--disable-features=NetworkTimeServiceQuerying,OptimizationHints,Translate,MediaRouter,DialMediaRouteProvider,AutofillServerCommunication,CertificateTransparencyComponentUpdater"]
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", *quiet,
-           f"--proxy-server=127.0.0.1:{watch.port}", "--proxy-bypass-list=<-loopback>", "--no-first-run",
-           f"--user-data-dir={shot.parent / 'profile'}", f"--screenshot={shot}", "--window-size=900,700",
-           "--virtual-time-budget=8000", "--run-all-compositor-stages-before-draw", page.resolve().as_uri() + fragment]
+    quiet = [
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-pings",
+        "--disable-domain-reliability",
+        "--disable-default-apps",
+        "--disable-client-side-phishing-detection",
+        "--metrics-recording-only",
+        "--no-default-browser-check",
+        "--disable-features=NetworkTimeServiceQuerying,OptimizationHints,Translate,MediaRouter,DialMediaRouteProvider,AutofillServerCommunication,CertificateTransparencyComponentUpdater",
+    ]
+    cmd = [
+        CHROMIUM,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-background-networking",
+        *quiet,
+        f"--proxy-server=127.0.0.1:{watch.port}",
+        "--proxy-bypass-list=<-loopback>",
+        "--no-first-run",
+        f"--user-data-dir={shot.parent / 'profile'}",
+        f"--screenshot={shot}",
+        "--window-size=900,700",
+        "--virtual-time-budget=8000",
+        "--run-all-compositor-stages-before-draw",
+        page.resolve().as_uri() + fragment,
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert shot.is_file(), proc.stderr[-2000:]
     watch.sock.close()
     return [r for r in watch.requests if not _browser_service(r)]
 
 
-BROWSER_SERVICES = (b"accounts.google.com", b"clients2.google.com", b"www.google.com", b"redirector.gvt1.com",
-                    b"update.googleapis.com", b"optimizationguide-pa.googleapis.com", b"safebrowsing.googleapis.com")
+BROWSER_SERVICES = (
+    b"accounts.google.com",
+    b"clients2.google.com",
+    b"www.google.com",
+    b"redirector.gvt1.com",
+    b"update.googleapis.com",
+    b"optimizationguide-pa.googleapis.com",
+    b"safebrowsing.googleapis.com",
+)
 
 
 def _browser_service(request: bytes) -> bool:
@@ -199,9 +235,11 @@ def test_ablation_report_with_thumbnails_and_viewers(tmp_path, mug_path, manager
     shutil.copy(mug_path, data / "mug.ply")
     trimesh.creation.box(extents=(0.05, 0.08, 0.1)).export(data / "box.ply")
     spec = tmp_path / "ab.yaml"
-    spec.write_text("version: 1\npipeline: {stages: {closure: {plugin: prop1, params: {max_seconds: 0.3}}}}\n"
-                    "axes: {seg: {stage: segmenter, variants: {curvature: {plugin: curvature}, whole: {plugin: whole}}}}\n"
-                    f"dataset: {{kind: meshes, path: {data}}}\nseeds: [0]\n")
+    spec.write_text(
+        "version: 1\npipeline: {stages: {closure: {plugin: prop1, params: {max_seconds: 0.3}}}}\n"
+        "axes: {seg: {stage: segmenter, variants: {curvature: {plugin: curvature}, whole: {plugin: whole}}}}\n"
+        f"dataset: {{kind: meshes, path: {data}}}\nseeds: [0]\n"
+    )
     run = tmp_path / "run"
     rows = run_ablation(load_ablation(spec, manager), run, workers=1, progress=lambda row: None)
     write_report(rows, run, pictures=True)

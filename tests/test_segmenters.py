@@ -1,4 +1,5 @@
 """Segmenters `curvature` and `spectral`: parts at concavities, robustness, and the benchmark target."""
+
 from __future__ import annotations
 
 import json
@@ -6,8 +7,8 @@ import json
 import numpy as np
 import pytest
 import trimesh
-
 from conftest import shared_path
+
 from gbc_framework.config import build_config
 from gbc_framework.errors import ConfigError
 from gbc_framework.evaluation import MeshGeometry, score_against_humans
@@ -70,7 +71,9 @@ def test_thin_long_handle_below_the_area_threshold_is_kept_and_compact_knobs_are
     assert len(np.unique(labels[handle])) == 1
     part = labels == labels[handle][0]
     assert 0.01 < area[part].sum() / area.sum() < 0.02 and area[part & (z < 0.12)].sum() < 0.1 * area[part].sum()
-    assert _segment(obj, params=CurvatureParams(small_part_crease=1000.0)).part_count == 1  # without the rule it is absorbed
+    assert (
+        _segment(obj, params=CurvatureParams(small_part_crease=1000.0)).part_count == 1
+    )  # without the rule it is absorbed
 
     box, knob = trimesh.creation.box(extents=[0.2, 0.2, 0.2]), trimesh.creation.cylinder(0.012, 0.03, sections=48)
     knob.apply_translation([0.05, 0.05, 0.11])
@@ -79,8 +82,14 @@ def test_thin_long_handle_below_the_area_threshold_is_kept_and_compact_knobs_are
     assert _segment(knobbed, params=CurvatureParams(min_part_span=0.2)).part_count == 1  # not "long" at 20 %
 
 
-@pytest.mark.parametrize("mesh", [trimesh.creation.box(extents=[0.1, 0.06, 0.04]), trimesh.creation.icosphere(3, 0.05),
-                                  trimesh.creation.cylinder(0.02, 0.15, sections=64)])
+@pytest.mark.parametrize(
+    "mesh",
+    [
+        trimesh.creation.box(extents=[0.1, 0.06, 0.04]),
+        trimesh.creation.icosphere(3, 0.05),
+        trimesh.creation.cylinder(0.02, 0.15, sections=64),
+    ],
+)
 def test_shapes_without_concavity_are_one_part(mesh):
     assert _segment(object_from_mesh(mesh, "convex.stl")).part_count == 1
 
@@ -100,7 +109,9 @@ def test_degenerate_duplicate_isolated_and_non_manifold_input_does_not_crash():
     mug = make_example("mug")
     v = np.vstack([mug.vertices, mug.vertices[:5], [[1.0, 1.0, 1.0]]])  # duplicate and isolated vertices
     f = np.vstack([mug.faces, [[0, 0, 1]], [[0, 1, len(mug.vertices)]], mug.faces[:3]])  # degenerate, duplicate faces
-    fin = trimesh.Trimesh(mug.vertices[[0, 1]].tolist() + [[0.0, 0.0, 0.2]], [[0, 1, 2]], process=False)  # a fin: non-manifold edge
+    fin = trimesh.Trimesh(
+        mug.vertices[[0, 1]].tolist() + [[0.0, 0.0, 0.2]], [[0, 1, 2]], process=False
+    )  # a fin: non-manifold edge
     f = np.vstack([f, fin.faces + len(v)])
     v = np.vstack([v, fin.vertices])
     obj = object_from_mesh(trimesh.Trimesh(v, f, process=False), "messy.ply")
@@ -108,7 +119,9 @@ def test_degenerate_duplicate_isolated_and_non_manifold_input_does_not_crash():
     assert seg.face_labels.shape == (obj.face_count,) and seg.part_count >= 1
 
 
-@pytest.mark.parametrize("params", [{"ring_radius": 0}, {"merge_threshold": -1}, {"min_part_fraction": 0.7}, {"typo": 1}])
+@pytest.mark.parametrize(
+    "params", [{"ring_radius": 0}, {"merge_threshold": -1}, {"min_part_fraction": 0.7}, {"typo": 1}]
+)
 def test_out_of_range_parameters_are_rejected(params, manager):
     with pytest.raises(ConfigError) as info:
         build_config({"stages": {"segmenter": {"plugin": "curvature", "params": params}}}, manager)
@@ -167,7 +180,12 @@ def _fluted_screwdriver() -> tuple[trimesh.Trimesh, np.ndarray]:
     tool = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(tool.vertices, tool.faces, 0.003))
     c = tool.triangles_center
     labels = np.where(c[:, 2] > 0.0451, 2, 0)
-    side = (labels == 0) & (np.abs(c[:, 2]) < 0.02) & (np.abs(np.arctan2(c[:, 1], c[:, 0])) < 0.7) & (np.hypot(c[:, 0], c[:, 1]) > 0.012)
+    side = (
+        (labels == 0)
+        & (np.abs(c[:, 2]) < 0.02)
+        & (np.abs(np.arctan2(c[:, 1], c[:, 0])) < 0.7)
+        & (np.hypot(c[:, 0], c[:, 1]) > 0.012)
+    )
     labels[side] = 1
     return tool, labels
 
@@ -175,9 +193,9 @@ def _fluted_screwdriver() -> tuple[trimesh.Trimesh, np.ndarray]:
 def test_fit_merge_lets_a_fluted_handle_absorb_its_side_patch_but_not_its_shaft():
     """The handle alone is fitted worse than the tolerance (its flutes); a patch cut from its side is
     absorbed, since the union is fitted no worse than the handle, while the shaft stays apart."""
+    from gbc_plugins.primitives.sq_fit import FitOptions
     from gbc_plugins.segmenters.curvature_fields import object_radius
     from gbc_plugins.segmenters.fit_merge import ABSORB_LIMIT, fit_distance, merge_by_fit
-    from gbc_plugins.primitives.sq_fit import FitOptions
 
     tool, labels = _fluted_screwdriver()
     tolerance = CurvatureParams().fit_merge * object_radius(tool)
@@ -189,6 +207,7 @@ def test_fit_merge_lets_a_fluted_handle_absorb_its_side_patch_but_not_its_shaft(
     assert merged[labels == 2][0] != merged[labels == 0][0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("params", [{}, {"fit_merge": 0}], ids=["default", "no-fit-check"])
 def test_curvature_segmenter_meets_the_benchmark_target(params):
     """Mean Rand error ≤ 0.18 on the shared benchmark meshes, no category above 0.25; the default
@@ -200,7 +219,9 @@ def test_curvature_segmenter_meets_the_benchmark_target(params):
         obj = load_object(root / "off" / f"{mid}.off")
         labels = _segment(obj, params=CurvatureParams(**params)).face_labels
         humans = [read_seg(p) for p in sorted((root / "seg" / mid).glob("*.seg"))]
-        per_cat.setdefault(entry["category"], []).append(score_against_humans(labels, humans, MeshGeometry.of(obj.mesh))["RI"])
+        per_cat.setdefault(entry["category"], []).append(
+            score_against_humans(labels, humans, MeshGeometry.of(obj.mesh))["RI"]
+        )
     scores = [s for v in per_cat.values() for s in v]
     assert np.mean(scores) <= (0.13 if not params else 0.18)
     assert max(np.mean(v) for v in per_cat.values()) <= 0.25

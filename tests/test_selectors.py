@@ -1,12 +1,13 @@
 """Selectors: the MLP (features, weights, tournament, training) and the baselines."""
+
 from __future__ import annotations
 
 import json
 from collections import Counter
 
 import numpy as np
-import trimesh
 import pytest
+import trimesh
 
 from gbc_framework.config import build_config
 from gbc_framework.errors import GBCError
@@ -16,11 +17,12 @@ from gbc_framework.parts import parts_from_segmentation
 from gbc_framework.pipeline import Pipeline
 from gbc_framework.records import Part, Primitive, Segmentation
 from gbc_framework.stages import RunContext
-from gbc_plugins.selectors.catalogue import CATALOGUE, TEMPLATES, catalogue_table, object_mesh, place_parts, sample_object
+from gbc_plugins.selectors.catalogue import CATALOGUE, TEMPLATES, catalogue_table
+from gbc_plugins.selectors.catalogue_objects import object_mesh, place_parts, sample_object
 from gbc_plugins.selectors.features import FEATURE_VERSION, PAIR_FEATURES, pair_features, radial_position
 from gbc_plugins.selectors.mlp import MLPParams, MLPSelector
-from gbc_plugins.selectors.pair_model import load_weights, tournament
 from gbc_plugins.selectors.mlp_training import make_pairs, train, validate
+from gbc_plugins.selectors.pair_model import load_weights, tournament
 
 
 def _ctx():
@@ -55,6 +57,7 @@ def test_shipped_weights_pick_the_human_choice_on_held_back_variants():
     assert figures["pair_accuracy"] >= 0.97 and figures["object_accuracy"] >= 0.97
 
 
+@pytest.mark.slow
 def test_the_readme_training_command_reproduces_the_shipped_weights(tmp_path):
     """The README's `gbc train-selector` command, run as written (test_readme leaves it to this
     test), writes the weights the package ships."""
@@ -71,12 +74,14 @@ def test_the_readme_training_command_reproduces_the_shipped_weights(tmp_path):
     shipped = load_weights()
     again = load_weights(tmp_path / argv[argv.index("-o") + 1])
     assert again.members == shipped.members == shipped.meta["members"]
-    assert {k: again.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")} == \
-        {k: shipped.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")}
+    assert {k: again.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")} == {
+        k: shipped.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")
+    }
     for name in ("w1", "b1", "w2", "b2", "mean", "scale"):
         np.testing.assert_allclose(getattr(again, name), getattr(shipped, name), atol=1e-6, err_msg=name)
 
 
+@pytest.mark.slow
 def test_training_gives_the_same_weights_whatever_the_worker_count():
     """Every piece of the training (a template's meshes, a member's draw and network) has its own
     seed: spread over two processes it gives the weights one process does."""
@@ -102,14 +107,18 @@ def test_fragments_cut_a_long_non_grasp_part_into_pieces_that_tile_it():
         out = fragment_parts(placed, t.grasp, rng, rate=1.0)
         assert out[0] is handle
         pieces = out[1:]
-        assert 2 <= len(pieces) <= 4 and all(p.part.name.startswith("shaft#") and p.part.kind == shaft.part.kind for p in pieces)
+        assert 2 <= len(pieces) <= 4 and all(
+            p.part.name.startswith("shaft#") and p.part.kind == shaft.part.kind for p in pieces
+        )
         axis = rotation_matrices(shaft.params[12:15][None])[0][:, 2]
         halves = np.array([p.part.sizes[2] for p in pieces])
         np.testing.assert_allclose(halves.sum(), shaft.part.sizes[2])
         np.testing.assert_allclose([p.part.sizes[:2] for p in pieces], np.tile(shaft.part.sizes[:2], (len(pieces), 1)))
         along = np.array([(p.centroid - shaft.centroid) @ axis for p in pieces])
         np.testing.assert_allclose(along[:-1] + halves[:-1], along[1:] - halves[1:], atol=1e-12)  # end to end
-        np.testing.assert_allclose([along[0] - halves[0], along[-1] + halves[-1]], [-shaft.part.sizes[2], shaft.part.sizes[2]], atol=1e-12)
+        np.testing.assert_allclose(
+            [along[0] - halves[0], along[-1] + halves[-1]], [-shaft.part.sizes[2], shaft.part.sizes[2]], atol=1e-12
+        )
         off_axis = np.array([p.centroid - shaft.centroid for p in pieces]) - along[:, None] * axis
         assert np.abs(off_axis).max() < 1e-12
         np.testing.assert_allclose([p.params[9:12] for p in pieces], [p.centroid for p in pieces])
@@ -142,7 +151,9 @@ def test_the_model_is_the_mean_of_its_member_networks(tmp_path):
     singles = []
     for m in range(w.members):  # each member saved as a plain one-network file (2-D w1) loads as an ensemble of one
         path = tmp_path / f"member{m}.npz"
-        np.savez(path, w1=w.w1[m], b1=w.b1[m], w2=w.w2[m], b2=w.b2[m], mean=w.mean, scale=w.scale, meta=json.dumps(w.meta))
+        np.savez(
+            path, w1=w.w1[m], b1=w.b1[m], w2=w.w2[m], b2=w.b2[m], mean=w.mean, scale=w.scale, meta=json.dumps(w.meta)
+        )
         one = load_weights(path)
         assert one.members == 1
         singles.append(one.predict(x))
@@ -172,13 +183,20 @@ def test_training_descriptions_confuse_classes_at_the_documented_rates():
     """A perturbed description keeps its class, becomes ``unknown`` (3 %) or takes a confused class
     at its CONFUSION_RATE, drawn by the CONFUSIONS shares: a round part is taken for an ellipsoid or
     a box four times as often as for a tapered or bent cylinder."""
-    from gbc_plugins.selectors.mlp_training import CONFUSION_RATE, CONFUSIONS, DEFAULT_CONFUSION_RATE, perturb_description
+    from gbc_plugins.selectors.mlp_training import (
+        CONFUSION_RATE,
+        CONFUSIONS,
+        DEFAULT_CONFUSION_RATE,
+        perturb_description,
+    )
 
     rng = np.random.default_rng(0)
     draws = 40_000
     counts = {}
     for kind in ("cylinder", "box", "bent_cylinder"):
-        got = counts[kind] = Counter(perturb_description(kind, np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws))
+        got = counts[kind] = Counter(
+            perturb_description(kind, np.array([0.01, 0.01, 0.05]), rng, 1.0)[0] for _ in range(draws)
+        )
         rate = CONFUSION_RATE.get(kind, DEFAULT_CONFUSION_RATE)
         shares = CONFUSIONS[kind]
         assert got["unknown"] / draws == pytest.approx(0.03, abs=0.005)
@@ -187,7 +205,9 @@ def test_training_descriptions_confuse_classes_at_the_documented_rates():
             assert got[other] / draws == pytest.approx(rate * share / sum(shares.values()), abs=0.01), (kind, other)
     cylinder = counts["cylinder"]
     assert cylinder["sphere"] > 3 * cylinder["tapered_cylinder"] and cylinder["box"] > 3 * cylinder["bent_cylinder"]
-    assert Counter(perturb_description("cylinder", np.ones(3), rng, 0.0)[0] for _ in range(100)) == {"cylinder": 100}  # noise 0: exact
+    assert Counter(perturb_description("cylinder", np.ones(3), rng, 0.0)[0] for _ in range(100)) == {
+        "cylinder": 100
+    }  # noise 0: exact
 
 
 def test_missing_or_mismatched_weights_are_clear_errors(tmp_path):
@@ -218,9 +238,16 @@ def _part(label, area, extents):
 
 
 def test_unknown_parts_compete_with_their_bounding_box_and_tiny_parts_are_ignored(mug):
-    parts = [_part(0, 0.02, [0.1, 0.08, 0.08]), _part(1, 0.004, [0.09, 0.012, 0.01]), _part(2, 1e-6, [0.001, 0.001, 0.001])]
-    prims = [Primitive(0, "cylinder", [0.04, 0.04, 0.05], np.eye(4)), Primitive(1, "unknown", np.zeros(3), np.eye(4)),
-             Primitive(2, "sphere", [0.0005] * 3, np.eye(4))]
+    parts = [
+        _part(0, 0.02, [0.1, 0.08, 0.08]),
+        _part(1, 0.004, [0.09, 0.012, 0.01]),
+        _part(2, 1e-6, [0.001, 0.001, 0.001]),
+    ]
+    prims = [
+        Primitive(0, "cylinder", [0.04, 0.04, 0.05], np.eye(4)),
+        Primitive(1, "unknown", np.zeros(3), np.eye(4)),
+        Primitive(2, "sphere", [0.0005] * 3, np.eye(4)),
+    ]
     sel = MLPSelector(MLPParams()).select(mug, parts, prims, _ctx())
     assert sel.info["competing"] == [0, 1] and sel.scores[2] == 0.0
     assert sel.part_label in (0, 1)
@@ -231,7 +258,9 @@ def test_full_chain_on_catalogue_objects_picks_the_human_choice(name, grasp):
     mesh, parts = object_mesh(TEMPLATES[name], np.random.default_rng(1))
     obj = object_from_mesh(mesh, name)
     pm = PluginManager(autoload=False)
-    result = Pipeline(build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 1}}}}, pm), pm).run(obj)
+    result = Pipeline(
+        build_config({"stages": {"closure": {"plugin": "prop1", "params": {"max_seconds": 1}}}}, pm), pm
+    ).run(obj)
     chosen = result.selected_part
     # the chosen segment lies where the grasp part was placed: compare with the main part's axis
     main = parts[0].sizes
@@ -248,8 +277,19 @@ def test_baseline_selectors(name, manager, two_boxes_path):
     from gbc_framework.meshio import load_object
 
     obj = load_object(two_boxes_path, bodies="all")
-    result = Pipeline(build_config({"stages": {"segmenter": {"plugin": "components"}, "selector": {"plugin": name},
-                                               "closure": {"plugin": "prop1", "params": {"max_seconds": 1}}}}, manager), manager).run(obj)
+    result = Pipeline(
+        build_config(
+            {
+                "stages": {
+                    "segmenter": {"plugin": "components"},
+                    "selector": {"plugin": name},
+                    "closure": {"plugin": "prop1", "params": {"max_seconds": 1}},
+                }
+            },
+            manager,
+        ),
+        manager,
+    ).run(obj)
     areas = {p.label: p.area for p in result.parts}
     if name == "smallest":
         assert result.selection.part_label == min(areas, key=areas.get)
@@ -338,7 +378,9 @@ def test_exposure_of_a_double_sided_surface_counts_the_side_that_faces_out():
 
     obj, parts = _tube_parts()
     mesh = obj.mesh
-    double = object_from_mesh(trimesh.Trimesh(mesh.vertices, np.vstack([mesh.faces, mesh.faces[:, ::-1]]), process=False), "double")
+    double = object_from_mesh(
+        trimesh.Trimesh(mesh.vertices, np.vstack([mesh.faces, mesh.faces[:, ::-1]]), process=False), "double"
+    )
     assert not double.watertight
     n = len(mesh.faces)
     labels = np.concatenate([np.empty(n, dtype=np.int64)] * 2)
@@ -386,7 +428,10 @@ def test_a_clear_fit_keeps_its_class_and_a_doubtful_one_spreads_over_its_neighbo
     assert d.keys() == {"box", "cylinder"} and d["box"] == pytest.approx(0.5)
     # a taper kept by a hair: tapered cylinder or cylinder, about evenly
     d = dict(class_distribution("tapered_cylinder", (0.3, 0.9), _margins(taper_gain=0.01, taper=0.5)))
-    assert d.keys() == {"tapered_cylinder", "cylinder"} and 0.5 < d["tapered_cylinder"] < 0.5 + 0.5 * 0.01 / SPREAD.gain + 1e-9
+    assert (
+        d.keys() == {"tapered_cylinder", "cylinder"}
+        and 0.5 < d["tapered_cylinder"] < 0.5 + 0.5 * 0.01 / SPREAD.gain + 1e-9
+    )
     # both decisions doubtful: every combination, the fitted class the likeliest
     d = class_distribution("tapered_box", (0.3, 0.58), _margins(taper_gain=0.02, taper=0.3))
     assert d[0][0] == "tapered_box" and {k for k, _ in d} == {"tapered_box", "tapered_cylinder", "box", "cylinder"}
@@ -406,7 +451,10 @@ def test_the_fitters_recorded_margins_give_back_its_class():
     for kind in PRIMITIVE_KINDS:
         fit = fit_superquadric(synthetic_points(random_model(kind, rng), 1500, rng, noise=0.004), FitOptions(), rng)
         m = fit.margins
-        taper, bend = m["taper_gain_margin"] > 0 and m["taper_margin"] > 0, m["bend_gain_margin"] > 0 and m["bend_margin"] > 0
+        taper, bend = (
+            m["taper_gain_margin"] > 0 and m["taper_margin"] > 0,
+            m["bend_gain_margin"] > 0 and m["bend_margin"] > 0,
+        )
         tapered = taper and (not bend or m["taper_gain"] >= m["bend_gain"])
         assert fit.kind.startswith("tapered") == tapered, (kind, fit.kind, m)
         assert fit.kind.startswith("bent") == (bend and not tapered), (kind, fit.kind, m)
@@ -420,8 +468,11 @@ def test_the_selector_averages_pair_probabilities_over_a_doubtful_fits_classes()
     w = load_weights()
     kinds = ["tapered_cylinder", "sphere", "box"]
     sizes = np.array([[0.013, 0.009, 0.057], [0.036, 0.008, 0.006], [0.01, 0.004, 0.05]])
-    classes = [class_distribution("tapered_cylinder", (0.31, 0.88), _margins(taper_gain=0.02, taper=0.01)), [("sphere", 1.0)],
-               class_distribution("box", (0.3, 0.55), _margins())]
+    classes = [
+        class_distribution("tapered_cylinder", (0.31, 0.88), _margins(taper_gain=0.02, taper=0.01)),
+        [("sphere", 1.0)],
+        class_distribution("box", (0.3, 0.55), _margins()),
+    ]
     assert len(classes[0]) == 2 and len(classes[2]) == 2
     i, j = np.array([0, 0, 1, 1, 2, 2]), np.array([1, 2, 0, 2, 0, 1])
     mixed = beats(kinds, sizes, i, j, w, classes=classes)
@@ -429,7 +480,9 @@ def test_the_selector_averages_pair_probabilities_over_a_doubtful_fits_classes()
     def alone(ka, kb, a, b):
         return beats([ka, kb], sizes[[a, b]], np.array([0]), np.array([1]), w)[0]
 
-    expected = [sum(pa * pb * alone(ka, kb, a, b) for ka, pa in classes[a] for kb, pb in classes[b]) for a, b in zip(i, j)]
+    expected = [
+        sum(pa * pb * alone(ka, kb, a, b) for ka, pa in classes[a] for kb, pb in classes[b]) for a, b in zip(i, j)
+    ]
     assert mixed == pytest.approx(expected)
     hard = beats(kinds, sizes, i, j, w, classes=[[(k, 1.0)] for k in kinds])
     assert hard == pytest.approx(beats(kinds, sizes, i, j, w))
@@ -438,10 +491,18 @@ def test_the_selector_averages_pair_probabilities_over_a_doubtful_fits_classes()
 
 def test_the_classes_each_part_competed_with_are_in_the_selection_info():
     obj, parts = _tube_parts()
-    prims = [Primitive(parts[0].label, "cylinder", [0.03, 0.03, 0.05], np.eye(4), epsilon=(0.1, 1.0), margins=_margins()),
-             Primitive(parts[1].label, "tapered_cylinder", [0.035, 0.035, 0.05], np.eye(4), epsilon=(0.3, 0.62),
-                       margins=_margins(taper_gain=0.01, taper=0.2)),
-             Primitive(parts[2].label, "box", [0.035, 0.035, 0.002], np.eye(4))]  # no fitter figures: its class stands
+    prims = [
+        Primitive(parts[0].label, "cylinder", [0.03, 0.03, 0.05], np.eye(4), epsilon=(0.1, 1.0), margins=_margins()),
+        Primitive(
+            parts[1].label,
+            "tapered_cylinder",
+            [0.035, 0.035, 0.05],
+            np.eye(4),
+            epsilon=(0.3, 0.62),
+            margins=_margins(taper_gain=0.01, taper=0.2),
+        ),
+        Primitive(parts[2].label, "box", [0.035, 0.035, 0.002], np.eye(4)),
+    ]  # no fitter figures: its class stands
     sure = MLPSelector(MLPParams(min_exposure=0.0)).select(obj, parts, prims, _ctx())
     classes = {label: dict(c) for label, c in sure.info["classes"].items()}
     assert classes[parts[0].label] == {"cylinder": 1.0} and classes[parts[2].label] == {"box": 1.0}

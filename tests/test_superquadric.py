@@ -1,4 +1,5 @@
 """Superquadric geometry (Barr deformations), fitting and 7-class classification."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -161,7 +162,9 @@ def test_plugin_marks_unfittable_parts_unknown_and_goes_on(mug):
     flat = trimesh.creation.box(extents=[0.1, 0.1, 0.1]).subdivide().subdivide()
     flat = flat.submesh([np.flatnonzero(flat.triangles_center[:, 2] > 0.049)], append=True)  # the top face only
     flat.apply_translation([0.3, 0, 0])
-    obj = object_from_mesh(trimesh.util.concatenate([trimesh.creation.box(extents=[0.04, 0.05, 0.1]), flat]), "mixed.stl", bodies="all")
+    obj = object_from_mesh(
+        trimesh.util.concatenate([trimesh.creation.box(extents=[0.04, 0.05, 0.1]), flat]), "mixed.stl", bodies="all"
+    )
     labels = np.r_[np.zeros(12, dtype=int), np.ones(len(flat.faces), dtype=int)]
     parts = parts_from_segmentation(obj, Segmentation(labels, "test"))
     ctx = RunContext(0, np.random.default_rng(0), "primitives")
@@ -206,7 +209,9 @@ def test_renaming_an_axis_z_keeps_the_model():
         q = axis_as_z(p, axis)
         assert q[2] == p[axis]
         pts = p[9:12] + rng.normal(0, 0.04, (200, 3))
-        np.testing.assert_allclose(inside_outside(to_canonical(pts, q), q), inside_outside(to_canonical(pts, p), p), rtol=1e-9)
+        np.testing.assert_allclose(
+            inside_outside(to_canonical(pts, q), q), inside_outside(to_canonical(pts, p), p), rtol=1e-9
+        )
 
 
 def test_a_mirrored_bend_bends_the_other_way_over_the_same_place():
@@ -233,7 +238,12 @@ def _bent_box_mesh(semi: np.ndarray, half_arc: float, turn: float, rng: np.rando
     phi, dist = v[:, 2] / r, r - v[:, 0]
     v = np.column_stack([r - dist * np.cos(phi), v[:, 1], dist * np.sin(phi)])
     mesh = trimesh.Trimesh(v, f)
-    mesh.apply_transform(np.r_[np.c_[Rotation.random(random_state=rng.integers(2**31)).as_matrix(), rng.uniform(-0.2, 0.2, 3)], [[0, 0, 0, 1]]])
+    mesh.apply_transform(
+        np.r_[
+            np.c_[Rotation.random(random_state=rng.integers(2**31)).as_matrix(), rng.uniform(-0.2, 0.2, 3)],
+            [[0, 0, 0, 1]],
+        ]
+    )
     return mesh
 
 
@@ -241,11 +251,17 @@ def test_thick_bent_boxes_come_out_bent():
     """Chunky bent boxes (cross-section as wide as half the length) are found bent, whichever way the
     bend plane is turned to the cross-section: the wrong-way minimum is escaped."""
     rng = np.random.default_rng(7)
-    for semi, half_arc, turn in (([0.028, 0.025, 0.047], 0.97, 2.84), ([0.029, 0.015, 0.031], 1.16, 1.55), ([0.027, 0.029, 0.047], 1.4, 1.64)):
+    for semi, half_arc, turn in (
+        ([0.028, 0.025, 0.047], 0.97, 2.84),
+        ([0.029, 0.015, 0.031], 1.16, 1.55),
+        ([0.027, 0.029, 0.047], 1.4, 1.64),
+    ):
         mesh = _bent_box_mesh(np.array(semi), half_arc, turn, rng)
         obj = object_from_mesh(mesh, "bent.ply")
         parts = parts_from_segmentation(obj, Segmentation(np.zeros(len(mesh.faces), dtype=np.int64), "whole"))
-        prim = SuperquadricFitter(SuperquadricParams()).fit(obj, parts, RunContext(0, np.random.default_rng(0), "primitives"))[0]
+        prim = SuperquadricFitter(SuperquadricParams()).fit(
+            obj, parts, RunContext(0, np.random.default_rng(0), "primitives")
+        )[0]
         assert prim.kind == "bent_box", (semi, half_arc, prim.kind, prim.margins)
 
 

@@ -1,11 +1,12 @@
 """Wrench tools: cones, the exact LP force-closure test (checked against Qhull) and ε."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import sphere_points
 from scipy.spatial import ConvexHull, QhullError
 
-from conftest import sphere_points
 from gbc_framework.wrench import (
     contact_wrenches,
     epsilon_l1,

@@ -1,5 +1,6 @@
 """Datasets of an ablation: a folder or glob of meshes, a labelled-objects file (``labels.json``),
 or a segmentation benchmark folder (``off/`` + ``seg/``)."""
+
 from __future__ import annotations
 
 import glob

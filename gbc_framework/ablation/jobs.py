@@ -3,6 +3,7 @@
 Runs in a worker process (local or on a Dask worker); pipelines are built once per process and
 variant. Any failure becomes a row with its error class and message: a job never ends the run.
 """
+
 from __future__ import annotations
 
 import os
@@ -28,8 +29,8 @@ def job_id(variant: str, item: str, seed: int) -> str:
 
 def _pipeline(variant_name: str, pipeline: dict, seed: int):
     from ..config import build_config
-    from ..overrides import apply_overrides
     from ..manager import PluginManager
+    from ..overrides import apply_overrides
     from ..pipeline import Pipeline
 
     key = f"{variant_name}|{seed}"
@@ -69,9 +70,18 @@ def selection_verdict(labels: dict, covered: list[str]) -> dict[str, Any]:
 
 def start_row(job: dict, worker_pid: int | None) -> dict[str, Any]:
     """The keys every row of a job begins with, whether it ran or its worker died."""
-    row: dict[str, Any] = {"job": job["id"], "variant": job["variant"], "object": job["item"]["id"], "seed": job["seed"],
-                           "mesh": job["item"]["mesh"], "ok": False, "error_class": None, "error": None, "worker_pid": worker_pid,
-                           "settings": job.get("settings")}
+    row: dict[str, Any] = {
+        "job": job["id"],
+        "variant": job["variant"],
+        "object": job["item"]["id"],
+        "seed": job["seed"],
+        "mesh": job["item"]["mesh"],
+        "ok": False,
+        "error_class": None,
+        "error": None,
+        "worker_pid": worker_pid,
+        "settings": job.get("settings"),
+    }
     row.update({f"choice_{k}": v for k, v in job["choices"].items()})
     return row
 
@@ -115,7 +125,11 @@ def run_job(job: dict) -> dict[str, Any]:
             from ..evaluation import MeshGeometry, score_against_humans
             from ..output import read_seg
 
-            scores = score_against_humans(result.segmentation.face_labels, [obj.labels_from_input(read_seg(s)) for s in segs], MeshGeometry.of(obj.mesh))
+            scores = score_against_humans(
+                result.segmentation.face_labels,
+                [obj.labels_from_input(read_seg(s)) for s in segs],
+                MeshGeometry.of(obj.mesh),
+            )
             row.update({f"seg_{k}": v for k, v in scores.items()})
     except BaseException as exc:  # a failing job is a row, never the end of the run
         if isinstance(exc, KeyboardInterrupt):

@@ -1,4 +1,5 @@
 """An ablation run's report files: ``summary.md`` (the summary table), two plots (PNG) and ``report.html``."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -52,7 +53,11 @@ def plots(rows: list[dict[str, Any]], rundir: Path) -> list[Path]:
 def write_report(rows: list[dict[str, Any]], rundir: str | Path, pictures: bool = False) -> Path:
     """Write summary.md, the plots and report.html into the run folder; returns summary.md's path."""
     d = Path(rundir)
-    text = "# Ablation summary\n\n" + summary_markdown(rows) + "\nPlots: `time_vs_vertices.png`, `success_by_variant.png`.\n"
+    text = (
+        "# Ablation summary\n\n"
+        + summary_markdown(rows)
+        + "\nPlots: `time_vs_vertices.png`, `success_by_variant.png`.\n"
+    )
     atomic_write_text(d / "summary.md", text)
     plots(rows, d)
     write_html_report(rows, d, pictures=pictures)

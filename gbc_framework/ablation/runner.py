@@ -7,6 +7,7 @@ settings, and sets aside (never deletes, never counts) torn or corrupt lines and
 changed. ``results.csv`` is rebuilt from it (same rows), and ``manifest.json`` records versions, the
 ablation, git revision and machine.
 """
+
 from __future__ import annotations
 
 import csv
@@ -56,11 +57,30 @@ def make_jobs(ab: Ablation) -> list[dict[str, Any]]:
     for v in ab.variants:
         for item in items:
             for seed in ab.seeds:
-                job = {"id": job_id(v.name, item.id, seed), "variant": v.name, "choices": v.choices, "pipeline": v.pipeline,
-                       "seed": seed, "timeout": ab.timeout,
-                       "item": {"id": item.id, "mesh": item.mesh, "labels": item.labels, "segmentations": list(item.segmentations)}}
-                job["settings"] = settings_hash({"pipeline": v.pipeline, "seed": seed, "timeout": ab.timeout, "mesh": digests[item.mesh],
-                                                 "labels": item.labels, "segmentations": [_file_digest(f) for f in item.segmentations]})
+                job = {
+                    "id": job_id(v.name, item.id, seed),
+                    "variant": v.name,
+                    "choices": v.choices,
+                    "pipeline": v.pipeline,
+                    "seed": seed,
+                    "timeout": ab.timeout,
+                    "item": {
+                        "id": item.id,
+                        "mesh": item.mesh,
+                        "labels": item.labels,
+                        "segmentations": list(item.segmentations),
+                    },
+                }
+                job["settings"] = settings_hash(
+                    {
+                        "pipeline": v.pipeline,
+                        "seed": seed,
+                        "timeout": ab.timeout,
+                        "mesh": digests[item.mesh],
+                        "labels": item.labels,
+                        "segmentations": [_file_digest(f) for f in item.segmentations],
+                    }
+                )
                 jobs.append(job)
     return jobs
 
@@ -102,7 +122,9 @@ def repair_results(path: Path) -> tuple[list[dict[str, Any]], Path | None]:
     return rows, aside
 
 
-def split_for_resume(rows: list[dict[str, Any]], jobs: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[str]]:
+def split_for_resume(
+    rows: list[dict[str, Any]], jobs: list[dict[str, Any]]
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[str]]:
     """Rows still valid for these jobs (same id, same settings), the rows that are not, and what
     changed, per variant: a row never stands for settings it was not run with."""
     current = {j["id"]: j for j in jobs}
@@ -115,17 +137,28 @@ def split_for_resume(rows: list[dict[str, Any]], jobs: list[dict[str, Any]]) -> 
             seen.add(r["job"])
             continue
         stale.append(r)
-        why = "a repeated row" if job is not None and r["job"] in seen else (
-            "settings changed" if job is not None else "no longer in the ablation")
+        why = (
+            "a repeated row"
+            if job is not None and r["job"] in seen
+            else ("settings changed" if job is not None else "no longer in the ablation")
+        )
         counts = changed.setdefault(str(r.get("variant")), {})
         counts[why] = counts.get(why, 0) + 1
-    notes = [f"variant {v!r}: " + ", ".join(f"{why} ({n} row{'s' if n != 1 else ''})" for why, n in whys.items()) for v, whys in changed.items()]
+    notes = [
+        f"variant {v!r}: " + ", ".join(f"{why} ({n} row{'s' if n != 1 else ''})" for why, n in whys.items())
+        for v, whys in changed.items()
+    ]
     return keep, stale, notes
 
 
 def _git_revision() -> str | None:
     try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5, cwd=Path(__file__).parent).stdout.strip() or None
+        return (
+            subprocess.run(
+                ["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5, cwd=Path(__file__).parent
+            ).stdout.strip()
+            or None
+        )
     except (OSError, subprocess.SubprocessError):
         return None
 
@@ -138,10 +171,17 @@ def write_manifest(rundir: Path, ab: Ablation, executor: str, workers: int) -> N
         except metadata.PackageNotFoundError:
             pass
     manifest = {
-        "schema": "gbc.ablation/1", "gbc_version": __version__, "ablation_file": ab.source, "ablation": ab.raw,
+        "schema": "gbc.ablation/1",
+        "gbc_version": __version__,
+        "ablation_file": ab.source,
+        "ablation": ab.raw,
         "variants": [{"name": v.name, "choices": v.choices, "pipeline": v.pipeline} for v in ab.variants],
-        "seeds": list(ab.seeds), "executor": executor, "workers": workers, "git_revision": _git_revision(),
-        "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()}, "packages": packages,
+        "seeds": list(ab.seeds),
+        "executor": executor,
+        "workers": workers,
+        "git_revision": _git_revision(),
+        "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()},
+        "packages": packages,
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
     atomic_write_text(rundir / "manifest.json", json.dumps(manifest, indent=1, default=str) + "\n")
@@ -170,7 +210,8 @@ class _Progress:
     def __call__(self, row: dict[str, Any]) -> None:
         self.done += 1
         state = "ok" if row.get("ok") else f"failed ({row.get('error_class')})"
-        text = f"[{self.done}/{self.total}] {row['variant']} {row['object']} seed {row['seed']}: {state} {row.get('seconds', 0):.1f} s"
+        job = f"{row['variant']} {row['object']} seed {row['seed']}"
+        text = f"[{self.done}/{self.total}] {job}: {state} {row.get('seconds', 0):.1f} s"
         if self.tty:
             bar = "#" * int(30 * self.done / max(self.total, 1))
             self.stream.write(f"\r[{bar:<30}] {self.done}/{self.total} {time.perf_counter() - self.start:.0f} s  ")
@@ -189,14 +230,17 @@ def _run_dask(jobs: list[dict], workers: int, scheduler: str | None) -> Iterable
     """Jobs on a Dask cluster, as many in flight as it has workers. A job past its time limit (plus
     a grace period) is cancelled and the worker running it restarted: a hang cannot stall the run."""
     try:
-        from distributed import Client, LocalCluster, wait as dask_wait
+        from distributed import Client, LocalCluster
+        from distributed import wait as dask_wait
     except ImportError:
         raise GBCError("--executor dask needs Dask: pip install 'gbc-grasping[dask]'") from None
     cluster = None
     if scheduler:
         client = Client(scheduler)
     else:
-        cluster = LocalCluster(n_workers=max(1, min(workers, len(jobs))), threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=max(1, min(workers, len(jobs))), threads_per_worker=1, processes=True, dashboard_address=None
+        )
         client = Client(cluster)
     try:
         slots = max(1, len(client.scheduler_info().get("workers", {})) or workers)
@@ -209,7 +253,11 @@ def _run_dask(jobs: list[dict], workers: int, scheduler: str | None) -> Iterable
                 counter += 1
                 future = client.submit(run_job, job, key=f"gbc-{counter}-{job['id']}", pure=False)
                 limit = float(job.get("timeout") or 0)
-                active[future] = (job, time.perf_counter(), time.monotonic() + limit + KILL_GRACE_S if limit > 0 else float("inf"))
+                active[future] = (
+                    job,
+                    time.perf_counter(),
+                    time.monotonic() + limit + KILL_GRACE_S if limit > 0 else float("inf"),
+                )
             wait_s = min(5.0, max(0.05, min(d for _, _, d in active.values()) - time.monotonic()))
             try:
                 done = dask_wait(list(active), timeout=wait_s, return_when="FIRST_COMPLETED").done
@@ -228,17 +276,30 @@ def _run_dask(jobs: list[dict], workers: int, scheduler: str | None) -> Iterable
                 future.cancel()
                 if holders:
                     client.restart_workers(holders, raise_for_error=False)
-                yield failed_row(job, "JobTimeout", f"job exceeded the time limit of {job['timeout']:g} s and did not stop; "
-                                                    "its Dask worker was restarted", time.perf_counter() - began)
+                yield failed_row(
+                    job,
+                    "JobTimeout",
+                    f"job exceeded the time limit of {job['timeout']:g} s and did not stop; "
+                    "its Dask worker was restarted",
+                    time.perf_counter() - began,
+                )
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
 
 
-def run_ablation(ab: Ablation, rundir: str | Path, *, workers: int = 1, executor: str = "local", scheduler: str | None = None,
-                 resume: bool = False, progress: Callable[[dict], None] | None = None,
-                 note: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+def run_ablation(
+    ab: Ablation,
+    rundir: str | Path,
+    *,
+    workers: int = 1,
+    executor: str = "local",
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: Callable[[dict], None] | None = None,
+    note: Callable[[str], None] | None = None,
+) -> list[dict[str, Any]]:
     """Run every job not yet finished; return all rows of the run. ``note`` receives one line per
     thing set aside on resume (corrupt lines, rows whose settings changed)."""
     note = note or (lambda text: sys.stderr.write(f"gbc: warning: {text}\n"))

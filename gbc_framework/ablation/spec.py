@@ -17,6 +17,7 @@ timeout: 120                      # seconds per job
 Variants are the product of the axes (each value a whole ``{plugin, params}`` stage, so no invalid
 mixture of parameters can arise); every variant is validated before any job runs.
 """
+
 from __future__ import annotations
 
 import itertools
@@ -26,10 +27,10 @@ from typing import Any, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..config import StageEntry, format_errors, build_config, read_yaml
+from ..config import StageEntry, build_config, format_errors, read_yaml
 from ..errors import ConfigError
-from ..stages import STAGES
 from ..manager import PluginManager
+from ..stages import STAGES
 
 
 class AxisEntry(BaseModel):
@@ -117,4 +118,3 @@ def load_ablation(path: str | Path, manager: PluginManager) -> Ablation:
     if not Path(dataset.path).is_absolute():
         dataset = dataset.model_copy(update={"path": str((p.parent / dataset.path))})
     return Ablation(str(p), tuple(variants), dataset, tuple(spec.seeds), spec.timeout, data)
-

@@ -1,4 +1,5 @@
 """The summary table of an ablation run, one row per variant, rendered to markdown or to HTML."""
+
 from __future__ import annotations
 
 import html
@@ -7,8 +8,20 @@ from typing import Any
 
 import numpy as np
 
-HEADER = ("variant", "jobs", "ran", "success", "force closure", "AO", "CO most people", "CO at least one",
-          "seg. Rand error", "median s", "p90 s", "errors")
+HEADER = (
+    "variant",
+    "jobs",
+    "ran",
+    "success",
+    "force closure",
+    "AO",
+    "CO most people",
+    "CO at least one",
+    "seg. Rand error",
+    "median s",
+    "p90 s",
+    "errors",
+)
 RIGHT_ALIGNED = frozenset({"jobs", "ran", "seg. Rand error", "median s", "p90 s"})
 
 
@@ -54,12 +67,22 @@ def summary_table(rows: list[dict[str, Any]]) -> SummaryTable:
         for r in rs:
             if not r.get("ok"):
                 errors[r.get("error_class")] = errors.get(r.get("error_class"), 0) + 1
-        out.append((
-            v, str(len(rs)), _rate(rs, "ok"), _rate(ok, "success"), _rate(ok, "force_closure"), _rate(ok, "selection_ao"),
-            _rate(ok, "selection_mp"), _rate(ok, "selection_alo"), _median(ok, "seg_RI"),
-            f"{np.median(secs) if secs else float('nan'):.2f}", f"{np.percentile(secs, 90) if secs else float('nan'):.2f}",
-            ", ".join(f"{k}: {n}" for k, n in errors.items()) or "—",
-        ))
+        out.append(
+            (
+                v,
+                str(len(rs)),
+                _rate(rs, "ok"),
+                _rate(ok, "success"),
+                _rate(ok, "force_closure"),
+                _rate(ok, "selection_ao"),
+                _rate(ok, "selection_mp"),
+                _rate(ok, "selection_alo"),
+                _median(ok, "seg_RI"),
+                f"{np.median(secs) if secs else float('nan'):.2f}",
+                f"{np.percentile(secs, 90) if secs else float('nan'):.2f}",
+                ", ".join(f"{k}: {n}" for k, n in errors.items()) or "—",
+            )
+        )
     return SummaryTable(HEADER, tuple(out))
 
 

@@ -5,6 +5,7 @@ time limit becomes a failed row for that job alone, and a fresh worker takes its
 Each worker holds one job at a time, so a death is always charged to the right job. Workers end
 when the parent dies (``PR_SET_PDEATHSIG`` on Linux, and a watchdog thread everywhere).
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -60,7 +61,9 @@ class _Worker:
     def __init__(self, context, run: Callable[[dict], dict]):
         self.conn, child = context.Pipe()
         # not daemonic: a job may start processes of its own; the worker ends with the parent anyway
-        self.process = context.Process(target=_worker_main, args=(child, os.getpid(), run), daemon=False, name="gbc-ablation-worker")
+        self.process = context.Process(
+            target=_worker_main, args=(child, os.getpid(), run), daemon=False, name="gbc-ablation-worker"
+        )
         self.process.start()
         child.close()
         self.job: dict | None = None
@@ -131,12 +134,22 @@ def run_in_workers(jobs: Iterable[dict], workers: int, run: Callable[[dict], dic
                         row = None
                 if row is None and (w.process.sentinel in ready or w.conn in ready):
                     w.process.join(timeout=5)
-                    row = failed_row(w.job, "WorkerDied", f"worker died ({_exit_text(w.process.exitcode)}) while running the job", seconds)
+                    row = failed_row(
+                        w.job,
+                        "WorkerDied",
+                        f"worker died ({_exit_text(w.process.exitcode)}) while running the job",
+                        seconds,
+                    )
                     w = pool[i] = _Worker(context, run)
                 elif row is None and time.monotonic() > w.deadline:
                     w.kill()
-                    row = failed_row(w.job, "JobTimeout", f"job exceeded the time limit of {w.job['timeout']:g} s and did not stop; "
-                                                          "its worker was killed", seconds)
+                    row = failed_row(
+                        w.job,
+                        "JobTimeout",
+                        f"job exceeded the time limit of {w.job['timeout']:g} s and did not stop; "
+                        "its worker was killed",
+                        seconds,
+                    )
                     w = pool[i] = _Worker(context, run)
                 if row is None:
                     continue

@@ -5,6 +5,7 @@ Exit codes: 0 success; 1 a run failed or found no force-closure grasp; 2 bad arg
 The core's commands are listed in :data:`CORE_COMMANDS`; plugins add theirs through the
 ``gbc_subcommands`` hook (``train-selector``, ``train-ranker`` and ``example`` come that way).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,7 +41,9 @@ def commands(manager: PluginManager) -> dict[str, Subcommand]:
 def build_parser(manager: PluginManager | None = None) -> argparse.ArgumentParser:
     """The ``gbc`` argument parser with every subcommand (the plugins' too)."""
     manager = manager or PluginManager()
-    parser = OneLineErrorParser(prog="gbc", description="Grasping By Components: where should a robot hand grasp this object?")
+    parser = OneLineErrorParser(
+        prog="gbc", description="Grasping By Components: where should a robot hand grasp this object?"
+    )
     parser.add_argument("--version", action="version", version=f"gbc {__version__}")
     add_common_flags(parser, top=True)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineErrorParser)
@@ -87,5 +90,3 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         sys.stderr.write(f"gbc: internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)\n")
         return 1
-
-

@@ -1,4 +1,5 @@
 """What every ``gbc`` subcommand shares: one-line argument errors, the common flags, warnings."""
+
 from __future__ import annotations
 
 import argparse
@@ -18,8 +19,15 @@ def add_common_flags(p: argparse.ArgumentParser, top: bool) -> None:
     """``--debug``, ``--strict-plugins`` and ``-v``, accepted before or after the subcommand."""
     default = False if top else argparse.SUPPRESS
     p.add_argument("--debug", action="store_true", default=default, help="show tracebacks of errors")
-    p.add_argument("--strict-plugins", action="store_true", default=default, help="a third-party plugin that fails to load is an error")
-    p.add_argument("-v", "--verbose", action="store_true", default=default, help="print progress of each stage on stderr")
+    p.add_argument(
+        "--strict-plugins",
+        action="store_true",
+        default=default,
+        help="a third-party plugin that fails to load is an error",
+    )
+    p.add_argument(
+        "-v", "--verbose", action="store_true", default=default, help="print progress of each stage on stderr"
+    )
 
 
 def warn(lines: Sequence[str]) -> None:

@@ -1,5 +1,6 @@
 """``gbc plugins``, ``hand``, ``validate``, ``schema`` and ``evaluate-segmentation``: commands that
 check and describe what is installed, or score a segmentation."""
+
 from __future__ import annotations
 
 import argparse
@@ -66,8 +67,10 @@ def validate_arguments(v: argparse.ArgumentParser) -> None:
 def run_validate(args: argparse.Namespace, ctx: CommandContext) -> int:
     if is_ablation_data(read_yaml(args.pipeline)):
         ab = load_ablation(args.pipeline, ctx.manager)
-        print(f"{args.pipeline}: valid ablation ({len(ab.variants)} variants: {', '.join(v.name for v in ab.variants)}; "
-              f"{len(make_jobs(ab))} jobs)")
+        print(
+            f"{args.pipeline}: valid ablation ({len(ab.variants)} variants: {', '.join(v.name for v in ab.variants)}; "
+            f"{len(make_jobs(ab))} jobs)"
+        )
         return 0
     config = load_config(args.pipeline, ctx.manager)
     choices = ", ".join(f"{s}={c.plugin.name}" for s, c in config.stages.items())
@@ -119,8 +122,20 @@ def run_evaluate(args: argparse.Namespace, ctx: CommandContext) -> int:
 
 INSPECT_COMMANDS = (
     Subcommand("plugins", run_plugins, json_flag, "list every stage's plugins and any plugin that failed to load"),
-    Subcommand("hand", run_hand, hand_arguments, "check a hand (registered name or description YAML) and print its kinematics"),
-    Subcommand("validate", run_validate, validate_arguments, "check a pipeline (or ablation) file against the installed plugins"),
+    Subcommand(
+        "hand", run_hand, hand_arguments, "check a hand (registered name or description YAML) and print its kinematics"
+    ),
+    Subcommand(
+        "validate",
+        run_validate,
+        validate_arguments,
+        "check a pipeline (or ablation) file against the installed plugins",
+    ),
     Subcommand("schema", run_schema, schema_arguments, "print the JSON schema of pipeline files"),
-    Subcommand("evaluate-segmentation", run_evaluate, evaluate_arguments, "score a segmentation against reference (human) segmentations"),
+    Subcommand(
+        "evaluate-segmentation",
+        run_evaluate,
+        evaluate_arguments,
+        "score a segmentation against reference (human) segmentations",
+    ),
 )

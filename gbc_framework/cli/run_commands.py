@@ -1,4 +1,5 @@
 """``gbc grasp``, ``gbc segment`` and ``gbc ablate``: the commands that run the pipeline."""
+
 from __future__ import annotations
 
 import argparse
@@ -25,18 +26,41 @@ BODIES = ("largest", "all")
 
 def grasp_arguments(g: argparse.ArgumentParser) -> None:
     g.add_argument("meshes", nargs="+", metavar="MESH", help="OBJ, STL, PLY, OFF or GLB file(s), in metres")
-    g.add_argument("-p", "--pipeline", metavar="PIPELINE.yaml", help="pipeline file (default: the shipped default pipeline)")
-    g.add_argument("-o", "--outdir", default="gbc-out", metavar="OUTDIR", help="where grasp.json and segmentation.seg go (default: gbc-out)")
+    g.add_argument(
+        "-p", "--pipeline", metavar="PIPELINE.yaml", help="pipeline file (default: the shipped default pipeline)"
+    )
+    g.add_argument(
+        "-o",
+        "--outdir",
+        default="gbc-out",
+        metavar="OUTDIR",
+        help="where grasp.json and segmentation.seg go (default: gbc-out)",
+    )
     g.add_argument("--seed", type=int, metavar="N", help="random seed (overrides the pipeline's)")
-    g.add_argument("--fingers", type=int, metavar="N", help="number of fingers (overrides stages.closure.params.fingers)")
+    g.add_argument(
+        "--fingers", type=int, metavar="N", help="number of fingers (overrides stages.closure.params.fingers)"
+    )
     g.add_argument("--render", action="store_true", help="also write OUTDIR/grasp.png (multi-view picture)")
     g.add_argument("--glb", action="store_true", help="also write OUTDIR/scene.glb (the 3-D scene for any glTF viewer)")
     g.add_argument("--html", action="store_true", help="also write OUTDIR/grasp.html (self-contained 3-D viewer)")
-    g.add_argument("--max-seconds", type=float, metavar="S", help="stop an object's run after S seconds of wall time (default: no limit)")
-    g.add_argument("--bodies", choices=BODIES, default="largest",
-                   help="a file of separate bodies (pieces that do not touch): grasp the largest (default), or all as one object")
-    g.add_argument("--hand", metavar="HAND", help="put this hand on the object (a name from `gbc plugins` or a hand description YAML): "
-                   "hand stage rlg, approach ompl unless the pipeline names one")
+    g.add_argument(
+        "--max-seconds",
+        type=float,
+        metavar="S",
+        help="stop an object's run after S seconds of wall time (default: no limit)",
+    )
+    g.add_argument(
+        "--bodies",
+        choices=BODIES,
+        default="largest",
+        help="a file of separate bodies (pieces that do not touch): grasp the largest (default), or all as one object",
+    )
+    g.add_argument(
+        "--hand",
+        metavar="HAND",
+        help="put this hand on the object (a name from `gbc plugins` or a hand description YAML): "
+        "hand stage rlg, approach ompl unless the pipeline names one",
+    )
 
 
 def run_grasp(args: argparse.Namespace, ctx: CommandContext) -> int:
@@ -46,7 +70,9 @@ def run_grasp(args: argparse.Namespace, ctx: CommandContext) -> int:
     outdir = check_outputs(args.meshes, args.outdir)  # before any work
     if args.verbose:
         ctx.manager.register(ProgressPrinter(), provider="gbc")
-    pipeline = Pipeline(load_config(args.pipeline, ctx.manager, seed=args.seed, fingers=args.fingers, hand=args.hand), ctx.manager)
+    pipeline = Pipeline(
+        load_config(args.pipeline, ctx.manager, seed=args.seed, fingers=args.fingers, hand=args.hand), ctx.manager
+    )
     runs: list[ObjectRun] = []
     for mesh, target in zip(args.meshes, output_folders(args.meshes, outdir)):
         run = grasp_file(pipeline, mesh, target, bodies=args.bodies, max_seconds=args.max_seconds)
@@ -69,7 +95,9 @@ def run_grasp(args: argparse.Namespace, ctx: CommandContext) -> int:
         if several:  # after every object: a process killed mid-batch keeps the record of the finished ones
             write_batch(outdir, runs)
     if several:
-        print(f"{sum(1 for r in runs if r.exit_code == 0)}/{len(runs)} objects grasped; summary: {outdir / 'batch.json'}")
+        print(
+            f"{sum(1 for r in runs if r.exit_code == 0)}/{len(runs)} objects grasped; summary: {outdir / 'batch.json'}"
+        )
     return max(r.exit_code for r in runs)
 
 
@@ -78,7 +106,9 @@ def segment_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument("-p", "--pipeline", metavar="PIPELINE.yaml")
     s.add_argument("-o", "--output", required=True, metavar="LABELS.seg")
     s.add_argument("--seed", type=int, metavar="N")
-    s.add_argument("--bodies", choices=BODIES, default="largest", help="separate bodies: segment the largest (default) or all")
+    s.add_argument(
+        "--bodies", choices=BODIES, default="largest", help="separate bodies: segment the largest (default) or all"
+    )
 
 
 def run_segment(args: argparse.Namespace, ctx: CommandContext) -> int:
@@ -97,7 +127,13 @@ def run_segment(args: argparse.Namespace, ctx: CommandContext) -> int:
 
 def ablate_arguments(ab: argparse.ArgumentParser) -> None:
     ab.add_argument("ablation", metavar="ABLATION.yaml")
-    ab.add_argument("-o", "--outdir", required=True, metavar="RUNDIR", help="results.jsonl, results.csv, manifest.json, summary.md, plots")
+    ab.add_argument(
+        "-o",
+        "--outdir",
+        required=True,
+        metavar="RUNDIR",
+        help="results.jsonl, results.csv, manifest.json, summary.md, plots",
+    )
     ab.add_argument("--workers", type=int, default=1, metavar="N", help="worker processes (default 1)")
     ab.add_argument("--executor", choices=("local", "dask"), default="local", help="local processes, or a Dask cluster")
     ab.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address (default: a LocalCluster)")
@@ -109,13 +145,20 @@ def run_ablate(args: argparse.Namespace, ctx: CommandContext) -> int:
         raise GBCError("ablate: --workers must be at least 1")
     ab = load_ablation(args.ablation, ctx.manager)
     total = len(make_jobs(ab))
-    print(f"{args.ablation}: {len(ab.variants)} variants × {total // max(len(ab.variants) * len(ab.seeds), 1)} objects × "
-          f"{len(ab.seeds)} seeds = {total} jobs")
-    rows = run_ablation(ab, args.outdir, workers=args.workers, executor=args.executor, scheduler=args.scheduler, resume=args.resume)
+    print(
+        f"{args.ablation}: {len(ab.variants)} variants × {total // max(len(ab.variants) * len(ab.seeds), 1)} objects × "
+        f"{len(ab.seeds)} seeds = {total} jobs"
+    )
+    rows = run_ablation(
+        ab, args.outdir, workers=args.workers, executor=args.executor, scheduler=args.scheduler, resume=args.resume
+    )
     summary = write_report(rows, args.outdir)
     failed = sum(1 for r in rows if not r.get("ok"))
     print(summary.read_text())
-    print(f"{len(rows)} rows ({failed} failed) -> {Path(args.outdir) / 'results.jsonl'}, results.csv, summary.md, report.html")
+    print(
+        f"{len(rows)} rows ({failed} failed) -> {Path(args.outdir) / 'results.jsonl'}, results.csv, summary.md, "
+        "report.html"
+    )
     return 0
 
 

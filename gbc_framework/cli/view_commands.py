@@ -1,4 +1,5 @@
 """``gbc render``, ``gbc view`` and ``gbc report``: pictures and pages of results already written."""
+
 from __future__ import annotations
 
 import argparse
@@ -29,8 +30,14 @@ def write_pictures(json_path: Path, ctx: CommandContext, png: bool, glb: bool, p
 
 
 def render_arguments(r: argparse.ArgumentParser) -> None:
-    r.add_argument("grasp", metavar="GRASP.json", help="a grasp.json written by gbc grasp (its mesh and segmentation.seg are found from it)")
-    r.add_argument("-o", "--output", default=None, metavar="PNG", help="picture to write (default: next to GRASP.json, grasp.png)")
+    r.add_argument(
+        "grasp",
+        metavar="GRASP.json",
+        help="a grasp.json written by gbc grasp (its mesh and segmentation.seg are found from it)",
+    )
+    r.add_argument(
+        "-o", "--output", default=None, metavar="PNG", help="picture to write (default: next to GRASP.json, grasp.png)"
+    )
     r.add_argument("--glb", metavar="GLB", help="also export the scene as binary glTF")
     r.add_argument("--mesh", metavar="MESH", help="the object mesh, if it moved since the run")
     r.add_argument("--size", default="1200x900", metavar="WxH", help="picture size in pixels (default 1200x900)")
@@ -58,7 +65,9 @@ def run_render(args: argparse.Namespace, ctx: CommandContext) -> int:
 
 def view_arguments(vw: argparse.ArgumentParser) -> None:
     vw.add_argument("grasp", metavar="GRASP.json")
-    vw.add_argument("-o", "--output", default=None, metavar="HTML", help="file to write (default: next to GRASP.json, grasp.html)")
+    vw.add_argument(
+        "-o", "--output", default=None, metavar="HTML", help="file to write (default: next to GRASP.json, grasp.html)"
+    )
     vw.add_argument("--mesh", metavar="MESH", help="the object mesh, if it moved since the run")
 
 
@@ -86,7 +95,19 @@ def run_report(args: argparse.Namespace, ctx: CommandContext) -> int:
 
 
 VIEW_COMMANDS = (
-    Subcommand("render", run_render, render_arguments, "draw a grasp result: multi-view PNG (and optionally a GLB scene)"),
-    Subcommand("view", run_view, view_arguments, "write a self-contained HTML 3-D viewer of a grasp result (three.js inlined, works offline)"),
-    Subcommand("report", run_report, report_arguments, "(re)write an ablation run's report.html with a thumbnail and a viewer per job"),
+    Subcommand(
+        "render", run_render, render_arguments, "draw a grasp result: multi-view PNG (and optionally a GLB scene)"
+    ),
+    Subcommand(
+        "view",
+        run_view,
+        view_arguments,
+        "write a self-contained HTML 3-D viewer of a grasp result (three.js inlined, works offline)",
+    ),
+    Subcommand(
+        "report",
+        run_report,
+        report_arguments,
+        "(re)write an ablation run's report.html with a thumbnail and a viewer per job",
+    ),
 )

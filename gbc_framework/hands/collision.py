@@ -3,6 +3,7 @@
 coal's BVH checks test surfaces only, so a link wholly inside the object is not reported by them:
 every box is also tested for containment (its centre inside the closed surface, via trimesh).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -100,7 +101,9 @@ class HandCollider:
         self._coal = coal
         self.hand = hand
         self.object = ObjectCollider(mesh)
-        self.plane = None if support_height is None else coal.Halfspace(np.array([0.0, 0.0, 1.0]), float(support_height))
+        self.plane = (
+            None if support_height is None else coal.Halfspace(np.array([0.0, 0.0, 1.0]), float(support_height))
+        )
         self._identity = coal.Transform3s()
         self._quick = coal.CollisionRequest()
         self._detailed = coal.CollisionRequest()
@@ -116,7 +119,9 @@ class HandCollider:
         self._palm = [i for i, s in enumerate(hand.shapes) if s.link == hand.desc.palm_link]
         distal: dict[str, set[str]] = {}
         with_shapes = {s.link for s in hand.shapes}
-        for f in hand.fingers:  # the two links nearest the tip that carry geometry (e.g. the pad sphere and the last phalanx)
+        for f in (
+            hand.fingers
+        ):  # the two links nearest the tip that carry geometry (e.g. the pad sphere and the last phalanx)
             distal[f.name] = set([link for link in hand.finger_links[f.name] if link in with_shapes][:2])
         self.distal = distal
         shapes = hand.shapes
@@ -132,10 +137,14 @@ class HandCollider:
                         continue
                 pairs.append((a, b))
         self.pairs = pairs
-        self.centres_local = np.stack([s.local[:3, :3] @ s.centre + s.local[:3, 3] for s in shapes]) if shapes else np.zeros((0, 3))
+        self.centres_local = (
+            np.stack([s.local[:3, :3] @ s.centre + s.local[:3, 3] for s in shapes]) if shapes else np.zeros((0, 3))
+        )
 
     def _transform(self, pose: np.ndarray):
-        return self._coal.Transform3s(np.ascontiguousarray(pose[:3, :3], dtype=float), np.ascontiguousarray(pose[:3, 3], dtype=float))
+        return self._coal.Transform3s(
+            np.ascontiguousarray(pose[:3, :3], dtype=float), np.ascontiguousarray(pose[:3, 3], dtype=float)
+        )
 
     def _inside(self, poses: np.ndarray) -> np.ndarray:
         if not self.object.watertight:
@@ -157,7 +166,14 @@ class HandCollider:
         for i in self._palm:
             shape = self.hand.shapes[i]
             self._dres.clear()
-            coal.distance(shape.geometry, self._transform(wrist @ shape.local), self.object.bvh, self._identity, self._dreq, self._dres)
+            coal.distance(
+                shape.geometry,
+                self._transform(wrist @ shape.local),
+                self.object.bvh,
+                self._identity,
+                self._dreq,
+                self._dres,
+            )
             gap = min(gap, self._dres.min_distance)
         return float(gap)
 
@@ -168,7 +184,9 @@ class HandCollider:
         for i in self._palm:
             shape = self.hand.shapes[i]
             res.clear()
-            if coal.collide(shape.geometry, self._transform(wrist @ shape.local), self.object.bvh, self._identity, self._quick, res):
+            if coal.collide(
+                shape.geometry, self._transform(wrist @ shape.local), self.object.bvh, self._identity, self._quick, res
+            ):
                 return True
         return False
 
@@ -177,7 +195,11 @@ class HandCollider:
         clear of the object surface, for DOF vectors q (B, dofs): a quick filter before IK."""
         coal = self._coal
         q = np.atleast_2d(q)
-        idx = [i for i, owner in enumerate(self.owner) if owner == finger and self.hand.shapes[i].link not in self.distal.get(finger, ())]
+        idx = [
+            i
+            for i, owner in enumerate(self.owner)
+            if owner == finger and self.hand.shapes[i].link not in self.distal.get(finger, ())
+        ]
         ok = np.ones(len(q), dtype=bool)
         if not idx:
             return ok
@@ -188,7 +210,9 @@ class HandCollider:
             world = wrist[None] @ links[shape.link] @ shape.local  # (B, 4, 4)
             for b in np.flatnonzero(ok):
                 res.clear()
-                if coal.collide(shape.geometry, self._transform(world[b]), self.object.bvh, self._identity, self._quick, res):
+                if coal.collide(
+                    shape.geometry, self._transform(world[b]), self.object.bvh, self._identity, self._quick, res
+                ):
                     ok[b] = False
         return ok
 
@@ -208,7 +232,9 @@ class HandCollider:
                     return False
         return not (self._inside(poses[mine]).any() if mine else False)
 
-    def valid(self, q: np.ndarray, wrist: np.ndarray, posture: np.ndarray | None = None, containment: bool = True) -> bool:
+    def valid(
+        self, q: np.ndarray, wrist: np.ndarray, posture: np.ndarray | None = None, containment: bool = True
+    ) -> bool:
         """Quick verdict: no shape touches the object, the plane or another finger. ``posture`` (from
         :meth:`posture`) skips the FK; ``containment=False`` skips the inside test, for states of a
         motion checked densely from a valid start (a shape cannot get inside without crossing the surface)."""
@@ -247,8 +273,15 @@ class HandCollider:
                     break
         return hits
 
-    def check(self, q: np.ndarray, wrist: np.ndarray, contacts: dict[str, np.ndarray] | None = None,
-              allowance: float = 0.025, max_depth: float = 0.003, first_hit: bool = False) -> HandCheck:
+    def check(
+        self,
+        q: np.ndarray,
+        wrist: np.ndarray,
+        contacts: dict[str, np.ndarray] | None = None,
+        allowance: float = 0.025,
+        max_depth: float = 0.003,
+        first_hit: bool = False,
+    ) -> HandCheck:
         """Full check of one configuration; ``contacts`` maps a finger in contact to its contact point.
         A contacting finger's distal links may touch the object within ``allowance`` of its contact and
         no deeper than ``max_depth`` (coal's contact points and penetration depths). ``first_hit``
@@ -268,7 +301,14 @@ class HandCollider:
             finger = self.owner[i]
             touching = finger in contacts and s.link in self.distal.get(finger, ())
             res.clear()
-            if coal.collide(s.geometry, transforms[i], self.object.bvh, self._identity, self._detailed if touching else self._quick, res):
+            if coal.collide(
+                s.geometry,
+                transforms[i],
+                self.object.bvh,
+                self._identity,
+                self._detailed if touching else self._quick,
+                res,
+            ):
                 if not touching:
                     hits.append(s.link)
                 else:
@@ -292,7 +332,14 @@ class HandCollider:
                     continue
                 world = wrist[:3, :3] @ c + wrist[:3, 3]
                 res.clear()
-                sunk = coal.collide(coal.Sphere(0.8 * f.pad_radius), coal.Transform3s(np.eye(3), world), self.object.bvh, self._identity, self._quick, res)
+                sunk = coal.collide(
+                    coal.Sphere(0.8 * f.pad_radius),
+                    coal.Transform3s(np.eye(3), world),
+                    self.object.bvh,
+                    self._identity,
+                    self._quick,
+                    res,
+                )
                 if sunk or (self.object.watertight and self.object.mesh.contains(world[None])[0]):
                     hits.append(f"{f.name} pad")
                 if done():
@@ -307,6 +354,8 @@ class HandCollider:
             dres = coal.DistanceResult()
             for i in free_shapes:
                 dres.clear()
-                coal.distance(self.hand.shapes[i].geometry, transforms[i], self.object.bvh, self._identity, self._dreq, dres)
+                coal.distance(
+                    self.hand.shapes[i].geometry, transforms[i], self.object.bvh, self._identity, self._dreq, dres
+                )
                 clearance = min(clearance, max(dres.min_distance, 0.0))
         return HandCheck(tuple(hits), self_hits, float(clearance))

@@ -5,6 +5,7 @@ A user's hand is a URDF plus a short YAML description (``load_description``); th
 produce the same record from their DH figures (``dh.describe``), so every hand goes through one
 code path. Units: metres, degrees in YAML (radians nowhere in YAML).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
@@ -56,7 +57,17 @@ class HandDescription:
     mesh_dir: str = ""  # where relative mesh filenames of the URDF are resolved
 
 
-_TOP_KEYS = {"name", "urdf", "palm_link", "fingers", "approach_point", "approach_direction", "description", "open_joints", "mesh_dir"}
+_TOP_KEYS = {
+    "name",
+    "urdf",
+    "palm_link",
+    "fingers",
+    "approach_point",
+    "approach_direction",
+    "description",
+    "open_joints",
+    "mesh_dir",
+}
 _FINGER_KEYS = {"name", "tip_link", "pad_point", "pad_normal", "pad_radius", "pad_angle"}
 
 
@@ -85,7 +96,7 @@ def resolve_package_path(ref: str, base: Path) -> Path:
         return (base / ref).resolve()
     import importlib.metadata as metadata
 
-    dist, _, rest = ref[len("package://"):].partition("/")
+    dist, _, rest = ref[len("package://") :].partition("/")
     try:
         d = metadata.distribution(dist)
     except metadata.PackageNotFoundError:
@@ -133,16 +144,28 @@ def load_description(path: str | Path) -> HandDescription:
             raise HandDescriptionError(f"{path}: {where}: expected a mapping")
         bad = set(f) - _FINGER_KEYS
         if bad:
-            raise HandDescriptionError(f"{path}: {where}: unknown key(s) {sorted(bad)}; allowed: {sorted(_FINGER_KEYS)}")
+            raise HandDescriptionError(
+                f"{path}: {where}: unknown key(s) {sorted(bad)}; allowed: {sorted(_FINGER_KEYS)}"
+            )
         for key in ("name", "tip_link", "pad_normal"):
             if key not in f:
                 raise HandDescriptionError(f"{path}: {where}: missing key {key!r}")
         radius = float(f.get("pad_radius", 0.008))
         angle = float(f.get("pad_angle", 60.0))
         if not (0 < radius < 0.1) or not (0 < angle <= 90):
-            raise HandDescriptionError(f"{path}: {where}: pad_radius must be in (0, 0.1) m and pad_angle in (0, 90] degrees")
-        fingers.append(FingerDescription(str(f["name"]), str(f["tip_link"]), _vector(f.get("pad_point", [0, 0, 0]), f"{where}.pad_point", path),
-                                         _unit(f["pad_normal"], f"{where}.pad_normal", path), radius, angle))
+            raise HandDescriptionError(
+                f"{path}: {where}: pad_radius must be in (0, 0.1) m and pad_angle in (0, 90] degrees"
+            )
+        fingers.append(
+            FingerDescription(
+                str(f["name"]),
+                str(f["tip_link"]),
+                _vector(f.get("pad_point", [0, 0, 0]), f"{where}.pad_point", path),
+                _unit(f["pad_normal"], f"{where}.pad_normal", path),
+                radius,
+                angle,
+            )
+        )
     open_joints = data.get("open_joints") or {}
     if not isinstance(open_joints, dict):
         raise HandDescriptionError(f"{path}: open_joints: expected a mapping joint name -> value")

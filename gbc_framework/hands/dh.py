@@ -7,6 +7,7 @@ joint k of a finger has ``origin = Post_{k-1} · Rz(offset_k)``, axis z, where
 joint's value is ``ratio · q[dof]``: couplings (the DLR DIP joint) are driven by :func:`joint_values`,
 since pytorch-kinematics ignores ``<mimic>``. Units: metres and radians.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -78,7 +79,16 @@ def post(j: JointSpec) -> np.ndarray:
 
 def dh_joint(dof, ratio, offset_deg, d_mm, a_mm, alpha_deg, lo_deg, hi_deg) -> JointSpec:
     """A revolute joint from a DH table row in millimetres and degrees."""
-    return JointSpec(dof, ratio, np.radians(offset_deg), d_mm * MM, a_mm * MM, np.radians(alpha_deg), np.radians(lo_deg), np.radians(hi_deg))
+    return JointSpec(
+        dof,
+        ratio,
+        np.radians(offset_deg),
+        d_mm * MM,
+        a_mm * MM,
+        np.radians(alpha_deg),
+        np.radians(lo_deg),
+        np.radians(hi_deg),
+    )
 
 
 def mm_box(k, lo, hi):
@@ -104,7 +114,9 @@ def _box_visual(lo: np.ndarray, hi: np.ndarray, frame: np.ndarray | None = None)
     return f"<visual>{_origin(place)}{geo}</visual><collision>{_origin(place)}{geo}</collision>"
 
 
-def rounded_tip(spec: HandSpec, f: FingerSpec) -> tuple[dict[int, tuple[np.ndarray, np.ndarray]], np.ndarray | None, float]:
+def rounded_tip(
+    spec: HandSpec, f: FingerSpec
+) -> tuple[dict[int, tuple[np.ndarray, np.ndarray]], np.ndarray | None, float]:
     """A finger's boxes with a rounded fingertip: the last link's box stops at the pad sphere's centre
     along the finger, and the pad sphere (centre in the tip frame, radius) covers the rest, as real
     fingertips are rounded (a box corner would dig into any curved object the pad touches).
@@ -150,7 +162,9 @@ def hand_urdf(spec: HandSpec) -> str:
         boxes, sphere_at, sphere_r = rounded_tip(spec, f)
         for k, j in enumerate(f.joints):
             child = f"{f.name}_link{k}"
-            visual = _box_visual(*boxes[k], frame=post(j)) if k in boxes else ""  # geometry sits after the joint's DH transform
+            visual = (
+                _box_visual(*boxes[k], frame=post(j)) if k in boxes else ""
+            )  # geometry sits after the joint's DH transform
             parts.append(f'<link name="{child}">{visual}</link>')
             mimic = ""
             if j.dof in leader:  # a coupled joint: the URDF says so, our code drives it
@@ -160,8 +174,9 @@ def hand_urdf(spec: HandSpec) -> str:
                 leader[j.dof] = (joint_name(f.name, k), j.ratio)
             lower, upper = j.lower, j.upper
             parts.append(
-                f'<joint name="{joint_name(f.name, k)}" type="{j.kind}"><parent link="{parent}"/><child link="{child}"/>'
-                f"{_origin(prev @ rot('z', np.degrees(j.offset)))}<axis xyz=\"0 0 1\"/>"
+                f'<joint name="{joint_name(f.name, k)}" type="{j.kind}"><parent link="{parent}"/><child '
+                f'link="{child}"/>'
+                f'{_origin(prev @ rot("z", np.degrees(j.offset)))}<axis xyz="0 0 1"/>'
                 f'<limit lower="{lower:.9g}" upper="{upper:.9g}" effort="10" velocity="1"/>{mimic}</joint>'
             )
             parent, prev = child, post(j)
@@ -172,8 +187,13 @@ def hand_urdf(spec: HandSpec) -> str:
         else:
             geo = f'<geometry><sphere radius="{sphere_r:.6g}"/></geometry>'
             place = _origin(trans(*sphere_at))
-            parts.append(f'<link name="{f.name}_tip"><visual>{place}{geo}</visual><collision>{place}{geo}</collision></link>')
-        parts.append(f'<joint name="{f.name}_tip_fixed" type="fixed"><parent link="{parent}"/><child link="{f.name}_tip"/>{_origin(prev @ tip)}</joint>')
+            parts.append(
+                f'<link name="{f.name}_tip"><visual>{place}{geo}</visual><collision>{place}{geo}</collision></link>'
+            )
+        parts.append(
+            f'<joint name="{f.name}_tip_fixed" type="fixed"><parent link="{parent}"/><child '
+            f'link="{f.name}_tip"/>{_origin(prev @ tip)}</joint>'
+        )
     parts.append("</robot>")
     return "\n".join(parts)
 
@@ -201,8 +221,24 @@ def describe(spec: HandSpec) -> HandDescription:
     """The placer's view of a built-in hand: its URDF, palm link, pads and approach (one code path
     with user hands). Pad points and normals are given in each finger's ``<finger>_tip`` frame."""
     radius, angle = spec.pad_radius, spec.pad_angle
-    fingers = tuple(FingerDescription(f.name, f"{f.name}_tip", np.asarray(f.pad, float) - np.asarray(f.tip, float),
-                                      np.asarray(f.pad_normal, float) / np.linalg.norm(f.pad_normal), radius, angle)
-                    for f in spec.fingers)
-    return HandDescription(spec.name, hand_urdf(spec), "palm", fingers, np.asarray(spec.approach_point, float),
-                           np.asarray(spec.approach_direction, float), "built-in", spec.description)
+    fingers = tuple(
+        FingerDescription(
+            f.name,
+            f"{f.name}_tip",
+            np.asarray(f.pad, float) - np.asarray(f.tip, float),
+            np.asarray(f.pad_normal, float) / np.linalg.norm(f.pad_normal),
+            radius,
+            angle,
+        )
+        for f in spec.fingers
+    )
+    return HandDescription(
+        spec.name,
+        hand_urdf(spec),
+        "palm",
+        fingers,
+        np.asarray(spec.approach_point, float),
+        np.asarray(spec.approach_direction, float),
+        "built-in",
+        spec.description,
+    )

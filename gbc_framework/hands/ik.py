@@ -2,6 +2,7 @@
 finger's Jacobian from pytorch-kinematics and couplings folded in (J_dof = J_joints · ratios),
 joint limits enforced by projection after every step. Position only (the fingertip point).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -29,13 +30,14 @@ class FingerIK:
         import pytorch_kinematics as pk
         import torch
 
-
         torch.set_num_threads(1)
         if isinstance(hand, HandSpec):
             hand = UrdfHand(describe(hand))
         self.hand = hand
         self.finger = next(f for f in hand.fingers if f.name == finger)
-        self.chain = pk.SerialChain(pk.build_chain_from_urdf(hand.desc.urdf), self.finger.tip_link, hand.desc.palm_link).to(dtype=torch.float64)
+        self.chain = pk.SerialChain(
+            pk.build_chain_from_urdf(hand.desc.urdf), self.finger.tip_link, hand.desc.palm_link
+        ).to(dtype=torch.float64)
         names = self.chain.get_joint_parameter_names()
         rows = [hand.joint_names.index(n) for n in names]
         self.dofs = hand.finger_dofs(finger)
@@ -53,8 +55,16 @@ class FingerIK:
         jac, m = self.chain.jacobian(th, locations=self._local.expand(th.shape[0], 3), ret_eef_pose=True)
         return m.numpy()[:, :3, 3], jac.numpy()[:, :3, :] @ self.ratio  # the pose returned is the tool point's
 
-    def solve(self, targets: np.ndarray, q0: np.ndarray | None = None, iterations: int = 150, damping: float = 1e-4,
-              tolerance: float = 1e-4, restarts: int = 4, rng: np.random.Generator | None = None) -> IKResult:
+    def solve(
+        self,
+        targets: np.ndarray,
+        q0: np.ndarray | None = None,
+        iterations: int = 150,
+        damping: float = 1e-4,
+        tolerance: float = 1e-4,
+        restarts: int = 4,
+        rng: np.random.Generator | None = None,
+    ) -> IKResult:
         """Reach ``targets`` (B, 3) in the palm frame from ``q0`` (B, n; default mid-range); targets
         not reached are tried again from random configurations within the limits (``restarts``)."""
         result = self._solve(targets, q0, iterations, damping, tolerance)
@@ -65,14 +75,22 @@ class FingerIK:
             miss = np.flatnonzero(~result.reached)
             if len(miss) == 0:
                 break
-            again = self._solve(np.atleast_2d(targets)[miss], rng.uniform(lo, hi, (len(miss), len(self.dofs))), iterations, damping, tolerance)
+            again = self._solve(
+                np.atleast_2d(targets)[miss],
+                rng.uniform(lo, hi, (len(miss), len(self.dofs))),
+                iterations,
+                damping,
+                tolerance,
+            )
             better = again.error < result.error[miss]
             q, error = result.q.copy(), result.error.copy()
             q[miss[better]], error[miss[better]] = again.q[better], again.error[better]
             result = IKResult(q, error, error < tolerance)
         return result
 
-    def _solve(self, targets: np.ndarray, q0: np.ndarray | None, iterations: int, damping: float, tolerance: float) -> IKResult:
+    def _solve(
+        self, targets: np.ndarray, q0: np.ndarray | None, iterations: int, damping: float, tolerance: float
+    ) -> IKResult:
         targets = np.atleast_2d(np.asarray(targets, dtype=float))
         b, n = len(targets), len(self.dofs)
         mid = np.where(np.isfinite(self.lower + self.upper), 0.5 * (self.lower + self.upper), 0.0)
@@ -136,7 +154,9 @@ class HandIK:
                 if joint is not None:
                     chain.append(joint)
             self.joints.append(chain)
-        self._links = sorted({j[0] for chain in self.joints for j in chain} | {f.tip_link for f in self.fingers} | {hand.desc.palm_link})
+        self._links = sorted(
+            {j[0] for chain in self.joints for j in chain} | {f.tip_link for f in self.fingers} | {hand.desc.palm_link}
+        )
         self._indices = hand.chain.get_frame_indices(*self._links)
         # per finger, its joints as arrays: link positions in self._links, axes, revolute mask, ratio rows
         self._per_finger = []
@@ -171,8 +191,18 @@ class HandIK:
             out.append((pc, pn, np.einsum("jbc,jd->bcd", cols, ratio)))
         return out
 
-    def solve(self, wrist: np.ndarray, q0: np.ndarray, targets: np.ndarray, directions: np.ndarray, iterations: int = 40,
-              damping: float = 1e-4, wrist_damping: float = 1e-4, normal_weight: float = 0.02, tolerance: float = 1e-4) -> HandIKResult:
+    def solve(
+        self,
+        wrist: np.ndarray,
+        q0: np.ndarray,
+        targets: np.ndarray,
+        directions: np.ndarray,
+        iterations: int = 40,
+        damping: float = 1e-4,
+        wrist_damping: float = 1e-4,
+        normal_weight: float = 0.02,
+        tolerance: float = 1e-4,
+    ) -> HandIKResult:
         b, n = targets.shape[:2]
         d = self.hand.dofs
         q = np.array(q0, dtype=float).reshape(b, d)
@@ -205,8 +235,8 @@ class HandIK:
             jt = jmat.transpose(0, 2, 1)
             step = np.linalg.solve(jt @ jmat + np.diag(reg), jt @ err[:, :, None])[..., 0]
             q = np.clip(q + step[:, :d], self.hand.lower, self.hand.upper)
-            trans = trans + step[:, d:d + 3]
-            w = np.clip(step[:, d + 3:], -0.2, 0.2)
+            trans = trans + step[:, d : d + 3]
+            w = np.clip(step[:, d + 3 :], -0.2, 0.2)
             rot = _exp_so3(w) @ rot
         error, angle = np.zeros((b, n)), np.zeros((b, n))
         for k, (pc, pn, _) in enumerate(self._fingers(q)):

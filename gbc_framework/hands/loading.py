@@ -1,5 +1,6 @@
 """Hands by name or description file -> a checked hand model, built once per process (URDF parse,
 pytorch-kinematics chains)."""
+
 from __future__ import annotations
 
 from pathlib import Path

@@ -2,6 +2,7 @@
 code since pytorch-kinematics ignores them), batched forward kinematics of every link with
 pytorch-kinematics, and the collision shapes of each link (from ``<collision>``) as coal geometry.
 """
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -75,22 +76,33 @@ class UrdfHand:
         try:
             self.chain = pk.build_chain_from_urdf(desc.urdf).to(dtype=torch.float64)
         except Exception as exc:  # pk raises assorted errors on malformed files
-            raise HandDescriptionError(f"{where}: pytorch-kinematics cannot build the URDF: {type(exc).__name__}: {exc}") from exc
+            raise HandDescriptionError(
+                f"{where}: pytorch-kinematics cannot build the URDF: {type(exc).__name__}: {exc}"
+            ) from exc
         self.joint_names: list[str] = list(self.chain.get_joint_parameter_names())
         self._child_to_joint = {el.find("child").get("link"): el for el in joints.values()}
         self.joint_info = {}  # child link -> (link, row in joint_names, unit axis in the child frame, revolute?)
         for name, el in joints.items():
             if el.get("type") in ACTUATED and name in self.joint_names:
                 axis_el = el.find("axis")
-                axis = np.array([float(v) for v in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()])
+                axis = np.array(
+                    [float(v) for v in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()]
+                )
                 if not np.linalg.norm(axis) > 0:
                     raise HandDescriptionError(f"{where}: <joint name={name!r}>: zero <axis>")
                 child = el.find("child").get("link")
-                self.joint_info[child] = (child, self.joint_names.index(name), axis / np.linalg.norm(axis), el.get("type") != "prismatic")
+                self.joint_info[child] = (
+                    child,
+                    self.joint_names.index(name),
+                    axis / np.linalg.norm(axis),
+                    el.get("type") != "prismatic",
+                )
         self._set_dofs(joints, where)
         self.finger_links = {f.name: self._path_to_palm(f.tip_link, where) for f in desc.fingers}
         self.fingers: tuple[FingerDescription, ...] = desc.fingers
-        self._frame_names = sorted({s.link for s in self.shapes} | {f.tip_link for f in desc.fingers} | {desc.palm_link})
+        self._frame_names = sorted(
+            {s.link for s in self.shapes} | {f.tip_link for f in desc.fingers} | {desc.palm_link}
+        )
 
     # ------------------------------------------------------------------ set-up
 
@@ -122,7 +134,9 @@ class UrdfHand:
             else:
                 raise HandDescriptionError(f"{where}: <joint name={name!r}>: <mimic> chain loops")
             if j not in leaders:
-                raise HandDescriptionError(f"{where}: <joint name={name!r}>: mimics {j!r}, which is not an actuated joint")
+                raise HandDescriptionError(
+                    f"{where}: <joint name={name!r}>: mimics {j!r}, which is not an actuated joint"
+                )
             self.ratio[index[name], leaders.index(j)] = mult
             self.offset[index[name]] = off
         lower, upper = np.full(self.dofs, -np.pi), np.full(self.dofs, np.pi)
@@ -149,7 +163,9 @@ class UrdfHand:
         open_q = np.clip(np.zeros(self.dofs), lower, upper)
         for name, value in self.desc.open_joints.items():
             if name not in leaders:
-                raise HandDescriptionError(f"{where}: open_joints: {name!r} is not an actuated, non-mimic joint of the URDF")
+                raise HandDescriptionError(
+                    f"{where}: open_joints: {name!r} is not an actuated, non-mimic joint of the URDF"
+                )
             open_q[leaders.index(name)] = np.clip(value, lower[leaders.index(name)], upper[leaders.index(name)])
         self.open_q = open_q
 
@@ -159,10 +175,16 @@ class UrdfHand:
 
         filename = el.get("filename", "")
         rel = filename.split("://", 1)[-1]
-        candidates = [Path(self.desc.mesh_dir) / rel, Path(self.desc.mesh_dir) / rel.split("/", 1)[-1], Path(self.desc.mesh_dir) / Path(rel).name]
+        candidates = [
+            Path(self.desc.mesh_dir) / rel,
+            Path(self.desc.mesh_dir) / rel.split("/", 1)[-1],
+            Path(self.desc.mesh_dir) / Path(rel).name,
+        ]
         path = next((p for p in candidates if p.is_file()), None)
         if path is None:
-            raise HandDescriptionError(f"{where}: <link name={link!r}> collision mesh {filename!r} not found under {self.desc.mesh_dir}")
+            raise HandDescriptionError(
+                f"{where}: <link name={link!r}> collision mesh {filename!r} not found under {self.desc.mesh_dir}"
+            )
         mesh = trimesh.load(path, force="mesh")
         scale = [float(v) for v in el.get("scale", "1 1 1").split()]
         hull = trimesh.Trimesh(mesh.vertices * scale, mesh.faces).convex_hull
@@ -189,10 +211,16 @@ class UrdfHand:
                 try:
                     if g.tag == "box":
                         size = np.array([float(v) for v in g.get("size").split()])
-                        shapes.append(CollisionShape(name, coal.Box(*size), local, float(np.linalg.norm(size) / 2), "box"))
+                        shapes.append(
+                            CollisionShape(name, coal.Box(*size), local, float(np.linalg.norm(size) / 2), "box")
+                        )
                     elif g.tag == "cylinder":
                         r, length = float(g.get("radius")), float(g.get("length"))
-                        shapes.append(CollisionShape(name, coal.Cylinder(r, length), local, float(np.hypot(r, length / 2)), "cylinder"))
+                        shapes.append(
+                            CollisionShape(
+                                name, coal.Cylinder(r, length), local, float(np.hypot(r, length / 2)), "cylinder"
+                            )
+                        )
                     elif g.tag == "sphere":
                         r = float(g.get("radius"))
                         shapes.append(CollisionShape(name, coal.Sphere(r), local, r, "sphere"))
@@ -202,7 +230,9 @@ class UrdfHand:
                     else:
                         raise HandDescriptionError(f"{where}: <link name={name!r}>: unsupported geometry <{g.tag}>")
                 except (TypeError, ValueError, AttributeError) as exc:
-                    raise HandDescriptionError(f"{where}: <link name={name!r}>: bad <{g.tag}> attributes: {exc}") from exc
+                    raise HandDescriptionError(
+                        f"{where}: <link name={name!r}>: bad <{g.tag}> attributes: {exc}"
+                    ) from exc
         return shapes
 
     def _path_to_palm(self, link: str, where: str) -> tuple[str, ...]:
@@ -210,7 +240,9 @@ class UrdfHand:
         while path[-1] != self.desc.palm_link:
             joint = self._child_to_joint.get(path[-1])
             if joint is None:
-                raise HandDescriptionError(f"{where}: finger link {link!r} is not below the palm link {self.desc.palm_link!r}")
+                raise HandDescriptionError(
+                    f"{where}: finger link {link!r} is not below the palm link {self.desc.palm_link!r}"
+                )
             path.append(joint.find("parent").get("link"))
         return tuple(path[:-1])  # tip first, palm excluded
 
@@ -252,8 +284,11 @@ class UrdfHand:
 
     def finger_dofs(self, finger: str) -> np.ndarray:
         """Indices of the DOFs that move a finger's links."""
-        rows = [self.joint_names.index(self._child_to_joint[link].get("name")) for link in self.finger_links[finger]
-                if self._child_to_joint[link].get("name") in self.joint_names]
+        rows = [
+            self.joint_names.index(self._child_to_joint[link].get("name"))
+            for link in self.finger_links[finger]
+            if self._child_to_joint[link].get("name") in self.joint_names
+        ]
         return np.flatnonzero(np.abs(self.ratio[rows]).sum(axis=0) > 0)
 
     def shape_poses(self, q: np.ndarray, wrist: np.ndarray) -> np.ndarray:

@@ -1,5 +1,6 @@
 """Reachable workspaces of a hand's fingers, approximated by spheres (the RLG approximation), and the
 hand's aperture, both from batched forward kinematics of random configurations."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -70,10 +71,12 @@ def _bin_centres() -> tuple[np.ndarray, float]:
         minor = [a for a in range(3) if a != major]
         for i in range(CUBE_SIDE):
             for j in range(CUBE_SIDE):
-                def unit(u, v):
+
+                def unit(u, v, major=major, minor=minor, sign=sign):
                     x = np.zeros(3)
                     x[major], x[minor[0]], x[minor[1]] = sign, u, v
                     return x / np.linalg.norm(x)
+
                 c = unit((edges[i] + edges[i + 1]) / 2, (edges[j] + edges[j + 1]) / 2)
                 corners = [unit(edges[i + a], edges[j + b]) for a in (0, 1) for b in (0, 1)]
                 spread = max(spread, max(np.arccos(np.clip(c @ k, -1, 1)) for k in corners))
@@ -102,7 +105,9 @@ class ReachGrid:
         origin = positions.min(axis=0) - 2 * cell
         shape = tuple(int(v) for v in np.ceil((positions.max(axis=0) + 2 * cell - origin) / cell) + 1)
         base = np.floor((positions - origin) / cell).astype(np.int64)
-        offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * 3, indexing="ij"), axis=-1).reshape(-1, 3)  # a sample covers its neighbours' cells
+        offsets = np.stack(np.meshgrid(*[[-1, 0, 1]] * 3, indexing="ij"), axis=-1).reshape(
+            -1, 3
+        )  # a sample covers its neighbours' cells
         flat = np.ravel_multi_index((base[None] + offsets[:, None]).reshape(-1, 3).T, shape)
         order = np.argsort(flat, kind="stable")
         flat, spread_words = flat[order], np.tile(words, len(offsets))[order]
@@ -132,7 +137,9 @@ class ReachMap:
     tree: object
     grid: ReachGrid | None = None
 
-    def feasible(self, targets: np.ndarray, directions: np.ndarray, tolerance: float, max_angle: float, k: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    def feasible(
+        self, targets: np.ndarray, directions: np.ndarray, tolerance: float, max_angle: float, k: int = 8
+    ) -> tuple[np.ndarray, np.ndarray]:
         """For targets/desired pad directions (T, 3) in the palm frame: (T,) reachable within ``tolerance``
         with a pad normal within ``max_angle`` (rad), and the best sample's index (−1 if none)."""
         k = min(k, len(self.positions))
@@ -164,7 +171,7 @@ def reach_maps(hand, samples: int = 50000, seed: int = 1) -> dict[str, ReachMap]
     q = rng.uniform(hand.lower, hand.upper, (samples, hand.dofs))
     centres, normals = [], []
     for s in range(0, samples, 4096):
-        c, n = hand.pad_frames(q[s:s + 4096])
+        c, n = hand.pad_frames(q[s : s + 4096])
         centres.append(c)
         normals.append(n)
     centres, normals = np.concatenate(centres), np.concatenate(normals)
@@ -183,6 +190,8 @@ def meeting_point(maps: dict[str, ReachMap], fingers: list[str], samples: int = 
     """The point (palm frame) nearest to the reach of every finger at once (min over points of the
     largest distance to a finger's reachable pad centres): where the fingertips can close on a small part."""
     rng = np.random.default_rng(seed)
-    pool = np.concatenate([maps[f].positions[rng.choice(len(maps[f].positions), size=samples // len(fingers))] for f in fingers])
+    pool = np.concatenate(
+        [maps[f].positions[rng.choice(len(maps[f].positions), size=samples // len(fingers))] for f in fingers]
+    )
     worst = np.max([maps[f].tree.query(pool)[0] for f in fingers], axis=0)
     return pool[int(np.argmin(worst))]

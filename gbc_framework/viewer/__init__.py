@@ -3,6 +3,7 @@ in this folder) and the scene's geometry are inlined, so the file opens offline 
 request. Orbit with the left mouse button, pan with the right one, zoom with the wheel; one checkbox
 per layer (parts, primitives, contacts, hand, path); ``grasp.html#hide=parts,hand`` opens with
 those layers off."""
+
 from __future__ import annotations
 
 import base64
@@ -37,11 +38,25 @@ def scene_payload(scene: Scene, max_faces: int = MAX_FACES) -> dict:
                     faces = np.unique(rng.choice(len(faces), size=max_faces, replace=False, p=p))
                 tri = item.mesh.triangles[faces].astype(np.float32).reshape(-1, 3)
                 col = np.repeat(item.face_colors[faces], 3, axis=0).astype(np.uint8)
-                items.append({"kind": "mesh", "name": item.name, "positions": _b64(tri), "colors": _b64(col),
-                              "opacity": float(item.opacity), "wire": bool(item.wire)})
+                items.append(
+                    {
+                        "kind": "mesh",
+                        "name": item.name,
+                        "positions": _b64(tri),
+                        "colors": _b64(col),
+                        "opacity": float(item.opacity),
+                        "wire": bool(item.wire),
+                    }
+                )
             elif isinstance(item, SceneLines):
-                items.append({"kind": "lines", "name": item.name, "positions": _b64(item.segments.astype(np.float32).reshape(-1, 3)),
-                              "color": list(item.color)})
+                items.append(
+                    {
+                        "kind": "lines",
+                        "name": item.name,
+                        "positions": _b64(item.segments.astype(np.float32).reshape(-1, 3)),
+                        "color": list(item.color),
+                    }
+                )
         layers[layer] = items
     lo, hi = scene.bounds()
     return {"title": scene.title, "layers": layers, "bounds": [lo.tolist(), hi.tolist()], "notes": scene.notes}
@@ -69,8 +84,10 @@ for (const [layer, items] of Object.entries(data.layers)) {
     if (it.kind === 'mesh') {
       geo.setAttribute('color', new THREE.BufferAttribute(decode(it.colors, Uint8Array), 3, true));
       geo.computeVertexNormals();
-      const mat = new THREE.MeshLambertMaterial({vertexColors: true, transparent: it.opacity < 1, opacity: it.opacity,
-                                                 side: THREE.DoubleSide, wireframe: it.wire, depthWrite: it.opacity >= 1});
+      const mat = new THREE.MeshLambertMaterial({vertexColors: true, transparent: it.opacity < 1,
+                                                 opacity: it.opacity,
+                                                 side: THREE.DoubleSide, wireframe: it.wire,
+                                                 depthWrite: it.opacity >= 1});
       g.add(new THREE.Mesh(geo, mat));
     } else {
       const c = new THREE.Color(it.color[0] / 255, it.color[1] / 255, it.color[2] / 255);
@@ -81,7 +98,8 @@ for (const [layer, items] of Object.entries(data.layers)) {
 // orbit controls of our own: left drag rotates, right drag pans, wheel zooms
 let theta = -0.9, phi = 1.1, dist = radius * 3.2; const target = centre.clone();
 function place() {
-  camera.position.set(target.x + dist * Math.sin(phi) * Math.cos(theta), target.y + dist * Math.sin(phi) * Math.sin(theta),
+  camera.position.set(target.x + dist * Math.sin(phi) * Math.cos(theta),
+                      target.y + dist * Math.sin(phi) * Math.sin(theta),
                       target.z + dist * Math.cos(phi));
   camera.up.set(0, 0, 1); camera.lookAt(target); sun.position.copy(camera.position); draw(); }
 function draw() { renderer.render(scene, camera); }
@@ -97,7 +115,8 @@ window.addEventListener('pointermove', e => { if (!drag) return; const dx = e.cl
   else { const right = new THREE.Vector3().subVectors(camera.position, target).cross(camera.up).normalize();
          target.addScaledVector(right, dx * dist * 0.002); target.z += dy * dist * 0.002; }
   place(); });
-canvas.addEventListener('wheel', e => { e.preventDefault(); dist *= Math.exp(e.deltaY * 0.001); place(); }, {passive: false});
+canvas.addEventListener('wheel', e => {
+  e.preventDefault(); dist *= Math.exp(e.deltaY * 0.001); place(); }, {passive: false});
 for (const box of document.querySelectorAll('input[data-layer]')) {
   box.addEventListener('change', () => { groups[box.dataset.layer].visible = box.checked; draw(); }); }
 // grasp.html#hide=parts,hand opens with those layers off (handy for links and tests)
@@ -117,13 +136,17 @@ def viewer_html(scene: Scene) -> str:
     three = (HERE / "three.min.js").read_text()
     counts = {layer: len(scene.layers[layer]) for layer in LAYERS}
     boxes = "".join(
-        f'<label><input type="checkbox" data-layer="{layer}" {"checked" if counts[layer] else "disabled"}> {layer} ({counts[layer]})</label>'
-        for layer in LAYERS)
+        f'<label><input type="checkbox" data-layer="{layer}" {"checked" if counts[layer] else "disabled"}> {layer} '
+        f"({counts[layer]})</label>"
+        for layer in LAYERS
+    )
     notes = "".join(f"<li>{html.escape(n)}</li>" for n in scene.notes)
     return f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>{html.escape(scene.title)}</title>
-<meta http-equiv="Content-Security-Policy" content="default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; img-src data:">
-<style>html,body{{margin:0;height:100%;font:14px sans-serif}} #bar{{position:absolute;top:0;left:0;right:0;padding:6px 10px;background:#fffc}}
+<meta http-equiv="Content-Security-Policy"
+      content="default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'; img-src data:">
+<style>html,body{{margin:0;height:100%;font:14px sans-serif}}
+#bar{{position:absolute;top:0;left:0;right:0;padding:6px 10px;background:#fffc}}
 #bar label{{margin-right:14px}} #view{{width:100%;height:100%;display:block}}</style></head>
 <body><div id="bar"><b>{html.escape(scene.title)}</b><br>{boxes}<ul>{notes}</ul></div><canvas id="view"></canvas>
 <script id="scene-data" type="application/json">{payload}</script>

@@ -13,6 +13,7 @@
 Prop-1 needs n−1 ≥ 3 non-aligned contacts, so for n = 2 or 3 the plugin says it does not apply and
 falls back to exact-test sampling.
 """
+
 from __future__ import annotations
 
 import time
@@ -22,7 +23,14 @@ import numpy as np
 from pydantic import Field
 
 from gbc_framework import StagePlugin, hookimpl
-from gbc_framework.contacts import ClosureParams, draw_index_sets, evaluate_contacts, sample_surface, unusable_part, well_separated
+from gbc_framework.contacts import (
+    ClosureParams,
+    draw_index_sets,
+    evaluate_contacts,
+    sample_surface,
+    unusable_part,
+    well_separated,
+)
 from gbc_framework.records import ClosureResult, ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import contact_wrenches, friction_cone_edges
@@ -36,13 +44,18 @@ RELATIVE_MIN_VOLUME = 1e-6
 
 class Prop1Params(ClosureParams):
     variant: Literal["paper", "extended"] = Field(
-        "extended", description="paper: one greedy basis, single cone edges; extended: several bases and edge pairs (still sound)"
+        "extended",
+        description="paper: one greedy basis, single cone edges; extended: several bases and edge pairs (still sound)",
     )
     bases: int = Field(4, ge=1, le=32, description="bases per (n−1)-set in the extended variant")
-    placement: Literal["basis_volume", "random"] = Field("basis_volume", description="how the first n−1 contacts are chosen")
+    placement: Literal["basis_volume", "random"] = Field(
+        "basis_volume", description="how the first n−1 contacts are chosen"
+    )
     first_sets: int = Field(64, ge=1, le=100_000, description="(n−1)-sets drawn per round")
     sets_tried: int = Field(4, ge=1, le=1000, description="best sets of a round tested against all candidates")
-    candidate_source: Literal["samples", "vertices"] = Field("samples", description="area-uniform samples or the part's vertices")
+    candidate_source: Literal["samples", "vertices"] = Field(
+        "samples", description="area-uniform samples or the part's vertices"
+    )
 
 
 class Prop1Closure:
@@ -59,7 +72,10 @@ class Prop1Closure:
             return ClosureResult((), method=f"prop1/{prm.variant}", reason=f"no force-closure grasp: {problem}")
         if prm.fingers < 4:
             result = self._fallback.plan(obj, part, primitive, ctx)
-            note = f"Prop-1 does not apply to {prm.fingers} fingers (it needs n-1 >= 3 non-aligned contacts); used exact-test sampling"
+            note = (
+                f"Prop-1 does not apply to {prm.fingers} fingers (it needs n-1 >= 3 non-aligned contacts); "
+                "used exact-test sampling"
+            )
             ctx.warn(note)
             stats = dict(result.stats, prop1_applied=False, note=note)
             return ClosureResult(result.grasps, method="prop1 (sampling fallback)", reason=result.reason, stats=stats)
@@ -82,7 +98,9 @@ class Prop1Closure:
         points, normals = self._candidates(obj, part, ctx.rng)
         count = len(points)
         if count < 2 * n:
-            return _nothing(f"part {part.label} has only {count} candidate points; {n} fingers need at least {2 * n}", start)
+            return _nothing(
+                f"part {part.label} has only {count} candidate points; {n} fingers need at least {2 * n}", start
+            )
         cones = friction_cone_edges(normals, prm.mu, m)
         edges = contact_wrenches(points, cones, obj.center_of_mass, obj.torque_scale)  # (N, m, 6)
         unit = edges / np.linalg.norm(edges, axis=-1, keepdims=True)
@@ -93,8 +111,18 @@ class Prop1Closure:
         pairs = prm.variant == "extended"
 
         found = []
-        stats = {"prop1_applied": True, "candidates": count, "precompute_seconds": precompute, "sets_drawn": 0, "sets_tested": 0,
-                 "candidate_tests": 0, "certified": 0, "exact_rejections": 0, "first_certified_seconds": None, "first_grasp_seconds": None}
+        stats = {
+            "prop1_applied": True,
+            "candidates": count,
+            "precompute_seconds": precompute,
+            "sets_drawn": 0,
+            "sets_tested": 0,
+            "candidate_tests": 0,
+            "certified": 0,
+            "exact_rejections": 0,
+            "first_certified_seconds": None,
+            "first_grasp_seconds": None,
+        }
         aligned_only = True
         while stats["sets_drawn"] < prm.max_iterations and time.perf_counter() < deadline:
             draw = min(prm.first_sets, prm.max_iterations - stats["sets_drawn"])
@@ -114,29 +142,43 @@ class Prop1Closure:
             order = order[np.argsort(-best[order])] if prm.placement == "basis_volume" else ctx.rng.permutation(order)
             # every set's cheap single-edge scan first; the edge-pair scan only when none succeeded
             scans: dict[int, np.ndarray] = {}
-            for use_pairs in ((False, True) if pairs else (False,)):
+            for use_pairs in (False, True) if pairs else (False,):
                 for s in order[: prm.sets_tried]:
                     if s not in scans:
                         stats["sets_tested"] += 1
-                        near = np.linalg.norm(points[:, None, :] - points[sets[s]][None, :, :], axis=2).min(axis=1) < min_gap
+                        near = (
+                            np.linalg.norm(points[:, None, :] - points[sets[s]][None, :, :], axis=2).min(axis=1)
+                            < min_gap
+                        )
                         scans[s] = ctx.rng.permutation(np.flatnonzero(~near))
                     need = max(prm.keep, 1)
-                    hits, margins, tested = scan_candidates(inverses[s][volumes[s] > 0], unit, use_pairs, scans[s], need, single=not use_pairs)
+                    hits, margins, tested = scan_candidates(
+                        inverses[s][volumes[s] > 0], unit, use_pairs, scans[s], need, single=not use_pairs
+                    )
                     stats["candidate_tests"] += tested
                     stats["certified"] += len(hits)
                     if len(hits) and stats["first_certified_seconds"] is None:
                         stats["first_certified_seconds"] = time.perf_counter() - start
                     for h in hits[np.argsort(-margins)][:need]:
                         idx = np.append(sets[s], h)
-                        grasp = evaluate_contacts(obj, points[idx], normals[idx], prm.mu, m, f"prop1/{prm.variant}",
-                                                  {"basis_volume": float(volumes[s, 0])})
+                        grasp = evaluate_contacts(
+                            obj,
+                            points[idx],
+                            normals[idx],
+                            prm.mu,
+                            m,
+                            f"prop1/{prm.variant}",
+                            {"basis_volume": float(volumes[s, 0])},
+                        )
                         if grasp.force_closure:
                             found.append(grasp)
                             if stats["first_grasp_seconds"] is None:
                                 stats["first_grasp_seconds"] = time.perf_counter() - start
                         else:  # impossible for a sound certificate: report loudly
                             stats["exact_rejections"] += 1
-                            ctx.warn("a Prop-1 certified grasp failed the exact test (numerical edge case); it was dropped")
+                            ctx.warn(
+                                "a Prop-1 certified grasp failed the exact test (numerical edge case); it was dropped"
+                            )
                     if (prm.stop_after and len(found) >= prm.stop_after) or time.perf_counter() >= deadline:
                         break
                 if found or time.perf_counter() >= deadline:
@@ -149,17 +191,29 @@ class Prop1Closure:
         reason = ""
         if not found:
             if aligned_only and stats["sets_drawn"]:
-                reason = f"no force-closure grasp: every set of {n - 1} contacts on part {part.label} is aligned (degenerate wrench basis)"
+                reason = (
+                    f"no force-closure grasp: every set of {n - 1} contacts on part {part.label} is aligned "
+                    "(degenerate wrench basis)"
+                )
             else:
-                reason = (f"no force-closure {n}-finger grasp certified by Prop-1 in {stats['sets_drawn']} sets "
-                          f"(budget: {prm.max_iterations} sets, {prm.max_seconds} s)")
+                reason = (
+                    f"no force-closure {n}-finger grasp certified by Prop-1 in {stats['sets_drawn']} sets "
+                    f"(budget: {prm.max_iterations} sets, {prm.max_seconds} s)"
+                )
         return ClosureResult(tuple(found[: prm.keep]), method=f"prop1/{prm.variant}", reason=reason, stats=stats)
 
 
 def _nothing(reason: str, start: float) -> ClosureResult:
-    return ClosureResult((), method="prop1", reason=f"no force-closure grasp: {reason}", stats={"seconds": time.perf_counter() - start})
+    return ClosureResult(
+        (), method="prop1", reason=f"no force-closure grasp: {reason}", stats={"seconds": time.perf_counter() - start}
+    )
 
 
 @hookimpl
 def gbc_closures():
-    yield StagePlugin("prop1", Prop1Closure, Prop1Params, "Proposition 1 of Sahbani & El-Khoury: wrench-basis test of the n-th finger, verified exactly")
+    yield StagePlugin(
+        "prop1",
+        Prop1Closure,
+        Prop1Params,
+        "Proposition 1 of Sahbani & El-Khoury: wrench-basis test of the n-th finger, verified exactly",
+    )

@@ -3,15 +3,25 @@ force closure, ranked by ε (the ablation baseline every faster method is compar
 
 Sets are drawn in batches; a vectorized necessary condition (``wrench.may_be_force_closure``)
 and a few Frank–Wolfe steps that look for a separating hyperplane (``wrench.separated_from_origin``)
-discard most non-closure sets before the exact LP runs on the survivors. The search is bounded by iterations and seconds.
+discard most non-closure sets before the exact LP runs on the survivors. The search is bounded by
+iterations and seconds.
 """
+
 from __future__ import annotations
 
 import time
 
 import numpy as np
+
 from gbc_framework import StagePlugin, hookimpl
-from gbc_framework.contacts import ClosureParams, draw_index_sets, evaluate_contacts, sample_surface, unusable_part, well_separated
+from gbc_framework.contacts import (
+    ClosureParams,
+    draw_index_sets,
+    evaluate_contacts,
+    sample_surface,
+    unusable_part,
+    well_separated,
+)
 from gbc_framework.records import ClosureResult, ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import contact_wrenches, friction_cone_edges, may_be_force_closure, separated_from_origin
@@ -56,11 +66,26 @@ class SamplingClosure:
             if prm.stop_after and len(found) >= prm.stop_after:
                 break
         found.sort(key=lambda g: -g.epsilon)
-        stats = {"sets_drawn": drawn, "exact_tests": exact_tests, "force_closure_found": len(found), "seconds": time.perf_counter() - start}
-        reason = "" if found else f"no force-closure {n}-finger grasp found in {drawn} random sets (budget: {prm.max_iterations} sets, {prm.max_seconds} s)"
+        stats = {
+            "sets_drawn": drawn,
+            "exact_tests": exact_tests,
+            "force_closure_found": len(found),
+            "seconds": time.perf_counter() - start,
+        }
+        reason = (
+            ""
+            if found
+            else f"no force-closure {n}-finger grasp found in {drawn} random sets (budget: {prm.max_iterations} "
+            f"sets, {prm.max_seconds} s)"
+        )
         return ClosureResult(tuple(found[: prm.keep]), method="sampling", reason=reason, stats=stats)
 
 
 @hookimpl
 def gbc_closures():
-    yield StagePlugin("sampling", SamplingClosure, ClosureParams, "random contact sets kept when the exact LP test says force closure (baseline)")
+    yield StagePlugin(
+        "sampling",
+        SamplingClosure,
+        ClosureParams,
+        "random contact sets kept when the exact LP test says force closure (baseline)",
+    )

@@ -15,6 +15,7 @@ module goes beyond a single edge and a single basis:
 
 All functions work on stacks of arrays (no Python loop per candidate).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,7 +38,9 @@ def greedy_bases(wrenches: np.ndarray, first: np.ndarray | None = None) -> tuple
     w = np.asarray(wrenches, dtype=float)
     g = w.shape[0]
     residual = w.copy()
-    old = np.seterr(invalid="ignore", over="ignore", divide="ignore")  # a rank-deficient group ends with volume 0 or NaN
+    old = np.seterr(
+        invalid="ignore", over="ignore", divide="ignore"
+    )  # a rank-deficient group ends with volume 0 or NaN
     norms = np.einsum("gkd,gkd->gk", w, w)
     rows = np.arange(g)
     chosen = np.empty((g, 6), dtype=np.int64)
@@ -188,7 +191,9 @@ def single_basis_throughput_test(inverse: np.ndarray, edge_wrenches_t: np.ndarra
     return neg.reshape(-1, m).any(axis=1)
 
 
-def certify_grasps(edge_wrenches: np.ndarray, n_bases: int, pairs: bool, all_roles: bool, chunk: int = 256) -> np.ndarray:
+def certify_grasps(
+    edge_wrenches: np.ndarray, n_bases: int, pairs: bool, all_roles: bool, chunk: int = 256
+) -> np.ndarray:
     """Sufficient force-closure certificate for whole grasps.
 
     ``edge_wrenches`` (G, n, m, 6). For each grasp, the fingers other than the n-th give bases and the

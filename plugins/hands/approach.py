@@ -8,6 +8,7 @@ path and no planner runs (``try_direct: false`` always plans).
 The fingers keep one pre-shape during the motion: the grasp posture opened toward the hand's open
 posture as far as it stays collision-free at the grasp pose; closing from it is the last step.
 """
+
 from __future__ import annotations
 
 import time
@@ -17,11 +18,10 @@ from pydantic import Field, field_validator
 from scipy.spatial.transform import Rotation
 
 from gbc_framework import PluginParams, StagePlugin, hookimpl
-from gbc_framework.records import ApproachPath, HandGrasp, ObjectModel
-from gbc_framework.stages import RunContext
-
 from gbc_framework.hands.collision import HandCollider
 from gbc_framework.hands.loading import resolve_hand
+from gbc_framework.records import ApproachPath, HandGrasp, ObjectModel
+from gbc_framework.stages import RunContext
 
 _SEEDED = False
 
@@ -30,13 +30,23 @@ PLANNERS = ("RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BKPIECE1", "LBKPI
 
 class OmplParams(PluginParams):
     planner: str = Field("RRTConnect", description=f"OMPL geometric planner: one of {', '.join(PLANNERS)}")
-    backoff: float = Field(0.12, gt=0.0, le=2.0, description="pre-grasp distance behind the grasp pose along the approach direction (m)")
+    backoff: float = Field(
+        0.12, gt=0.0, le=2.0, description="pre-grasp distance behind the grasp pose along the approach direction (m)"
+    )
     max_seconds: float = Field(3.0, gt=0.0, description="planning time limit (s)")
-    resolution: float = Field(0.004, gt=0.0, description="collision-checking step along motions (m); keep it below the thinnest link")
-    margin: float = Field(0.15, gt=0.0, description="the workspace box extends this far beyond the object and both poses (m)")
-    try_direct: bool = Field(True, description="first ask OMPL's motion validator for the straight approach; plan only if it is blocked")
+    resolution: float = Field(
+        0.004, gt=0.0, description="collision-checking step along motions (m); keep it below the thinnest link"
+    )
+    margin: float = Field(
+        0.15, gt=0.0, description="the workspace box extends this far beyond the object and both poses (m)"
+    )
+    try_direct: bool = Field(
+        True, description="first ask OMPL's motion validator for the straight approach; plan only if it is blocked"
+    )
     waypoints: int = Field(25, ge=2, le=10_000, description="states of the interpolated path")
-    support_height: float | None = Field(None, description="a support plane z = height under the object (object frame), or none")
+    support_height: float | None = Field(
+        None, description="a support plane z = height under the object (object frame), or none"
+    )
 
     @field_validator("planner")
     @classmethod
@@ -72,7 +82,9 @@ class OmplApproach:
         self.manager = manager
 
     def _fail(self, reason: str, **stats) -> ApproachPath:
-        return ApproachPath(found=False, waypoints=np.zeros((0, 4, 4)), planner=self.params.planner, reason=reason, stats=stats)
+        return ApproachPath(
+            found=False, waypoints=np.zeros((0, 4, 4)), planner=self.params.planner, reason=reason, stats=stats
+        )
 
     def plan(self, obj: ObjectModel, grasp: HandGrasp | None, ctx: RunContext) -> ApproachPath:
         p = self.params
@@ -101,8 +113,10 @@ class OmplApproach:
                     goal = near
                     break
         if q_pre is None:
-            return self._fail("the fingers cannot open at the grasp pose without touching the object, "
-                              "even 4 cm short of it along the approach direction")
+            return self._fail(
+                "the fingers cannot open at the grasp pose without touching the object, "
+                "even 4 cm short of it along the approach direction"
+            )
         start = None
         for scale in (1.0, 1.5, 2.5, 4.0):
             cand = goal.copy()
@@ -123,17 +137,27 @@ class OmplApproach:
         if standoff > 0.0:  # the final straight move into contact, every state but the contact itself checked
             steps = max(2, int(np.ceil(standoff / p.resolution)))
             final = np.repeat(grasp_pose[None], steps, axis=0)
-            final[:, :3, 3] = goal[:3, 3][None] + np.linspace(0.0, 1.0, steps + 1)[1:, None] * (grasp_pose[:3, 3] - goal[:3, 3])[None]
+            final[:, :3, 3] = (
+                goal[:3, 3][None] + np.linspace(0.0, 1.0, steps + 1)[1:, None] * (grasp_pose[:3, 3] - goal[:3, 3])[None]
+            )
             if not all(collider.valid(q_pre, m, posture) for m in final[:-1]):
                 return self._fail(f"the last {standoff * 100:.1f} cm straight into the grasp collide", **stats)
             path = np.concatenate([path, final[-1:]])
             stats["final_straight_move_m"] = standoff
         length = float(np.linalg.norm(np.diff(path[:, :3, 3], axis=0), axis=1).sum())
-        return ApproachPath(found=True, waypoints=path, planner=p.planner, length=length,
-                            hand_joints=hand.joint_values(q_pre), stats=stats)
+        return ApproachPath(
+            found=True,
+            waypoints=path,
+            planner=p.planner,
+            length=length,
+            hand_joints=hand.joint_values(q_pre),
+            stats=stats,
+        )
 
     @staticmethod
-    def _preshape(hand, collider: HandCollider, q_grasp: np.ndarray, goal: np.ndarray, allow_grasp_posture: bool = False) -> np.ndarray | None:
+    def _preshape(
+        hand, collider: HandCollider, q_grasp: np.ndarray, goal: np.ndarray, allow_grasp_posture: bool = False
+    ) -> np.ndarray | None:
         """The grasp posture with each finger opened toward the open posture as far as it stays clear
         of the object (fingers open by different amounts); None if the whole hand is still not free."""
         fractions = (1.0, 0.75, 0.5, 0.3, 0.15, 0.05) + ((0.0,) if allow_grasp_posture else ())
@@ -154,7 +178,15 @@ class OmplApproach:
                 return trial
         return None
 
-    def _solve(self, collider: HandCollider, posture: np.ndarray, start: np.ndarray, goal: np.ndarray, obj: ObjectModel, ctx: RunContext):
+    def _solve(
+        self,
+        collider: HandCollider,
+        posture: np.ndarray,
+        start: np.ndarray,
+        goal: np.ndarray,
+        obj: ObjectModel,
+        ctx: RunContext,
+    ):
         from ompl import base as ob
         from ompl import geometric as og
         from ompl import util as ou
@@ -212,5 +244,10 @@ class OmplApproach:
 
 @hookimpl
 def gbc_approach_planners():
-    yield StagePlugin("ompl", OmplApproach, OmplParams, "OMPL SE(3) approach of the wrist (RRTConnect by default), coal collision checks",
-                      needs=("hand",))
+    yield StagePlugin(
+        "ompl",
+        OmplApproach,
+        OmplParams,
+        "OMPL SE(3) approach of the wrist (RRTConnect by default), coal collision checks",
+        needs=("hand",),
+    )

@@ -1,4 +1,5 @@
 """Hand ``none`` and approach ``none``: stop at the contact grasp (no hand model, no motion plan)."""
+
 from __future__ import annotations
 
 from gbc_framework import NoParams, StagePlugin, hookimpl

@@ -7,15 +7,15 @@ the surface normal). Ranking: part points in every finger's workspace sphere les
 object in them, then the sampled reach (voxel grids), poses where the last finger cannot push against
 the others last, the best re-ranked by the exact sampled reach (k-d trees).
 """
+
 from __future__ import annotations
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from gbc_framework.wrench import tangent_frames
-
 from gbc_framework.hands.collision import HandCollider
 from gbc_framework.hands.workspace import meeting_point
+from gbc_framework.wrench import tangent_frames
 
 RANK_POINTS = 512
 """Part (and other-part) points on which palm poses are ranked by the finger spheres ..."""
@@ -28,15 +28,17 @@ OPPOSITION = 0.3
 def in_spheres(points: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """(K, n, N) whether point j of finger f (``points`` (n, N, 3)) lies in that finger's sphere at pose k
     (``centres`` (K, n, 3), ``radii`` (n,)); squared distances through one batched product."""
-    cross = np.matmul(np.ascontiguousarray(centres.transpose(1, 0, 2)), np.ascontiguousarray(points.transpose(0, 2, 1))).transpose(1, 0, 2)
-    d2 = (centres ** 2).sum(axis=2)[:, :, None] + (points ** 2).sum(axis=2)[None] - 2.0 * cross
-    return d2 < (radii ** 2)[None, :, None]
+    cross = np.matmul(
+        np.ascontiguousarray(centres.transpose(1, 0, 2)), np.ascontiguousarray(points.transpose(0, 2, 1))
+    ).transpose(1, 0, 2)
+    d2 = (centres**2).sum(axis=2)[:, :, None] + (points**2).sum(axis=2)[None] - 2.0 * cross
+    return d2 < (radii**2)[None, :, None]
 
 
 def interleave(a: list, b: list) -> list:
     """a[0], b[0], a[1], b[1], ... then the rest of the longer list."""
     out = [x for pair in zip(a, b) for x in pair]
-    return out + a[len(b):] + b[len(a):]
+    return out + a[len(b) :] + b[len(a) :]
 
 
 def rotations_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -53,7 +55,7 @@ def fibonacci_directions(count: int) -> np.ndarray:
     """``count`` nearly uniform unit directions."""
     i = np.arange(count) + 0.5
     phi = np.arccos(1.0 - 2.0 * i / count)
-    theta = np.pi * (1.0 + 5.0 ** 0.5) * i
+    theta = np.pi * (1.0 + 5.0**0.5) * i
     return np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)], axis=1)
 
 
@@ -66,7 +68,10 @@ class PalmPoses:
         self.workspaces = workspaces
         self.maps = maps
         self.meeting = {tuple(o): meeting_point(maps, o) for o in orders}  # where each finger set's tips close
-        self.centres = [np.asarray(hand.desc.approach_point, float), self.meeting[tuple(orders[0])]]  # put on the part's centre
+        self.centres = [
+            np.asarray(hand.desc.approach_point, float),
+            self.meeting[tuple(orders[0])],
+        ]  # put on the part's centre
         self.finger = {f.name: f for f in hand.fingers}
 
     def facing(self, collider: HandCollider, centre: np.ndarray, size: float, rng: np.random.Generator) -> np.ndarray:
@@ -74,11 +79,16 @@ class PalmPoses:
         p = self.params
         hand = self.hand
         toward = -fibonacci_directions(p.directions)  # the hand moves along these
-        base = rotations_between(np.broadcast_to(hand.desc.approach_direction / np.linalg.norm(hand.desc.approach_direction), toward.shape), toward)
+        base = rotations_between(
+            np.broadcast_to(hand.desc.approach_direction / np.linalg.norm(hand.desc.approach_direction), toward.shape),
+            toward,
+        )
         rolls = np.linspace(0.0, 2 * np.pi, p.rolls, endpoint=False) + rng.uniform(0, 2 * np.pi / p.rolls)
         poses = []
         start = size + 0.3  # well outside the object
-        for d, r0, roll, point in ((d, r0, roll, point) for d, r0 in zip(toward, base) for roll in rolls for point in self.centres):
+        for d, r0, roll, point in (
+            (d, r0, roll, point) for d, r0 in zip(toward, base) for roll in rolls for point in self.centres
+        ):
             rot = Rotation.from_rotvec(roll * d).as_matrix() @ r0
             pose = np.eye(4)
             pose[:3, :3] = rot
@@ -97,7 +107,9 @@ class PalmPoses:
                 poses.append(moved)
         return np.array(poses).reshape(-1, 4, 4)
 
-    def anchored(self, order, collider: HandCollider, points: np.ndarray, normals: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def anchored(
+        self, order, collider: HandCollider, points: np.ndarray, normals: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
         """Wrist poses (K, 4, 4) that put the Prop-1 finger's pad on a part point: a sampled posture of
         that finger whose pad faces the other fingers' meeting point, its pad normal turned against the
         surface normal, rolled about it; poses whose palm cuts into the object are dropped. A finger with
@@ -109,7 +121,9 @@ class PalmPoses:
         reach = self.maps[order[-1]]
         meet = self.meeting[tuple(order)]
         toward = meet - reach.positions
-        facing = np.einsum("sj,sj->s", reach.normals, toward / np.maximum(np.linalg.norm(toward, axis=1, keepdims=True), 1e-12))
+        facing = np.einsum(
+            "sj,sj->s", reach.normals, toward / np.maximum(np.linalg.norm(toward, axis=1, keepdims=True), 1e-12)
+        )
         pool = np.flatnonzero(facing > np.cos(np.radians(30.0)))
         if len(pool) == 0:
             pool = np.argsort(-facing)[:64]
@@ -145,14 +159,18 @@ class PalmPoses:
         crowd = np.zeros(len(poses))
         if len(rest):
             few = rest[ctx.rng.choice(len(rest), size=min(len(rest), RANK_POINTS), replace=False)]
-            crowd = in_spheres(np.broadcast_to(few, (len(order),) + few.shape), centres, ws.radii[index]).sum(axis=2).max(axis=1)
+            crowd = (
+                in_spheres(np.broadcast_to(few, (len(order),) + few.shape), centres, ws.radii[index])
+                .sum(axis=2)
+                .max(axis=1)
+            )
             crowd = crowd * len(rest) / len(few) * len(pick) / count  # on the same scale as ``score``
         ranked = np.flatnonzero(score > 0)
         if len(ranked) == 0:
             return ranked
         # then by the sampled reach (voxel grid: position and pad direction) of every finger on a subsample;
         # a pose where some finger reaches no point is dropped
-        few = pick[: GRID_POINTS]
+        few = pick[:GRID_POINTS]
         n = len(order)
         reach = np.ones((len(ranked), n, len(few)), dtype=bool)
         graded = np.zeros(n, dtype=bool)
@@ -166,14 +184,21 @@ class PalmPoses:
             local_t = np.einsum("kji,kpj->kpi", rot, targets_all[i, few][None] - trans[:, None])
             reach[:, i] = grid.reachable(local_t.reshape(-1, 3), local_d.reshape(-1, 3)).reshape(len(ranked), -1)
         counts = reach.sum(axis=2)  # (K, n)
-        good = counts[:, graded].min(axis=1) * len(pick) / max(len(few), 1) if graded.any() else score[ranked].astype(float)
+        good = (
+            counts[:, graded].min(axis=1) * len(pick) / max(len(few), 1)
+            if graded.any()
+            else score[ranked].astype(float)
+        )
         keep = good > 0
         ranked, good, reach, counts = ranked[keep], good[keep], reach[keep], counts[keep]
         # opposition: some point the last finger reaches must push against the others' mean surface normal
         # (fingers on one side only cannot be force closure); poses without it go to the end
         opposed = np.ones(len(ranked), dtype=bool)
         if graded[-1] and graded[:-1].any() and len(ranked):
-            means = np.einsum("kip,pj->kij", reach[:, :-1].astype(float), normals[few]) / np.maximum(counts[:, :-1], 1)[..., None]
+            means = (
+                np.einsum("kip,pj->kij", reach[:, :-1].astype(float), normals[few])
+                / np.maximum(counts[:, :-1], 1)[..., None]
+            )
             mean = means[:, graded[:-1]].sum(axis=1)
             mean /= np.maximum(np.linalg.norm(mean, axis=1, keepdims=True), 1e-12)
             push = -np.einsum("pj,kj->kp", normals[few], mean)  # (K, points): the last finger's push along −mean
@@ -192,9 +217,11 @@ class PalmPoses:
                 tol = p.reach_tolerance if len(self.hand.finger_dofs(name)) >= 3 else p.low_dof_tolerance
                 local_t = np.einsum("kji,kpj->kpi", rot, targets_all[i, sub][None] - poses[top][:, None, :3, 3])
                 local_d = np.einsum("kji,pj->kpi", rot, -normals[sub])
-                ok, _ = self.maps[name].feasible(local_t.reshape(-1, 3), local_d.reshape(-1, 3), tol, np.radians(finger.pad_angle))
+                ok, _ = self.maps[name].feasible(
+                    local_t.reshape(-1, 3), local_d.reshape(-1, 3), tol, np.radians(finger.pad_angle)
+                )
                 reach_count[:, i] = ok.reshape(len(top), -1).sum(axis=1)
             good = reach_count.min(axis=1) - p.crowd_weight * crowd[top] * len(sub) / len(pick)
             top = top[np.argsort(-good + ctx.rng.random(len(top)) * 0.5)]
-            ranked = np.concatenate([top, ranked[p.rerank:]])
+            ranked = np.concatenate([top, ranked[p.rerank :]])
         return ranked

@@ -1,4 +1,5 @@
 """Primitives ``obb``: each part as a box, its principal-axis bounding box (ablation baseline)."""
+
 from __future__ import annotations
 
 import time
@@ -53,7 +54,11 @@ class OBBFitter:
             start = time.perf_counter()
             pts = obj.mesh.vertices[np.unique(obj.mesh.faces[part.face_ids])]
             if len(pts) < 4:
-                out.append(Primitive(part.label, "unknown", np.zeros(3), np.eye(4), reason=f"only {len(pts)} vertices", method="obb"))
+                out.append(
+                    Primitive(
+                        part.label, "unknown", np.zeros(3), np.eye(4), reason=f"only {len(pts)} vertices", method="obb"
+                    )
+                )
                 continue
             half, pose = principal_box(pts)
             dist = box_surface_distance(pts, half, pose)

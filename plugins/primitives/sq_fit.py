@@ -19,6 +19,7 @@ The cost is Solina–Bajcsy's √(a1a2a3)(F^ε1 − 1) (or the radial distance),
 ``least_squares`` with bounds and a robust loss; the Jacobian is a finite difference computed for
 all parameters in one vectorized evaluation.
 """
+
 from __future__ import annotations
 
 import time
@@ -29,10 +30,36 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial import cKDTree
 
-from gbc_framework.superquadric import E1, E2, K, KX, KY, R, T, canonical_surface, from_canonical, inside_outside, log_inside_outside, to_canonical
+from gbc_framework.superquadric import (
+    E1,
+    E2,
+    KX,
+    KY,
+    K,
+    R,
+    T,
+    canonical_surface,
+    from_canonical,
+    inside_outside,
+    log_inside_outside,
+    to_canonical,
+)
 
 from .sq_noise import denoise_subset, estimate_noise
-from .sq_starts import BEND_STARTS, BENT, BENT_A3, MIRROR_BELOW, RIGID, TAPERED, axis_as_z, bend_start, mirrored_bend, rigid_start, start_frames, taper_start
+from .sq_starts import (
+    BEND_STARTS,
+    BENT,
+    BENT_A3,
+    MIRROR_BELOW,
+    RIGID,
+    TAPERED,
+    axis_as_z,
+    bend_start,
+    mirrored_bend,
+    rigid_start,
+    start_frames,
+    taper_start,
+)
 
 EPS_RANGE = (0.1, 1.0)
 
@@ -100,7 +127,9 @@ def _bounds(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lo[free], hi[free]
 
 
-def _solve(p0: np.ndarray, free: np.ndarray, pts: np.ndarray, opt: FitOptions, max_nfev: int | None = None) -> tuple[np.ndarray, float]:
+def _solve(
+    p0: np.ndarray, free: np.ndarray, pts: np.ndarray, opt: FitOptions, max_nfev: int | None = None
+) -> tuple[np.ndarray, float]:
     lo, hi = _bounds(free)
     x0 = np.clip(p0[free], lo + 1e-9, hi - 1e-9)
     base = p0.copy()
@@ -122,8 +151,20 @@ def _solve(p0: np.ndarray, free: np.ndarray, pts: np.ndarray, opt: FitOptions, m
         r = _residuals(full(xs), pts, opt.cost, bent, tapered)
         return ((r[1:] - r[0]) / h[:, None]).T
 
-    sol = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", loss=opt.loss, f_scale=opt.f_scale, max_nfev=max_nfev or opt.max_nfev, x_scale="jac",
-                        ftol=opt.tolerance, xtol=opt.tolerance, gtol=opt.tolerance)
+    sol = least_squares(
+        fun,
+        x0,
+        jac=jac,
+        bounds=(lo, hi),
+        method="trf",
+        loss=opt.loss,
+        f_scale=opt.f_scale,
+        max_nfev=max_nfev or opt.max_nfev,
+        x_scale="jac",
+        ftol=opt.tolerance,
+        xtol=opt.tolerance,
+        gtol=opt.tolerance,
+    )
     p = full(sol.x)
     return p, float(np.mean(radial_distance(p, pts)))
 
@@ -179,7 +220,9 @@ def _probabilities(weights: np.ndarray | None, count: int) -> np.ndarray | None:
     return w / w.sum()
 
 
-def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generator, weights: np.ndarray | None = None) -> SQFit:
+def fit_superquadric(
+    points: np.ndarray, opt: FitOptions, rng: np.random.Generator, weights: np.ndarray | None = None
+) -> SQFit:
     """Fit and classify; raises ValueError for point sets that cannot define a solid. ``weights``
     (the surface area each point stands for) make the solver's subset even over the surface."""
     start = time.perf_counter()
@@ -196,7 +239,11 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
     sv = np.linalg.svd(q, compute_uv=False)
     if sv[2] < 1e-4 * sv[0]:
         raise ValueError("points are planar or collinear: no solid to fit")
-    pick = slice(None) if len(q) <= opt.fit_points else rng.choice(len(q), opt.fit_points, replace=False, p=_probabilities(weights, len(q)))
+    pick = (
+        slice(None)
+        if len(q) <= opt.fit_points
+        else rng.choice(len(q), opt.fit_points, replace=False, p=_probabilities(weights, len(q)))
+    )
     sub = q[pick]
     noise = 0.0
     if opt.denoise_above > 0 and len(q) >= 50:
@@ -206,7 +253,9 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
             sub = denoise_subset(q, pick, tree)
 
     # each principal axis as z: a short fit for each, then the best one is refined
-    rigid_fits = [_solve(rigid_start(sub, rot), RIGID, sub, opt, max(opt.max_nfev // 3, 8)) for rot in start_frames(sub)]
+    rigid_fits = [
+        _solve(rigid_start(sub, rot), RIGID, sub, opt, max(opt.max_nfev // 3, 8)) for rot in start_frames(sub)
+    ]
     best = min(range(3), key=lambda i: rigid_fits[i][1])
     rigid_fits[best] = _solve(rigid_fits[best][0], RIGID, sub, opt)
     rigid, rigid_err = rigid_fits[best]
@@ -225,7 +274,10 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
             starts.append(axis_as_z(rigid, int(np.argmax(rigid[:3]))))
         tap, tap_err = min((_solve(taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
         screen = max(opt.max_nfev // 3, 8)  # bend starts are screened on a short budget
-        bent, bent_err = min((_solve(bend_start(s, sub, a), BENT, sub, opt, screen) for s in starts for a in BEND_STARTS), key=lambda f: f[1])
+        bent, bent_err = min(
+            (_solve(bend_start(s, sub, a), BENT, sub, opt, screen) for s in starts for a in BEND_STARTS),
+            key=lambda f: f[1],
+        )
         bent, bent_err = _solve(bent, BENT, sub, opt)
         if bent[K] * bent[2] >= opt.min_bend and bent_err > MIRROR_BELOW * rigid_err:  # bent, but fitting poorly
             bent, bent_err = min((bent, bent_err), _solve(mirrored_bend(bent), BENT, sub, opt), key=lambda f: f[1])
@@ -239,9 +291,16 @@ def fit_superquadric(points: np.ndarray, opt: FitOptions, rng: np.random.Generat
         bend_gain = 1.0 - bent_err / max(rigid_err, 1e-12)
         taper_mag = float(max(abs(tap[KX]), abs(tap[KY])))
         bend_angle = float(bent[K] * bent[2])
-        figures.update(taper_gain=tap_gain, bend_gain=bend_gain, taper=taper_mag, bend_angle=bend_angle,
-                       taper_gain_margin=tap_gain - opt.deformation_gain, taper_margin=taper_mag - opt.min_taper,
-                       bend_gain_margin=bend_gain - opt.deformation_gain, bend_margin=bend_angle - opt.min_bend)
+        figures.update(
+            taper_gain=tap_gain,
+            bend_gain=bend_gain,
+            taper=taper_mag,
+            bend_angle=bend_angle,
+            taper_gain_margin=tap_gain - opt.deformation_gain,
+            taper_margin=taper_mag - opt.min_taper,
+            bend_gain_margin=bend_gain - opt.deformation_gain,
+            bend_margin=bend_angle - opt.min_bend,
+        )
         options = []
         if tap_gain > opt.deformation_gain and taper_mag >= opt.min_taper:
             options.append((tap_gain, tap, tap_err, "tapered"))

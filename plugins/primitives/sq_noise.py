@@ -1,4 +1,5 @@
 """Noise of a scanned point set, estimated from local planes, and smoothing of noisy subsets before a fit."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,11 +1,11 @@
 """Starting points of the superquadric fit: the rigid fit's PCA frames, and the tapered and bent
 fits' initial parameters from slices of the points along the shape axis (and the mirrored bend)."""
+
 from __future__ import annotations
 
 import numpy as np
 
-from gbc_framework.superquadric import ALPHA, E1, E2, K, KX, KY, R, T, rotation_vector
-
+from gbc_framework.superquadric import ALPHA, E1, E2, KX, KY, K, R, T, rotation_vector
 
 BENT_A3 = 1.2
 """Upper bound of a bent model's a3 (half its arc length) in units of the part's bounding-box

@@ -1,12 +1,12 @@
 """Random superquadric parts of each of the 7 classes, with noise and partial views, for tests and
 benchmarks of the fitter (ground truth known by construction)."""
+
 from __future__ import annotations
 
 import numpy as np
 
 from gbc_framework.records import PRIMITIVE_KINDS
-
-from gbc_framework.superquadric import ALPHA, E1, E2, K, KX, KY, R, T, sample_model_surface
+from gbc_framework.superquadric import ALPHA, E1, E2, KX, KY, K, R, T, sample_model_surface
 
 BASE = {"box": (0.1, 0.3, 0.1, 0.3), "cylinder": (0.1, 0.3, 0.85, 1.0), "sphere": (0.85, 1.0, 0.85, 1.0)}
 

@@ -4,6 +4,7 @@
 A part that cannot be fitted (too few points, planar or collinear points, non-finite coordinates,
 a solver failure) gets kind ``unknown`` with the reason, and the pipeline goes on.
 """
+
 from __future__ import annotations
 
 import os
@@ -16,7 +17,7 @@ from pydantic import Field
 from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.records import ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
-from gbc_framework.superquadric import ALPHA, E1, E2, K, KX, KY
+from gbc_framework.superquadric import ALPHA, E1, E2, KX, KY, K
 
 from .sq_fit import FitOptions, fit_superquadric
 
@@ -25,16 +26,33 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small SVDs run far slower 
 
 class SuperquadricParams(PluginParams):
     model: Literal["deformable", "rigid"] = Field(
-        "deformable", description="deformable: 15 parameters (tapering, bending) and 7 classes; rigid: plain 11-parameter superellipsoid"
+        "deformable",
+        description="deformable: 15 parameters (tapering, bending) and 7 classes; rigid: plain 11-parameter "
+        "superellipsoid",
     )
-    cost: Literal["solina", "radial"] = Field("solina", description="solina: √(a1a2a3)(F^ε1 − 1); radial: radial Euclidean distance")
-    loss: Literal["linear", "soft_l1", "huber", "cauchy"] = Field("soft_l1", description="robust loss of least_squares (outliers, partial views)")
+    cost: Literal["solina", "radial"] = Field(
+        "solina", description="solina: √(a1a2a3)(F^ε1 − 1); radial: radial Euclidean distance"
+    )
+    loss: Literal["linear", "soft_l1", "huber", "cauchy"] = Field(
+        "soft_l1", description="robust loss of least_squares (outliers, partial views)"
+    )
     fit_points: int = Field(300, ge=20, le=20000, description="points used by the solver (a random subset of the part)")
     max_evaluations: int = Field(40, ge=5, le=1000, description="solver budget per fit (function evaluations)")
-    deformation_gain: float = Field(0.25, ge=0.0, lt=1.0, description="a deformation is kept when it lowers the mean distance by more than this fraction")
+    deformation_gain: float = Field(
+        0.25,
+        ge=0.0,
+        lt=1.0,
+        description="a deformation is kept when it lowers the mean distance by more than this fraction",
+    )
     min_taper: float = Field(0.2, ge=0.0, le=1.0, description="|K| a kept taper must reach")
     min_bend: float = Field(0.3, ge=0.0, le=3.2, description="bend angle k·a3 (rad) a kept bend must reach")
-    denoise_above: float = Field(0.006, ge=0.0, le=0.1, description="estimated noise σ (fraction of the part's size) above which points are smoothed before fitting; 0 disables")
+    denoise_above: float = Field(
+        0.006,
+        ge=0.0,
+        le=0.1,
+        description="estimated noise σ (fraction of the part's size) above which points are smoothed before fitting; "
+        "0 disables",
+    )
     max_points: int = Field(5000, ge=100, description="parts with more vertices are subsampled to this many")
 
 
@@ -66,7 +84,15 @@ class SuperquadricFitter:
             fit = fit_superquadric(pts, self.options, ctx.rng, weights)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
             ctx.warn(f"part {part.label}: no primitive fitted ({exc})")
-            return Primitive(part.label, "unknown", np.zeros(3), np.eye(4), reason=str(exc), method=method, fit_seconds=time.perf_counter() - start)
+            return Primitive(
+                part.label,
+                "unknown",
+                np.zeros(3),
+                np.eye(4),
+                reason=str(exc),
+                method=method,
+                fit_seconds=time.perf_counter() - start,
+            )
         p = fit.params
         return Primitive(
             part_label=part.label,
@@ -84,12 +110,16 @@ class SuperquadricFitter:
         )
 
 
-def part_points(obj: ObjectModel, part: Part, max_points: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def part_points(
+    obj: ObjectModel, part: Part, max_points: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
     """The part's points (:func:`face_points`) and the surface area each stands for."""
     return weighted_face_points(obj.mesh, part.face_ids, max_points, rng)
 
 
-def weighted_face_points(mesh, face_ids: np.ndarray, max_points: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def weighted_face_points(
+    mesh, face_ids: np.ndarray, max_points: int, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
     """The vertices of these faces (with the faces' centroids when there are few), at most
     ``max_points``, each with the area of the part around it: a third of each face's area goes to
     each of its corners (half to the centroid and half to the corners when centroids are added).

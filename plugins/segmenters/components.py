@@ -1,4 +1,5 @@
 """Segmenter ``components``: one part per connected surface component (ablation baseline)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -13,7 +14,10 @@ from gbc_framework.surface import edge_adjacency
 
 class ComponentsParams(PluginParams):
     min_area_fraction: float = Field(
-        0.0, ge=0.0, lt=1.0, description="components with less than this fraction of the total area join the nearest larger one"
+        0.0,
+        ge=0.0,
+        lt=1.0,
+        description="components with less than this fraction of the total area join the nearest larger one",
     )
 
 
@@ -31,7 +35,10 @@ class ComponentsSegmenter:
         small = areas < self.params.min_area_fraction * areas.sum()
         if small.any() and not small.all():
             counts = np.bincount(labels)
-            centroids = np.stack([np.bincount(labels, weights=mesh.triangles_center[:, i]) for i in range(3)], axis=1) / counts[:, None]
+            centroids = (
+                np.stack([np.bincount(labels, weights=mesh.triangles_center[:, i]) for i in range(3)], axis=1)
+                / counts[:, None]
+            )
             big = np.flatnonzero(~small)
             remap = np.arange(len(areas))
             gaps = np.linalg.norm(centroids[small][:, None, :] - centroids[big][None, :, :], axis=2)
@@ -42,4 +49,6 @@ class ComponentsSegmenter:
 
 @hookimpl
 def gbc_segmenters():
-    yield StagePlugin("components", ComponentsSegmenter, ComponentsParams, "one part per connected surface component (baseline)")
+    yield StagePlugin(
+        "components", ComponentsSegmenter, ComponentsParams, "one part per connected surface component (baseline)"
+    )

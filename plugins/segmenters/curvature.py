@@ -19,6 +19,7 @@
 All thresholds are dimensionless (curvature × object radius, areas as fractions), so the defaults
 hold from a 600-vertex CAD spoon to a 200k-vertex scan.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -38,24 +39,72 @@ from .regions import connected_labels, mask_components, merge_regions
 
 
 class CurvatureParams(PluginParams):
-    ring_radius: float = Field(0.1, gt=0.0, le=0.5, description="neighbourhood radius for curvature, as a fraction of the object's radius")
+    ring_radius: float = Field(
+        0.1, gt=0.0, le=0.5, description="neighbourhood radius for curvature, as a fraction of the object's radius"
+    )
     rings: int = Field(0, ge=0, le=64, description="k of the k-ring; 0 chooses it from ring_radius (scale-aware)")
     max_rings: int = Field(12, ge=1, le=64, description="upper bound on k of the k-ring")
-    seed_threshold: float = Field(1.0, gt=0.0, le=100.0, description="faces scoring below this (concaveness × radius) can seed a part")
-    background: float = Field(0.0, ge=0.0, le=1.0, description="fraction of the wide-ring concaveness subtracted (smooth concave walls are not creases)")
-    saddle_gaussian: float = Field(0.0, ge=0.0, le=1000.0, description="a vertex is saddle-shaped when its ring Gaussian curvature × R² is below minus this")
-    saddle_weight: float = Field(0.05, ge=0.0, le=1.0, description="weight of concaveness where the Gaussian curvature is not negative")
-    crease_cost: float = Field(10.0, ge=0.0, le=1000.0, description="extra path cost per unit score when growing regions across a crease")
-    merge_threshold: float = Field(1.5, ge=0.0, le=100.0, description="adjacent parts whose boundary scores less than this on average are merged")
-    level_weight: float = Field(1.0, ge=0.0, le=10.0, description="how much a region's own mean score discounts the strength of its boundaries")
-    min_part_fraction: float = Field(0.02, ge=0.0, lt=0.5, description="parts with less than this fraction of the area join a neighbour")
-    min_part_span: float = Field(0.1, ge=0.0, le=10.0, description="...unless they are thin handles: their bounding box's diagonal at least this fraction of the object's, their area at least a tenth of min_part_fraction...")
-    small_part_crease: float = Field(6.0, ge=0.0, le=1000.0, description="...and their boundary at least this strong (as merge_threshold)")
-    resample_edge: float = Field(0.05, ge=0.0, le=1.0, description="edges longer than this fraction of the object's radius are split before segmenting (labels go back to the input faces); 0 disables")
+    seed_threshold: float = Field(
+        1.0, gt=0.0, le=100.0, description="faces scoring below this (concaveness × radius) can seed a part"
+    )
+    background: float = Field(
+        0.0,
+        ge=0.0,
+        le=1.0,
+        description="fraction of the wide-ring concaveness subtracted (smooth concave walls are not creases)",
+    )
+    saddle_gaussian: float = Field(
+        0.0,
+        ge=0.0,
+        le=1000.0,
+        description="a vertex is saddle-shaped when its ring Gaussian curvature × R² is below minus this",
+    )
+    saddle_weight: float = Field(
+        0.05, ge=0.0, le=1.0, description="weight of concaveness where the Gaussian curvature is not negative"
+    )
+    crease_cost: float = Field(
+        10.0, ge=0.0, le=1000.0, description="extra path cost per unit score when growing regions across a crease"
+    )
+    merge_threshold: float = Field(
+        1.5, ge=0.0, le=100.0, description="adjacent parts whose boundary scores less than this on average are merged"
+    )
+    level_weight: float = Field(
+        1.0, ge=0.0, le=10.0, description="how much a region's own mean score discounts the strength of its boundaries"
+    )
+    min_part_fraction: float = Field(
+        0.02, ge=0.0, lt=0.5, description="parts with less than this fraction of the area join a neighbour"
+    )
+    min_part_span: float = Field(
+        0.1,
+        ge=0.0,
+        le=10.0,
+        description="...unless they are thin handles: their bounding box's diagonal at least this fraction of the "
+        "object's, their area at least a tenth of min_part_fraction...",
+    )
+    small_part_crease: float = Field(
+        6.0, ge=0.0, le=1000.0, description="...and their boundary at least this strong (as merge_threshold)"
+    )
+    resample_edge: float = Field(
+        0.05,
+        ge=0.0,
+        le=1.0,
+        description="edges longer than this fraction of the object's radius are split before segmenting (labels go "
+        "back to the input faces); 0 disables",
+    )
     max_resampled_faces: int = Field(300_000, ge=1000, description="upper bound on the resampled copy's faces")
-    fit_merge: float = Field(0.03, ge=0.0, le=1.0, description="adjacent parts whose union one superellipsoid fits within this mean distance (fraction of the object's radius)...; 0 disables the fit check")
-    fit_merge_ratio: float = Field(1.5, ge=1.0, le=100.0, description="...and within this many times the parts' own mean distance are merged")
-    min_seed_fraction: float = Field(0.003, ge=0.0, lt=0.5, description="smallest seed region, as a fraction of the area")
+    fit_merge: float = Field(
+        0.03,
+        ge=0.0,
+        le=1.0,
+        description="adjacent parts whose union one superellipsoid fits within this mean distance (fraction of the "
+        "object's radius)...; 0 disables the fit check",
+    )
+    fit_merge_ratio: float = Field(
+        1.5, ge=1.0, le=100.0, description="...and within this many times the parts' own mean distance are merged"
+    )
+    min_seed_fraction: float = Field(
+        0.003, ge=0.0, lt=0.5, description="smallest seed region, as a fraction of the area"
+    )
 
 
 class CurvatureSegmenter:
@@ -87,12 +136,16 @@ def segment_resampled(mesh, prm: "CurvatureParams") -> tuple[np.ndarray, dict]:
     estimate = float((mesh.area_faces / (0.433 * max_edge**2)).clip(min=1).sum())
     if estimate > prm.max_resampled_faces:
         max_edge *= np.sqrt(estimate / prm.max_resampled_faces)
-    vertices, faces, origin = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=max_edge, return_index=True)
+    vertices, faces, origin = trimesh.remesh.subdivide_to_size(
+        mesh.vertices, mesh.faces, max_edge=max_edge, return_index=True
+    )
     fine = type(mesh)(vertices, faces, process=False)  # the same face graph as the input's
     fine.merge_vertices()
     fine_labels, info = segment_mesh(fine, prm)
     k = int(fine_labels.max()) + 1
-    votes = np.bincount(origin * k + fine_labels, weights=fine.area_faces, minlength=len(mesh.faces) * k).reshape(len(mesh.faces), k)
+    votes = np.bincount(origin * k + fine_labels, weights=fine.area_faces, minlength=len(mesh.faces) * k).reshape(
+        len(mesh.faces), k
+    )
     labels = connected_labels(mesh, votes.argmax(axis=1))
     info.update(resampled_faces=int(len(faces)), parts=int(labels.max()) + 1)
     return labels, info
@@ -130,7 +183,9 @@ def segment_mesh(mesh, prm: CurvatureParams) -> tuple[np.ndarray, dict]:
     centers = mesh.triangles_center
     step = np.linalg.norm(centers[adj[:, 0]] - centers[adj[:, 1]], axis=1)
     cost = step * (1.0 + prm.crease_cost * edge_score) + 1e-12
-    w = coo_matrix((np.r_[cost, cost], (np.r_[adj[:, 0], adj[:, 1]], np.r_[adj[:, 1], adj[:, 0]])), shape=(n_faces, n_faces)).tocsr()
+    w = coo_matrix(
+        (np.r_[cost, cost], (np.r_[adj[:, 0], adj[:, 1]], np.r_[adj[:, 1], adj[:, 0]])), shape=(n_faces, n_faces)
+    ).tocsr()
     sources = np.flatnonzero(seed_ok)
     dist, _, source = dijkstra(w, directed=False, indices=sources, min_only=True, return_predecessors=True)
     reached = source >= 0
@@ -138,11 +193,26 @@ def segment_mesh(mesh, prm: CurvatureParams) -> tuple[np.ndarray, dict]:
     if (~reached).any():  # pieces without a seed of their own: their own components
         labels[~reached] = labels.max() + 1 + mask_components(mesh, ~reached)[~reached]
     labels = connected_labels(mesh, labels)
-    labels = merge_regions(mesh, labels, edge_score, prm.min_part_fraction, prm.merge_threshold, score_f, prm.level_weight, prm.min_part_span, prm.small_part_crease)
+    labels = merge_regions(
+        mesh,
+        labels,
+        edge_score,
+        prm.min_part_fraction,
+        prm.merge_threshold,
+        score_f,
+        prm.level_weight,
+        prm.min_part_span,
+        prm.small_part_crease,
+    )
     info.update(seeds=int(seed_label.max() + 1), parts=int(labels.max() + 1))
     return labels, info
 
 
 @hookimpl
 def gbc_segmenters():
-    yield StagePlugin("curvature", CurvatureSegmenter, CurvatureParams, "parts split at deep concavities (multi-ring concaveness and Gaussian curvature, minima rule)")
+    yield StagePlugin(
+        "curvature",
+        CurvatureSegmenter,
+        CurvatureParams,
+        "parts split at deep concavities (multi-ring concaveness and Gaussian curvature, minima rule)",
+    )

@@ -10,6 +10,7 @@
   Gaussian curvature in 1/m². Scaled by the object's radius R they are dimensionless, so the same
   thresholds apply to a coarse CAD spoon and a dense scan.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -41,7 +42,9 @@ def vertex_adjacency(mesh: trimesh.Trimesh) -> csr_matrix:
     edges = mesh.edges_unique
     n = len(mesh.vertices)
     ones = np.ones(len(edges))
-    return coo_matrix((np.r_[ones, ones], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])), shape=(n, n)).tocsr()
+    return coo_matrix(
+        (np.r_[ones, ones], (np.r_[edges[:, 0], edges[:, 1]], np.r_[edges[:, 1], edges[:, 0]])), shape=(n, n)
+    ).tocsr()
 
 
 def ring_count(mesh: trimesh.Trimesh, ring_radius: float, max_rings: int) -> int:
@@ -59,7 +62,9 @@ def ring_integrate(adjacency: csr_matrix, values: np.ndarray, rings: int) -> np.
     return out
 
 
-def curvature_fields(mesh: trimesh.Trimesh, ring_radius: float = 0.05, max_rings: int = 12, wide: int = 3, rings: int = 0) -> CurvatureFields:
+def curvature_fields(
+    mesh: trimesh.Trimesh, ring_radius: float = 0.05, max_rings: int = 12, wide: int = 3, rings: int = 0
+) -> CurvatureFields:
     """Concaveness and Gaussian curvature densities over k-ring neighbourhoods; k = ``rings``, or
     (0) the k whose ring reaches ``ring_radius`` × the object's radius, at most ``max_rings``."""
     n = len(mesh.vertices)
@@ -86,5 +91,7 @@ def curvature_fields(mesh: trimesh.Trimesh, ring_radius: float = 0.05, max_rings
     concave_density = concave_ring / area
     gaussian_density = ring_integrate(adjacency, defects, rings) / area
     extra = (wide - 1) * rings
-    wide_density = ring_integrate(adjacency, concave_ring, extra) / np.maximum(ring_integrate(adjacency, area, extra), 1e-300)
+    wide_density = ring_integrate(adjacency, concave_ring, extra) / np.maximum(
+        ring_integrate(adjacency, area, extra), 1e-300
+    )
     return CurvatureFields(concave_density * radius, wide_density * radius, gaussian_density * radius**2, rings, radius)

@@ -10,6 +10,7 @@ is fitted no worse than the larger piece alone (within ABSORB_LIMIT × ``toleran
 handle's side patch. Fits are rigid (no tapering or bending): three times faster, and a bent part's
 pieces are left apart rather than risk merging a handle into its body.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -39,7 +40,9 @@ def fit_distance(mesh, faces: np.ndarray, options: FitOptions) -> float:
     return float(fit.chamfer_rel * np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
 
 
-def merge_by_fit(mesh, labels: np.ndarray, tolerance: float, ratio: float, options: FitOptions | None = None) -> tuple[np.ndarray, int]:
+def merge_by_fit(
+    mesh, labels: np.ndarray, tolerance: float, ratio: float, options: FitOptions | None = None
+) -> tuple[np.ndarray, int]:
     """Greedy merging, best-fitting union first; returns the labels (0..k−1) and the merge count.
 
     Every label must be one connected set of faces (the union of two adjacent ones then is too)."""

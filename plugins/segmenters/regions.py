@@ -1,5 +1,6 @@
 """Face-region helpers shared by the segmenters: connected labels, and merging of regions across
 weak boundaries or below a size."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -80,7 +81,14 @@ def merge_regions(
         elif small.any():
             i = int(np.argmax(np.where(small, blen, -1.0)))
             if strength[i] >= small_part_crease:
-                handles = [r for r in (a[i], b[i]) if small_region[r] and _is_long(labels == r, areas, centers, object_span, min_part_span, 0.1 * min_part_fraction * total)]
+                handles = [
+                    r
+                    for r in (a[i], b[i])
+                    if small_region[r]
+                    and _is_long(
+                        labels == r, areas, centers, object_span, min_part_span, 0.1 * min_part_fraction * total
+                    )
+                ]
                 if handles:
                     for r in handles:
                         kept |= labels == r
@@ -92,7 +100,12 @@ def merge_regions(
     return labels
 
 
-def _is_long(mask: np.ndarray, areas: np.ndarray, centers: np.ndarray, object_span: float, min_span: float, min_area: float) -> bool:
-    """A region whose bounding box's diagonal is at least ``min_span`` × the object's and whose area is at least ``min_area``."""
+def _is_long(
+    mask: np.ndarray, areas: np.ndarray, centers: np.ndarray, object_span: float, min_span: float, min_area: float
+) -> bool:
+    """A region whose bounding box's diagonal is at least ``min_span`` × the object's and whose area
+    is at least ``min_area``."""
     pts = centers[mask]
-    return bool(areas[mask].sum() >= min_area and np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)) >= min_span * object_span)
+    return bool(
+        areas[mask].sum() >= min_area and np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)) >= min_span * object_span
+    )

@@ -6,6 +6,7 @@ concave creases). The smallest eigenvectors of the normalized Laplacian embed th
 & Weiss); the number of parts is the largest eigengap up to ``max_parts`` (or fixed); k-means
 clusters the embedding. Labels are then split into connected regions and small regions absorbed.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -25,9 +26,18 @@ from .regions import connected_labels, merge_regions
 class SpectralParams(PluginParams):
     parts: int = Field(0, ge=0, le=50, description="number of parts; 0 chooses it by the largest eigengap")
     max_parts: int = Field(5, ge=2, le=50, description="upper bound when the number of parts is chosen automatically")
-    convex_weight: float = Field(0.1, gt=0.0, le=1.0, description="η of convex edges in the angular distance (concave edges: 1)")
-    patches: int = Field(3000, ge=100, le=100_000, description="the face graph is coarsened to about this many nodes before the eigenproblem")
-    min_part_fraction: float = Field(0.02, ge=0.0, lt=0.5, description="parts with less than this fraction of the area join a neighbour")
+    convex_weight: float = Field(
+        0.1, gt=0.0, le=1.0, description="η of convex edges in the angular distance (concave edges: 1)"
+    )
+    patches: int = Field(
+        3000,
+        ge=100,
+        le=100_000,
+        description="the face graph is coarsened to about this many nodes before the eigenproblem",
+    )
+    min_part_fraction: float = Field(
+        0.02, ge=0.0, lt=0.5, description="parts with less than this fraction of the area join a neighbour"
+    )
 
 
 class SpectralSegmenter:
@@ -55,7 +65,9 @@ def spectral_labels(mesh, prm: SpectralParams, rng: np.random.Generator) -> tupl
     m = int(patch.max()) + 1
     pa, pb = patch[adj[:, 0]], patch[adj[:, 1]]
     cross = pa != pb
-    affinity = coo_matrix((np.r_[w[cross], w[cross]], (np.r_[pa[cross], pb[cross]], np.r_[pb[cross], pa[cross]])), shape=(m, m)).tocsr()
+    affinity = coo_matrix(
+        (np.r_[w[cross], w[cross]], (np.r_[pa[cross], pb[cross]], np.r_[pb[cross], pa[cross]])), shape=(m, m)
+    ).tocsr()
     degree = np.asarray(affinity.sum(axis=1)).ravel()
     inv_sqrt = diags(1.0 / np.sqrt(np.maximum(degree, 1e-12)))
     lap = identity(m, format="csr") - inv_sqrt @ affinity @ inv_sqrt
@@ -86,4 +98,9 @@ def _patches(mesh, target: int) -> np.ndarray:
 
 @hookimpl
 def gbc_segmenters():
-    yield StagePlugin("spectral", SpectralSegmenter, SpectralParams, "spectral clustering of the face graph with concavity-aware affinities (ablation)")
+    yield StagePlugin(
+        "spectral",
+        SpectralSegmenter,
+        SpectralParams,
+        "spectral clustering of the face graph with concavity-aware affinities (ablation)",
+    )

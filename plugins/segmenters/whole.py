@@ -1,4 +1,5 @@
 """Segmenter ``whole``: the whole object is one part (ablation baseline)."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,5 @@
 """Baseline selectors for ablations: ``smallest``, ``most-elongated`` and ``random``."""
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -15,26 +16,46 @@ def _pick(scores: dict[int, float], method: str) -> Selection:
     return Selection(best, scores, method=method)
 
 
-class SmallestSelector:
+MIN_AREA_FRACTION = 0.01
+"""Parts below this share of the surface (scan debris) do not compete in the shape baselines."""
+
+
+class ShapeBaseline:
+    """A baseline that scores every competing part by one shape figure and takes the highest."""
+
+    method = ""
+
+    def __init__(self, params: NoParams):
+        pass
+
+    def score(self, part: Part) -> float:
+        raise NotImplementedError
+
+    def select(
+        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+    ) -> Selection:
+        total = sum(p.area for p in parts)
+        return _pick(
+            {p.label: self.score(p) if p.area >= MIN_AREA_FRACTION * total else -np.inf for p in parts}, self.method
+        )
+
+
+class SmallestSelector(ShapeBaseline):
     """The part with the smallest area (of the parts above 1 % of the surface)."""
 
-    def __init__(self, params: NoParams):
-        pass
+    method = "smallest"
 
-    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection:
-        total = sum(p.area for p in parts)
-        return _pick({p.label: (-p.area if p.area >= 0.01 * total else -np.inf) for p in parts}, "smallest")
+    def score(self, part: Part) -> float:
+        return -part.area
 
 
-class MostElongatedSelector:
+class MostElongatedSelector(ShapeBaseline):
     """The part whose principal extents are the most elongated (longest / middle)."""
 
-    def __init__(self, params: NoParams):
-        pass
+    method = "most-elongated"
 
-    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection:
-        total = sum(p.area for p in parts)
-        return _pick({p.label: (float(p.extents[0] / max(p.extents[1], 1e-9)) if p.area >= 0.01 * total else -np.inf) for p in parts}, "most-elongated")
+    def score(self, part: Part) -> float:
+        return float(part.extents[0] / max(part.extents[1], 1e-9))
 
 
 class RandomSelector:
@@ -43,7 +64,9 @@ class RandomSelector:
     def __init__(self, params: NoParams):
         pass
 
-    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection:
+    def select(
+        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+    ) -> Selection:
         scores = {p.label: float(ctx.rng.random()) for p in parts}
         return _pick(scores, "random")
 

@@ -5,9 +5,10 @@ The fitter's class is a chain of threshold decisions (cross-section ε2 and prof
 a threshold flips class with the fitter's random point subset: a spatula's handle came out as a
 cylinder on two seeds and as a tapered cylinder on the third, which flipped the selector's choice.
 Each decision is softened over the fitter's own seed-to-seed spread (``SPREAD``, measured on
-catalogue meshes with 0.3 mm scan noise by ``benchmarks/selection.py``, rounded): a margin of 0 is a coin flip, a margin of one
-spread or more is certain. The selector averages its pair probabilities over these classes.
+catalogue meshes with 0.3 mm scan noise by ``benchmarks/selection.py``, rounded): a margin of 0 is
+a coin flip, a margin of one spread or more is certain. The selector averages its pair probabilities over these classes.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -39,8 +40,9 @@ def _sure(margin: float, spread: float) -> float:
     return float(np.clip(0.5 + 0.5 * margin / spread, 0.0, 1.0))
 
 
-def class_distribution(kind: str, epsilon: tuple[float, float], margins: Mapping[str, float],
-                       spread: FitSpread = SPREAD) -> list[tuple[str, float]]:
+def class_distribution(
+    kind: str, epsilon: tuple[float, float], margins: Mapping[str, float], spread: FitSpread = SPREAD
+) -> list[tuple[str, float]]:
     """(class, probability) pairs for a fitted part, most likely first. A fit without the
     decision figures (another fitter, a failed fit) keeps its class with probability 1."""
     needed = ("taper_gain_margin", "taper_margin", "bend_gain_margin", "bend_margin")

@@ -1,5 +1,6 @@
 """The selectors' own ``gbc`` subcommands: ``train-selector`` (the ``mlp`` pair model),
 ``train-ranker`` (the ``ranker``) and ``example`` (catalogue objects, and the core's examples)."""
+
 from __future__ import annotations
 
 import argparse
@@ -15,7 +16,8 @@ from gbc_framework.errors import GBCError
 from gbc_framework.examples import EXAMPLES, make_example
 
 from . import pair_model, ranker_model
-from .catalogue import TEMPLATES, catalogue_table, object_mesh
+from .catalogue import TEMPLATES, catalogue_table
+from .catalogue_objects import object_mesh
 from .fragments import FRAGMENT_RATE
 from .mlp_training import train
 from .ranker_training import train_ranker
@@ -26,17 +28,41 @@ DEFAULT_WORKERS = min(os.cpu_count() or 1, 8)
 
 def train_selector_arguments(tr: argparse.ArgumentParser) -> None:
     tr.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (the shipped weights use 0)")
-    tr.add_argument("-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)")
+    tr.add_argument(
+        "-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)"
+    )
     tr.add_argument("--variants", type=int, default=400, metavar="N", help="variants of each catalogue object")
     tr.add_argument("--epochs", type=int, default=60, metavar="N")
-    tr.add_argument("--members", type=int, default=5, metavar="N", help="MLPs trained (own draws and initialisations) whose mean decides (default 5)")
-    tr.add_argument("--workers", type=int, default=DEFAULT_WORKERS, metavar="N",
-                    help="processes sharing the work (default: one per CPU); the weights do not depend on it")
-    tr.add_argument("--realistic", type=int, default=3, metavar="N",
-                    help="also train on N segmented and fitted variants of every catalogue object (default 3; 0: exact descriptions only)")
-    tr.add_argument("--fragments", type=float, default=FRAGMENT_RATE, metavar="P",
-                    help="probability that a long part people do not grasp (shaft, blade) is cut into 2-4 pieces in a variant, "
-                         f"as real segmentations cut them (default {FRAGMENT_RATE:g}; 0: whole parts only)")
+    tr.add_argument(
+        "--members",
+        type=int,
+        default=5,
+        metavar="N",
+        help="MLPs trained (own draws and initialisations) whose mean decides (default 5)",
+    )
+    tr.add_argument(
+        "--workers",
+        type=int,
+        default=DEFAULT_WORKERS,
+        metavar="N",
+        help="processes sharing the work (default: one per CPU); the weights do not depend on it",
+    )
+    tr.add_argument(
+        "--realistic",
+        type=int,
+        default=3,
+        metavar="N",
+        help="also train on N segmented and fitted variants of every catalogue object (default 3; 0: exact "
+        "descriptions only)",
+    )
+    tr.add_argument(
+        "--fragments",
+        type=float,
+        default=FRAGMENT_RATE,
+        metavar="P",
+        help="probability that a long part people do not grasp (shaft, blade) is cut into 2-4 pieces in a variant, "
+        f"as real segmentations cut them (default {FRAGMENT_RATE:g}; 0: whole parts only)",
+    )
 
 
 def run_train_selector(args: argparse.Namespace, ctx: CommandContext) -> int:
@@ -47,24 +73,50 @@ def run_train_selector(args: argparse.Namespace, ctx: CommandContext) -> int:
         raise GBCError(f"train-selector: --workers must be at least 1 (got {args.workers})")
     if not 0.0 <= args.fragments <= 1.0:
         raise GBCError(f"train-selector: --fragments must be a probability between 0 and 1 (got {args.fragments})")
-    weights, figures = train(seed=args.seed, variants=args.variants, epochs=args.epochs, realistic=args.realistic, members=args.members,
-                             workers=args.workers, fragments=args.fragments)
+    weights, figures = train(
+        seed=args.seed,
+        variants=args.variants,
+        epochs=args.epochs,
+        realistic=args.realistic,
+        members=args.members,
+        workers=args.workers,
+        fragments=args.fragments,
+    )
     atomic_write(out, weights.save)
-    print(f"trained {weights.members} MLP{'s' if weights.members > 1 else ''} on {weights.meta['samples']:,} pairs in "
-          f"{figures['train_seconds']:.1f} s (seed {args.seed})")
-    print(f"held-back variants: pair accuracy {figures['pair_accuracy']:.1%} (clean), {figures['pair_accuracy_perturbed']:.1%} (perturbed); "
-          f"object accuracy {figures['object_accuracy']:.1%}")
+    print(
+        f"trained {weights.members} MLP{'s' if weights.members > 1 else ''} on {weights.meta['samples']:,} pairs in "
+        f"{figures['train_seconds']:.1f} s (seed {args.seed})"
+    )
+    print(
+        f"held-back variants: pair accuracy {figures['pair_accuracy']:.1%} (clean), "
+        f"{figures['pair_accuracy_perturbed']:.1%} (perturbed); "
+        f"object accuracy {figures['object_accuracy']:.1%}"
+    )
     print(f"-> {out}")
     return 0
 
 
 def train_ranker_arguments(rk: argparse.ArgumentParser) -> None:
-    rk.add_argument("labels", nargs="+", metavar="LABELS.json", help="labels.json files of real objects (their meshes beside them)")
-    rk.add_argument("-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)")
-    rk.add_argument("--workers", type=int, default=DEFAULT_WORKERS, metavar="N",
-                    help="processes segmenting and fitting the objects (default: one per CPU); the weights do not depend on it")
-    rk.add_argument("--catalogue-variants", type=int, default=3, metavar="N",
-                    help="segmented variants of every catalogue object also trained on (default 3; 0: none)")
+    rk.add_argument(
+        "labels", nargs="+", metavar="LABELS.json", help="labels.json files of real objects (their meshes beside them)"
+    )
+    rk.add_argument(
+        "-o", "--output", metavar="WEIGHTS", help="weights file to write (default: the package's own weights file)"
+    )
+    rk.add_argument(
+        "--workers",
+        type=int,
+        default=DEFAULT_WORKERS,
+        metavar="N",
+        help="processes segmenting and fitting the objects (default: one per CPU); the weights do not depend on it",
+    )
+    rk.add_argument(
+        "--catalogue-variants",
+        type=int,
+        default=3,
+        metavar="N",
+        help="segmented variants of every catalogue object also trained on (default 3; 0: none)",
+    )
 
 
 def run_train_ranker(args: argparse.Namespace, ctx: CommandContext) -> int:
@@ -76,10 +128,14 @@ def run_train_ranker(args: argparse.Namespace, ctx: CommandContext) -> int:
     start = time.perf_counter()
     weights, meta = train_ranker(args.labels, catalogue_variants=args.catalogue_variants, workers=args.workers)
     atomic_write(out, weights.save)
-    print(f"trained on {meta['real_objects']} real objects × {len(meta['pipeline_seeds'])} pipeline seeds and "
-          f"{meta['catalogue_objects']} catalogue objects in {time.perf_counter() - start:.0f} s")
-    print(f"training objects: best part chosen on {meta['training_right']}/{meta['training_answerable']} that have one "
-          "(not a measure of generalisation: benchmarks/selection_cv.py cross-validates)")
+    print(
+        f"trained on {meta['real_objects']} real objects × {len(meta['pipeline_seeds'])} pipeline seeds and "
+        f"{meta['catalogue_objects']} catalogue objects in {time.perf_counter() - start:.0f} s"
+    )
+    print(
+        f"training objects: best part chosen on {meta['training_right']}/{meta['training_answerable']} that have one "
+        "(not a measure of generalisation: benchmarks/selection_cv.py cross-validates)"
+    )
     print(f"-> {out}")
     return 0
 
@@ -88,8 +144,18 @@ def example_arguments(e: argparse.ArgumentParser) -> None:
     e.add_argument("name", nargs="?", metavar="NAME", help="example name (see --list)")
     e.add_argument("-o", "--output", metavar="MESH", help="output mesh file (.ply, .obj, .stl, .off, .glb)")
     e.add_argument("--list", action="store_true", help="list the examples")
-    e.add_argument("--catalogue", action="store_true", help="print the catalogue of synthetic objects (with the part people grasp) as a markdown table")
-    e.add_argument("--seed", type=int, default=0, metavar="N", help="variant of a catalogue object (sizes are drawn from its ranges)")
+    e.add_argument(
+        "--catalogue",
+        action="store_true",
+        help="print the catalogue of synthetic objects (with the part people grasp) as a markdown table",
+    )
+    e.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        metavar="N",
+        help="variant of a catalogue object (sizes are drawn from its ranges)",
+    )
 
 
 def run_example(args: argparse.Namespace, ctx: CommandContext) -> int:
@@ -114,7 +180,9 @@ def run_example(args: argparse.Namespace, ctx: CommandContext) -> int:
         raise GBCError(f"unknown example {args.name!r}; choose one of: {', '.join(names)}")
     out = Path(args.output)
     if out.suffix.lower() not in MESH_SUFFIXES:
-        raise GBCError(f"example: cannot write {out.suffix or 'a file without extension'}; use .ply, .obj, .stl, .off or .glb")
+        raise GBCError(
+            f"example: cannot write {out.suffix or 'a file without extension'}; use .ply, .obj, .stl, .off or .glb"
+        )
     atomic_write(out, lambda tmp: mesh.export(tmp, file_type=out.suffix.lower()[1:]))
     print(f"wrote {out}: {args.name}, {len(mesh.faces)} faces, {len(mesh.vertices)} vertices")
     return 0
@@ -123,6 +191,15 @@ def run_example(args: argparse.Namespace, ctx: CommandContext) -> int:
 @hookimpl
 def gbc_subcommands():
     yield Subcommand("example", run_example, example_arguments, "write a procedurally generated example object")
-    yield Subcommand("train-selector", run_train_selector, train_selector_arguments, "train the MLP grasp-part selector on the synthetic catalogue")
-    yield Subcommand("train-ranker", run_train_ranker, train_ranker_arguments,
-                     "train the ranker grasp-part selector on real labelled objects and the catalogue")
+    yield Subcommand(
+        "train-selector",
+        run_train_selector,
+        train_selector_arguments,
+        "train the MLP grasp-part selector on the synthetic catalogue",
+    )
+    yield Subcommand(
+        "train-ranker",
+        run_train_ranker,
+        train_ranker_arguments,
+        "train the ranker grasp-part selector on real labelled objects and the catalogue",
+    )

@@ -23,6 +23,7 @@ larger of the two parts' longest semi-axes:
 
 Only ratios and angles enter, so the features do not depend on the object's scale or pose.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -72,7 +73,7 @@ def symmetry_axes(params: np.ndarray) -> np.ndarray:
     and ellipsoids the axis whose semi-axis differs most from the other two, in ratio: the longest
     when rod-shaped (ROD) or prolate (s1/s2 ≥ s2/s3), else the shortest. Which of two near-equal
     semi-axes a fit calls z is arbitrary (it changed with the fitter's seed); this choice is not."""
-    from gbc_framework.superquadric import A, E1, E2, K, KX, KY, R, rotation_matrices
+    from gbc_framework.superquadric import E1, E2, KX, KY, A, K, R, rotation_matrices
     from gbc_plugins.primitives.sq_fit import ROUND  # the fitter's class cut
 
     p = np.asarray(params, dtype=float).reshape(-1, 15)
@@ -104,8 +105,12 @@ def axial_position(centroids: np.ndarray, params: np.ndarray) -> np.ndarray:
 
 def position_features(centroids_a, params_a, centroids_b, params_b) -> tuple[np.ndarray, ...]:
     """The four position features of pairs: radial and axial position of A in B, then of B in A."""
-    return (radial_position(centroids_a, params_b), radial_position(centroids_b, params_a),
-            axial_position(centroids_a, params_b), axial_position(centroids_b, params_a))
+    return (
+        radial_position(centroids_a, params_b),
+        radial_position(centroids_b, params_a),
+        axial_position(centroids_a, params_b),
+        axial_position(centroids_b, params_a),
+    )
 
 
 def pair_features(kind_a, sizes_a, kind_b, sizes_b, rel_ab=None, rel_ba=None, ax_ab=None, ax_ba=None) -> np.ndarray:
@@ -116,7 +121,9 @@ def pair_features(kind_a, sizes_a, kind_b, sizes_b, rel_ab=None, rel_ba=None, ax
     d = np.maximum(sa[:, :1], sb[:, :1])
 
     def part(kinds, s):
-        return np.hstack([one_hot(np.asarray(kinds).reshape(-1)), s / d, np.log(s[:, :1] / s[:, 2:]), np.log(s[:, 1:2] / s[:, 2:])])
+        return np.hstack(
+            [one_hot(np.asarray(kinds).reshape(-1)), s / d, np.log(s[:, :1] / s[:, 2:]), np.log(s[:, 1:2] / s[:, 2:])]
+        )
 
     va, vb = sa.prod(axis=1, keepdims=True), sb.prod(axis=1, keepdims=True)
     between = np.hstack([np.log(va / vb), np.log(sa[:, :1] / sb[:, :1]), np.log(sa[:, 2:] / sb[:, 2:])])
@@ -125,4 +132,6 @@ def pair_features(kind_a, sizes_a, kind_b, sizes_b, rel_ab=None, rel_ba=None, ax
     rba = np.zeros(n) if rel_ba is None else np.asarray(rel_ba, dtype=float).reshape(n)
     aab = np.zeros(n) if ax_ab is None else np.asarray(ax_ab, dtype=float).reshape(n)
     aba = np.zeros(n) if ax_ba is None else np.asarray(ax_ba, dtype=float).reshape(n)
-    return np.hstack([part(kind_a, sa), part(kind_b, sb), between, rab[:, None], rba[:, None], aab[:, None], aba[:, None]])
+    return np.hstack(
+        [part(kind_a, sa), part(kind_b, sb), between, rab[:, None], rba[:, None], aab[:, None], aba[:, None]]
+    )

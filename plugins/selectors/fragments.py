@@ -6,6 +6,7 @@ model trained on whole parts has no reason to let it lose. Training variants the
 replace a long part that people do not grasp (a shaft, a blade, a hammer's head) by 2–4 collinear
 pieces along its length. Grasp parts are left whole: when one is cut, any of its pieces is right.
 """
+
 from __future__ import annotations
 
 from dataclasses import replace
@@ -14,7 +15,7 @@ import numpy as np
 
 from gbc_framework.superquadric import rotation_matrices
 
-from .catalogue import PlacedPart
+from .catalogue_objects import PlacedPart
 
 FRAGMENT_RATE = 0.25
 """Probability that an eligible part of a training variant is cut into pieces."""
@@ -29,8 +30,9 @@ SHARE_CONCENTRATION = 2.0
 """Dirichlet concentration of the pieces' length shares (2: uneven, rarely a sliver)."""
 
 
-def fragment_parts(placed: list[PlacedPart], grasp: tuple[str, ...], rng: np.random.Generator,
-                   rate: float = FRAGMENT_RATE) -> list[PlacedPart]:
+def fragment_parts(
+    placed: list[PlacedPart], grasp: tuple[str, ...], rng: np.random.Generator, rate: float = FRAGMENT_RATE
+) -> list[PlacedPart]:
     """The variant's parts with some long non-grasp parts replaced by pieces along their longest
     axis (names ``name#i``, same class, pose and cross-section). ``rate`` 0 draws nothing from
     ``rng``: the training pairs are then those of the catalogue's whole parts."""
@@ -40,8 +42,12 @@ def fragment_parts(placed: list[PlacedPart], grasp: tuple[str, ...], rng: np.ran
     for p in placed:
         sizes = p.part.sizes
         ordered = np.sort(sizes)
-        if (p.part.name in grasp or p.part.kind not in FRAGMENT_KINDS or ordered[2] < LONG * ordered[1]
-                or rng.random() >= rate):
+        if (
+            p.part.name in grasp
+            or p.part.kind not in FRAGMENT_KINDS
+            or ordered[2] < LONG * ordered[1]
+            or rng.random() >= rate
+        ):
             out.append(p)
             continue
         axis = int(np.argmax(sizes))

@@ -2,6 +2,7 @@
 segmented and fitted by the pipeline's own stages, and each segment's target, the votes of the one
 labelled part it covers (Table I's rule: a segment covering two labelled parts, or none, is never
 right)."""
+
 from __future__ import annotations
 
 import json
@@ -23,7 +24,8 @@ from gbc_framework.pipeline import Pipeline
 from gbc_framework.records import ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
 
-from .catalogue import CATALOGUE, place_parts, placed_mesh
+from .catalogue import CATALOGUE
+from .catalogue_objects import place_parts, placed_mesh
 from .realistic import default_stages, face_parts
 
 
@@ -108,7 +110,9 @@ class SegmentedObject:
         return bool(self.votes.max() > 0)
 
 
-def part_votes(entry: dict, face_labels: np.ndarray, parts: Sequence[Part]) -> tuple[np.ndarray, tuple[tuple[str, ...], ...]]:
+def part_votes(
+    entry: dict, face_labels: np.ndarray, parts: Sequence[Part]
+) -> tuple[np.ndarray, tuple[tuple[str, ...], ...]]:
     """Votes each part earns when chosen, and the labelled parts it covers."""
     votes = {p["part"]: p["votes"] for p in entry["parts"]}
     covers = tuple(tuple(chosen_parts(entry, face_labels, p.label)) for p in parts)
@@ -133,8 +137,12 @@ def _segment_job(job: tuple) -> SegmentedObject:
     return segment_labelled(item, seed, config)
 
 
-def segment_all(items: Sequence[LabelledObject], seeds: Sequence[int], workers: int = 1,
-                pipeline_config: dict[str, Any] | None = None) -> list[SegmentedObject]:
+def segment_all(
+    items: Sequence[LabelledObject],
+    seeds: Sequence[int],
+    workers: int = 1,
+    pipeline_config: dict[str, Any] | None = None,
+) -> list[SegmentedObject]:
     """:func:`segment_labelled` for every object and pipeline seed (objects first, seeds inside),
     on ``workers`` processes; the result does not depend on their number."""
     return _map(_segment_job, [(item, seed, pipeline_config) for item in items for seed in seeds], workers)
@@ -149,9 +157,15 @@ def segment_catalogue(template_index: int, variant: int, seed: int = 0) -> Segme
     placed = place_parts(template, rng)
     obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"catalogue/{template.name}-{variant}", bodies="all")
     segmenter, fitter = default_stages()
-    seg = segmenter.segment(obj, RunContext(seed, np.random.default_rng([seed, template_index, variant, 0]), "segmenter"))
+    seg = segmenter.segment(
+        obj, RunContext(seed, np.random.default_rng([seed, template_index, variant, 0]), "segmenter")
+    )
     parts = parts_from_segmentation(obj, seg)
-    prims = tuple(fitter.fit(obj, parts, RunContext(seed, np.random.default_rng([seed, template_index, variant, 1]), "primitives")))
+    prims = tuple(
+        fitter.fit(
+            obj, parts, RunContext(seed, np.random.default_rng([seed, template_index, variant, 1]), "primitives")
+        )
+    )
     owner = face_parts(obj.mesh, placed)
     votes, covers = [], []
     for p in parts:
@@ -159,7 +173,13 @@ def segment_catalogue(template_index: int, variant: int, seed: int = 0) -> Segme
         name = placed[int(np.argmax(counts))].part.name
         votes.append(7.0 if name in template.grasp else 0.0)
         covers.append((name,))
-    item = LabelledObject(f"catalogue_{template.name}_{variant}", Path(obj.source), {"class": "AO", "parts": []}, "catalogue", template.name)
+    item = LabelledObject(
+        f"catalogue_{template.name}_{variant}",
+        Path(obj.source),
+        {"class": "AO", "parts": []},
+        "catalogue",
+        template.name,
+    )
     return SegmentedObject(item, seed, obj, np.asarray(seg.face_labels), parts, prims, np.array(votes), tuple(covers))
 
 

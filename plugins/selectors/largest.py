@@ -1,4 +1,5 @@
 """Selector ``largest``: grasp the part with the largest surface area (ablation baseline)."""
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -14,7 +15,9 @@ class LargestSelector:
     def __init__(self, params: NoParams):
         self.params = params
 
-    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection:
+    def select(
+        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+    ) -> Selection:
         scores = {p.label: float(p.area) for p in parts}
         best = max(scores, key=lambda k: (scores[k], -k))
         return Selection(best, scores, method="largest")

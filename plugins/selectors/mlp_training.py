@@ -8,13 +8,15 @@ fits, part descriptions are perturbed: sizes jittered, and with some probability
 swapped for one a fit commonly confuses it with, or dropped (``unknown``); and some long parts
 people do not grasp are cut into pieces, as real segmentations cut them (:mod:`.fragments`).
 """
+
 from __future__ import annotations
 
 import time
 
 import numpy as np
 
-from .catalogue import CATALOGUE, Template, place_parts
+from .catalogue import CATALOGUE, Template
+from .catalogue_objects import place_parts
 from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, position_features
 from .fragments import FRAGMENT_RATE, fragment_parts
 from .pair_model import MLPWeights, tournament
@@ -33,7 +35,9 @@ CONFUSIONS: dict[str, dict[str, float]] = {
     "tapered_cylinder": {"cylinder": 1, "tapered_box": 1, "sphere": 1},
 }
 """Class → the classes a fit of it is taken for, with their relative shares."""
-_CONFUSION_DRAW = {k: (list(v), np.array(list(v.values()), dtype=float) / sum(v.values())) for k, v in CONFUSIONS.items()}
+_CONFUSION_DRAW = {
+    k: (list(v), np.array(list(v.values()), dtype=float) / sum(v.values())) for k, v in CONFUSIONS.items()
+}
 
 
 UNKNOWN_RATE = 0.03
@@ -66,7 +70,9 @@ PLAIN_FIT_SHARE = 0.5
 """Share of a bent part's confusions with a plain class that also take the plain fit's sizes."""
 
 
-def perturb_description(kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: float, params: np.ndarray | None = None) -> tuple[str, np.ndarray]:
+def perturb_description(
+    kind: str, sizes: np.ndarray, rng: np.random.Generator, noise: float, params: np.ndarray | None = None
+) -> tuple[str, np.ndarray]:
     sizes = sizes * np.exp(rng.normal(0.0, 0.15 * noise, 3))
     r = rng.random()
     if r < UNKNOWN_RATE * noise:
@@ -74,14 +80,24 @@ def perturb_description(kind: str, sizes: np.ndarray, rng: np.random.Generator, 
     if r < (UNKNOWN_RATE + CONFUSION_RATE.get(kind, DEFAULT_CONFUSION_RATE)) * noise:
         options, shares = _CONFUSION_DRAW[kind]
         confused = str(rng.choice(options, p=shares))
-        if params is not None and kind.startswith("bent") and not confused.startswith("bent") and rng.random() < PLAIN_FIT_SHARE:
+        if (
+            params is not None
+            and kind.startswith("bent")
+            and not confused.startswith("bent")
+            and rng.random() < PLAIN_FIT_SHARE
+        ):
             sizes = plain_fit_sizes(params, rng) * np.exp(rng.normal(0.0, 0.15 * noise, 3))
         return confused, sizes
     return kind, sizes
 
 
-def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Generator, noise: float = 1.0,
-               fragment_rate: float = FRAGMENT_RATE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def make_pairs(
+    templates: tuple[Template, ...],
+    variants: int,
+    rng: np.random.Generator,
+    noise: float = 1.0,
+    fragment_rate: float = FRAGMENT_RATE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features, labels (1: first part is grasped) and template index of training pairs."""
     ka, sa, kb, sb, y, tid, ca, cb, pa, pb = [], [], [], [], [], [], [], [], [], []
     for ti, t in enumerate(templates):
@@ -93,8 +109,14 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
                         continue
                     k1, s1 = perturb_description(a.part.kind, a.part.sizes, rng, noise, a.params)
                     k2, s2 = perturb_description(b.part.kind, b.part.sizes, rng, noise, b.params)
-                    ka.append(k1); sa.append(s1); kb.append(k2); sb.append(s2)
-                    ca.append(a.centroid); cb.append(b.centroid); pa.append(a.params); pb.append(b.params)
+                    ka.append(k1)
+                    sa.append(s1)
+                    kb.append(k2)
+                    sb.append(s2)
+                    ca.append(a.centroid)
+                    cb.append(b.centroid)
+                    pa.append(a.params)
+                    pb.append(b.params)
                     y.append(1.0 if a.part.name in t.grasp else 0.0)
                     tid.append(ti)
     rel_ab, rel_ba, ax_ab, ax_ba = position_features(np.array(ca), np.array(pa), np.array(cb), np.array(pb))
@@ -107,9 +129,19 @@ def make_pairs(templates: tuple[Template, ...], variants: int, rng: np.random.Ge
     return x, np.array(y), np.array(tid)
 
 
-def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60, log=print, realistic: int = 0,
-          realistic_weight: int = 20, members: int = 5, templates: tuple[Template, ...] = CATALOGUE,
-          workers: int = 1, fragments: float = FRAGMENT_RATE) -> tuple[MLPWeights, dict]:
+def train(
+    seed: int = 0,
+    variants: int = 400,
+    hidden: int = 24,
+    epochs: int = 60,
+    log=print,
+    realistic: int = 0,
+    realistic_weight: int = 20,
+    members: int = 5,
+    templates: tuple[Template, ...] = CATALOGUE,
+    workers: int = 1,
+    fragments: float = FRAGMENT_RATE,
+) -> tuple[MLPWeights, dict]:
     """Train ``members`` pair MLPs by backpropagation (torch, one CPU thread), each on its own draw of
     synthetic pairs from its own initialisation; returns their weights and figures. ``realistic`` > 0
     adds pairs from that many segmented and fitted variants of every catalogue object
@@ -135,14 +167,31 @@ def train(seed: int = 0, variants: int = 400, hidden: int = 24, epochs: int = 60
         if realistic > 0:
             xr, yr, _ = combine_samples(done[members:])
             xr = xr.reshape(-1, PAIR_FEATURES)
-        draws = [(np.concatenate([x] + [xr] * realistic_weight), np.concatenate([y] + [yr] * realistic_weight)) for x, y in pairs]
+        draws = [
+            (np.concatenate([x] + [xr] * realistic_weight), np.concatenate([y] + [yr] * realistic_weight))
+            for x, y in pairs
+        ]
         x_all = np.concatenate([d[0] for d in draws])
         mean, scale = x_all.mean(axis=0), x_all.std(axis=0) + 1e-6
-        layers = run(_train_job, [((x - mean) / scale, y, hidden, epochs, seed * 1000 + m) for m, (x, y) in enumerate(draws)])
-    w = MLPWeights(*(np.stack([layer[i] for layer in layers]) for i in range(4)), mean, scale,
-                   {"feature_version": FEATURE_VERSION, "seed": seed, "variants": variants, "hidden": hidden, "epochs": epochs,
-                    "members": members, "samples": int(sum(len(d[0]) for d in draws)), "realistic": realistic,
-                    "fragments": fragments})
+        layers = run(
+            _train_job, [((x - mean) / scale, y, hidden, epochs, seed * 1000 + m) for m, (x, y) in enumerate(draws)]
+        )
+    w = MLPWeights(
+        *(np.stack([layer[i] for layer in layers]) for i in range(4)),
+        mean,
+        scale,
+        {
+            "feature_version": FEATURE_VERSION,
+            "seed": seed,
+            "variants": variants,
+            "hidden": hidden,
+            "epochs": epochs,
+            "members": members,
+            "samples": int(sum(len(d[0]) for d in draws)),
+            "realistic": realistic,
+            "fragments": fragments,
+        },
+    )
     figures = validate(w, seed, templates)
     figures["train_seconds"] = time.perf_counter() - start
     w.meta.update({k: round(v, 4) for k, v in figures.items()})
@@ -178,8 +227,12 @@ def _train_member(x: np.ndarray, y: np.ndarray, hidden: int, epochs: int, seed: 
             loss = loss_fn(model(xt[idx]).squeeze(1), yt[idx])
             loss.backward()
             opt.step()
-    return (model[0].weight.detach().numpy().T.astype(np.float64), model[0].bias.detach().numpy().astype(np.float64),
-            model[2].weight.detach().numpy().T[:, 0].astype(np.float64), float(model[2].bias.detach().numpy()[0]))
+    return (
+        model[0].weight.detach().numpy().T.astype(np.float64),
+        model[0].bias.detach().numpy().astype(np.float64),
+        model[2].weight.detach().numpy().T[:, 0].astype(np.float64),
+        float(model[2].bias.detach().numpy()[0]),
+    )
 
 
 def validate(w: MLPWeights, seed: int, templates: tuple[Template, ...] = CATALOGUE, objects: int = 40) -> dict:
@@ -194,8 +247,13 @@ def validate(w: MLPWeights, seed: int, templates: tuple[Template, ...] = CATALOG
     for t in templates:
         for _ in range(objects):
             placed = place_parts(t, rng)
-            winner, _ = tournament([p.part.kind for p in placed], np.array([p.part.sizes for p in placed]), w,
-                                   centroids=np.array([p.centroid for p in placed]), params=np.array([p.params for p in placed]))
+            winner, _ = tournament(
+                [p.part.kind for p in placed],
+                np.array([p.part.sizes for p in placed]),
+                w,
+                centroids=np.array([p.centroid for p in placed]),
+                params=np.array([p.params for p in placed]),
+            )
             hits += placed[winner].part.name in t.grasp
             total += 1
     return {"pair_accuracy": clean, "pair_accuracy_perturbed": noisy, "object_accuracy": hits / total}

@@ -3,6 +3,7 @@ sees, P(part A is grasped rather than part B), and the tournament over an object
 
 The shipped model averages a few one-hidden-layer MLPs (``members``) trained from different draws
 and initialisations (:mod:`.mlp_training`)."""
+
 from __future__ import annotations
 
 import json
@@ -53,7 +54,16 @@ class MLPWeights:
         return (1.0 / (1.0 + np.exp(-logits))).mean(axis=0)
 
     def save(self, path: str | Path) -> None:
-        np.savez(path, w1=self.w1, b1=self.b1, w2=self.w2, b2=self.b2, mean=self.mean, scale=self.scale, meta=json.dumps(self.meta))
+        np.savez(
+            path,
+            w1=self.w1,
+            b1=self.b1,
+            w2=self.w2,
+            b2=self.b2,
+            mean=self.mean,
+            scale=self.scale,
+            meta=json.dumps(self.meta),
+        )
 
 
 def default_weights_path() -> Path:
@@ -72,16 +82,30 @@ def load_weights(path: str | Path | None = None) -> MLPWeights:
     except Exception as exc:
         raise GBCError(f"{p}: not a GBC selector weights file ({type(exc).__name__}: {exc})") from None
     if meta.get("feature_version") != FEATURE_VERSION or weights.w1.shape[1] != PAIR_FEATURES:
-        raise GBCError(f"{p}: weights for feature version {meta.get('feature_version')} ({weights.w1.shape[1]} inputs); "
-                       f"this GBC expects version {FEATURE_VERSION} ({PAIR_FEATURES} inputs): retrain with 'gbc train-selector'")
-    if not all(np.isfinite(a).all() for a in (weights.w1, weights.b1, weights.w2, weights.b2, weights.mean, weights.scale)):
-        raise GBCError(f"{p}: the weights hold NaN or infinite values (a corrupt file or a diverged training): retrain with 'gbc train-selector'")
+        raise GBCError(
+            f"{p}: weights for feature version {meta.get('feature_version')} ({weights.w1.shape[1]} inputs); "
+            f"this GBC expects version {FEATURE_VERSION} ({PAIR_FEATURES} inputs): retrain with 'gbc train-selector'"
+        )
+    if not all(
+        np.isfinite(a).all() for a in (weights.w1, weights.b1, weights.w2, weights.b2, weights.mean, weights.scale)
+    ):
+        raise GBCError(
+            f"{p}: the weights hold NaN or infinite values (a corrupt file or a diverged training): retrain with "
+            "'gbc train-selector'"
+        )
     return weights
 
 
-def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray, w: MLPWeights,
-          centroids: np.ndarray | None = None, params: np.ndarray | None = None,
-          classes: Sequence[Sequence[tuple[str, float]]] | None = None) -> np.ndarray:
+def beats(
+    kinds: Sequence[str],
+    sizes: np.ndarray,
+    i: np.ndarray,
+    j: np.ndarray,
+    w: MLPWeights,
+    centroids: np.ndarray | None = None,
+    params: np.ndarray | None = None,
+    classes: Sequence[Sequence[tuple[str, float]]] | None = None,
+) -> np.ndarray:
     """P(part i is grasped rather than part j), symmetrised over the pair order. ``centroids``
     (n, 3) and ``params`` (n, 15; NaN rows for parts without a model) give the position features;
     ``classes`` (per part, (class, probability) pairs, :func:`.class_uncertainty.class_distribution`)
@@ -108,9 +132,15 @@ def beats(kinds: Sequence[str], sizes: np.ndarray, i: np.ndarray, j: np.ndarray,
     return np.bincount(rows, weight * 0.5 * (ab + 1.0 - ba), minlength=len(i))
 
 
-def tournament(kinds: Sequence[str], sizes: np.ndarray, w: MLPWeights, order: Sequence[int] | None = None,
-               centroids: np.ndarray | None = None, params: np.ndarray | None = None,
-               classes: Sequence[Sequence[tuple[str, float]]] | None = None) -> tuple[int, np.ndarray]:
+def tournament(
+    kinds: Sequence[str],
+    sizes: np.ndarray,
+    w: MLPWeights,
+    order: Sequence[int] | None = None,
+    centroids: np.ndarray | None = None,
+    params: np.ndarray | None = None,
+    classes: Sequence[Sequence[tuple[str, float]]] | None = None,
+) -> tuple[int, np.ndarray]:
     """Winner index and the round-robin score of every part."""
     n = len(kinds)
     if n == 1:

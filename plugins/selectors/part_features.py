@@ -3,11 +3,13 @@ big it is against a hand, where it sits on the object and how it is attached.
 
 Sizes are absolute (a hand's scale does not change with the object's), the rest are ratios: area
 and volume shares, the class probabilities of the fit (:func:`.class_uncertainty.class_distribution`),
-exposure to the outside, the paper's pairwise MLP's score of the part, distance from the centre of mass, the part's position in the largest
-other part's superquadric (outside it, like a handle, or inside, like a rim), and its attachment:
-how many separate contact patches it shares with the rest (a loop handle meets its body twice, a
-spout, lid or knob once) and how long those are against the part's size.
+exposure to the outside, the paper's pairwise MLP's score of the part, distance from the centre of
+mass, the part's position in the largest other part's superquadric (outside it, like a handle, or
+inside, like a rim), and its attachment: how many separate contact patches it shares with the rest
+(a loop handle meets its body twice, a spout, lid or knob once) and how long those are against the
+part's size.
 """
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -30,9 +32,24 @@ FINGER_GRIP = 0.02
 PATCH_SHARE = 0.1
 """A contact patch counts when its boundary is at least this share of the part's boundary."""
 NAMES = (
-    "log_area_share", "largest", "log_volume_share", "log_length", "log_width", "log_thickness",
-    "log_elongation", "log_flatness", *(f"p_{k}" for k in PRIMITIVE_KINDS), "exposure", "com_distance",
-    "radial_in_largest", "axial_in_largest", "patches", "loop", "log_boundary", "neighbours", "fit_error",
+    "log_area_share",
+    "largest",
+    "log_volume_share",
+    "log_length",
+    "log_width",
+    "log_thickness",
+    "log_elongation",
+    "log_flatness",
+    *(f"p_{k}" for k in PRIMITIVE_KINDS),
+    "exposure",
+    "com_distance",
+    "radial_in_largest",
+    "axial_in_largest",
+    "patches",
+    "loop",
+    "log_boundary",
+    "neighbours",
+    "fit_error",
     "pair_score",
 )
 PART_FEATURES = len(NAMES)
@@ -67,20 +84,35 @@ def attachment(obj: ObjectModel, face_labels: np.ndarray, labels: Sequence[int])
         neighbour = np.array([np.bincount(other[patch == k], ln[patch == k]).argmax() for k in np.flatnonzero(counted)])
         values, counts = np.unique(neighbour, return_counts=True)
         loop = bool(((counts >= 2) & (areas[values] > areas[label])).any())
-        out[row] = (float(counted.sum()), np.log(total / np.sqrt(max(areas[label], 1e-12))), float(len(np.unique(other))), float(loop))
+        out[row] = (
+            float(counted.sum()),
+            np.log(total / np.sqrt(max(areas[label], 1e-12))),
+            float(len(np.unique(other))),
+            float(loop),
+        )
     return out
 
 
-def part_features(obj: ObjectModel, face_labels: np.ndarray, parts: Sequence[Part], primitives: Sequence[Primitive],
-                  exposure: np.ndarray, pair_score: np.ndarray) -> np.ndarray:
+def part_features(
+    obj: ObjectModel,
+    face_labels: np.ndarray,
+    parts: Sequence[Part],
+    primitives: Sequence[Primitive],
+    exposure: np.ndarray,
+    pair_score: np.ndarray,
+) -> np.ndarray:
     """(len(parts), PART_FEATURES) features of an object's parts (in the order given); ``pair_score``
     is the paper's pairwise MLP's score of each part (:mod:`.mlp`, trained on the synthetic catalogue)."""
     by_label = {p.part_label: p for p in primitives}
     fits = [by_label.get(p.label) for p in parts]
     n = len(parts)
     area = np.array([p.area for p in parts], dtype=float)
-    sizes = np.array([np.asarray(f.sizes, dtype=float) if f is not None and f.kind != "unknown" else np.asarray(p.extents) / 2.0
-                      for p, f in zip(parts, fits)]).reshape(n, 3)
+    sizes = np.array(
+        [
+            np.asarray(f.sizes, dtype=float) if f is not None and f.kind != "unknown" else np.asarray(p.extents) / 2.0
+            for p, f in zip(parts, fits)
+        ]
+    ).reshape(n, 3)
     s = np.sort(np.maximum(sizes, 1e-4), axis=1)[:, ::-1]
     volume = s.prod(axis=1)
     classes = np.zeros((n, len(PRIMITIVE_KINDS)))
@@ -89,7 +121,9 @@ def part_features(obj: ObjectModel, face_labels: np.ndarray, parts: Sequence[Par
             continue
         for kind, prob in class_distribution(f.kind, f.epsilon, f.margins):
             classes[row, PRIMITIVE_KINDS.index(kind)] += prob
-    params = np.array([f.parameters() if f is not None and f.kind != "unknown" else np.full(15, np.nan) for f in fits]).reshape(n, 15)
+    params = np.array(
+        [f.parameters() if f is not None and f.kind != "unknown" else np.full(15, np.nan) for f in fits]
+    ).reshape(n, 15)
     centroids = np.array([p.centroid for p in parts]).reshape(n, 3)
     order = np.argsort(-area, kind="stable")
     largest = np.zeros(n)
@@ -103,10 +137,26 @@ def part_features(obj: ObjectModel, face_labels: np.ndarray, parts: Sequence[Par
     com = np.linalg.norm(centroids - obj.center_of_mass, axis=1) / max(obj.torque_scale, 1e-9)
     attach = attachment(obj, np.asarray(face_labels), [p.label for p in parts])
     fit_error = np.array([f.chamfer_rel if f is not None and np.isfinite(f.chamfer_rel) else 0.1 for f in fits])
-    return np.column_stack([
-        np.log(area / area.sum()), largest, np.log(volume / volume.sum()),
-        np.log(2 * s[:, 0] / HAND_WIDTH), np.log(s[:, 1] / FINGER_GRIP), np.log(s[:, 2] / FINGER_GRIP),
-        np.log(s[:, 0] / s[:, 1]), np.log(s[:, 1] / s[:, 2]), classes, np.asarray(exposure, dtype=float), com,
-        radial, axial, np.minimum(attach[:, 0], 4.0), attach[:, 3], attach[:, 1],
-        np.minimum(attach[:, 2], 4.0), np.clip(fit_error, 0.0, 0.1) * 10.0, np.asarray(pair_score, dtype=float),
-    ])
+    return np.column_stack(
+        [
+            np.log(area / area.sum()),
+            largest,
+            np.log(volume / volume.sum()),
+            np.log(2 * s[:, 0] / HAND_WIDTH),
+            np.log(s[:, 1] / FINGER_GRIP),
+            np.log(s[:, 2] / FINGER_GRIP),
+            np.log(s[:, 0] / s[:, 1]),
+            np.log(s[:, 1] / s[:, 2]),
+            classes,
+            np.asarray(exposure, dtype=float),
+            com,
+            radial,
+            axial,
+            np.minimum(attach[:, 0], 4.0),
+            attach[:, 3],
+            attach[:, 1],
+            np.minimum(attach[:, 2], 4.0),
+            np.clip(fit_error, 0.0, 0.1) * 10.0,
+            np.asarray(pair_score, dtype=float),
+        ]
+    )

@@ -6,6 +6,7 @@ Parts below ``min_area_fraction`` of the surface (scan debris) do not compete. T
 ``ranking`` lists the competing parts best first with their probabilities, for stages that fall
 back to the next part when the first cannot be grasped.
 """
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -24,8 +25,12 @@ from .ranker_model import RankerWeights, load_weights
 
 
 class RankerParams(PluginParams):
-    weights: str | None = Field(None, description="weights file (.npz from 'gbc train-ranker'); default: the shipped weights")
-    min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete")
+    weights: str | None = Field(
+        None, description="weights file (.npz from 'gbc train-ranker'); default: the shipped weights"
+    )
+    min_area_fraction: float = Field(
+        0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete"
+    )
 
 
 def competing_parts(parts: Sequence[Part], min_area_fraction: float) -> list[Part]:
@@ -35,13 +40,22 @@ def competing_parts(parts: Sequence[Part], min_area_fraction: float) -> list[Par
     return sorted(out, key=lambda p: -p.area)
 
 
-def competing_features(obj: ObjectModel, face_labels: np.ndarray, parts: Sequence[Part], primitives: Sequence[Primitive],
-                       rng: np.random.Generator, min_area_fraction: float, pair_selector: MLPSelector) -> tuple[list[Part], np.ndarray]:
+def competing_features(
+    obj: ObjectModel,
+    face_labels: np.ndarray,
+    parts: Sequence[Part],
+    primitives: Sequence[Primitive],
+    rng: np.random.Generator,
+    min_area_fraction: float,
+    pair_selector: MLPSelector,
+) -> tuple[list[Part], np.ndarray]:
     """The competing parts and their features (what the model sees, at run time and in training)."""
     competing = competing_parts(parts, min_area_fraction)
     exposure = exposures(obj, competing, rng) if len(competing) > 1 else np.ones(len(competing))
     pair = pair_selector.select(obj, parts, primitives, RunContext(0, rng, "selector")).scores
-    return competing, part_features(obj, face_labels, competing, primitives, exposure, np.array([pair[p.label] for p in competing]))
+    return competing, part_features(
+        obj, face_labels, competing, primitives, exposure, np.array([pair[p.label] for p in competing])
+    )
 
 
 def rank(weights: RankerWeights, competing: Sequence[Part], features: np.ndarray) -> list[tuple[int, float]]:
@@ -57,18 +71,30 @@ class RankerSelector:
         self.weights = load_weights(params.weights)
         self.pair_selector = MLPSelector(MLPParams())
 
-    def select(self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext) -> Selection:
+    def select(
+        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+    ) -> Selection:
         face_labels = np.empty(len(obj.mesh.faces), dtype=np.int64)
         for p in parts:
             face_labels[p.face_ids] = p.label
-        competing, features = competing_features(obj, face_labels, parts, primitives, ctx.rng, self.params.min_area_fraction, self.pair_selector)
+        competing, features = competing_features(
+            obj, face_labels, parts, primitives, ctx.rng, self.params.min_area_fraction, self.pair_selector
+        )
         ranking = rank(self.weights, competing, features)
         table = {p.label: 0.0 for p in parts}
         table.update(dict(ranking))
-        info = {"competing": [p.label for p in competing], "ranking": [[label, round(prob, 4)] for label, prob in ranking]}
+        info = {
+            "competing": [p.label for p in competing],
+            "ranking": [[label, round(prob, 4)] for label, prob in ranking],
+        }
         return Selection(ranking[0][0], table, method="ranker", info=info, ranking=tuple(label for label, _ in ranking))
 
 
 @hookimpl
 def gbc_selectors():
-    yield StagePlugin("ranker", RankerSelector, RankerParams, "per-part scores from size, shape, position and attachment, trained on real labelled objects; a ranked list")
+    yield StagePlugin(
+        "ranker",
+        RankerSelector,
+        RankerParams,
+        "per-part scores from size, shape, position and attachment, trained on real labelled objects; a ranked list",
+    )

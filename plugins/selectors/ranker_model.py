@@ -5,6 +5,7 @@ Trained listwise on labelled objects: the loss is the cross-entropy between the 
 share of votes each part earns (:mod:`.labelled`), with an L2 penalty, minimised by L-BFGS. Pure
 numpy and scipy: the weights are a few hundred numbers, inference is a few small products.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -40,8 +41,13 @@ class RankerWeights:
         return softmax(self.scores(features))
 
     def save(self, path: str | Path) -> None:
-        arrays = {"mean": self.mean, "scale": self.scale, "version": np.array(PART_FEATURE_VERSION),
-                  "names": np.array(NAMES), "members": np.array(len(self.layers))}
+        arrays = {
+            "mean": self.mean,
+            "scale": self.scale,
+            "version": np.array(PART_FEATURE_VERSION),
+            "names": np.array(NAMES),
+            "members": np.array(len(self.layers)),
+        }
         for m, layer in enumerate(self.layers):
             for k, a in enumerate(layer):
                 arrays[f"m{m}_{k}"] = a
@@ -63,8 +69,10 @@ def load_weights(path: str | Path | None = None) -> RankerWeights:
     except (OSError, ValueError) as exc:
         raise GBCError(f"{path}: cannot read ranker weights: {exc}") from None
     if int(data.get("version", -1)) != PART_FEATURE_VERSION or tuple(data.get("names", ())) != NAMES:
-        raise GBCError(f"{path}: ranker weights for part features version {int(data.get('version', -1))}, "
-                       f"this GBC computes version {PART_FEATURE_VERSION}: retrain with 'gbc train-ranker'")
+        raise GBCError(
+            f"{path}: ranker weights for part features version {int(data.get('version', -1))}, "
+            f"this GBC computes version {PART_FEATURE_VERSION}: retrain with 'gbc train-ranker'"
+        )
     layers = []
     for m in range(int(data["members"])):
         k, layer = 0, []
@@ -73,8 +81,14 @@ def load_weights(path: str | Path | None = None) -> RankerWeights:
             k += 1
         layers.append(tuple(layer))
     meta = {k[5:]: v.item() if v.ndim == 0 else v.tolist() for k, v in data.items() if k.startswith("meta_")}
-    if not all(np.isfinite(np.asarray(a, dtype=float)).all() for a in (data["mean"], data["scale"], *(a for layer in layers for a in layer))):
-        raise GBCError(f"{path}: the ranker weights hold NaN or infinite values (a corrupt file or a diverged training): retrain with 'gbc train-ranker'")
+    if not all(
+        np.isfinite(np.asarray(a, dtype=float)).all()
+        for a in (data["mean"], data["scale"], *(a for layer in layers for a in layer))
+    ):
+        raise GBCError(
+            f"{path}: the ranker weights hold NaN or infinite values (a corrupt file or a diverged training): "
+            "retrain with 'gbc train-ranker'"
+        )
     return RankerWeights(data["mean"], data["scale"], tuple(layers), meta)
 
 
@@ -95,13 +109,20 @@ def _unpack(theta: np.ndarray, hidden: int) -> tuple[np.ndarray, ...]:
         return (theta,)
     f = PART_FEATURES
     w1 = theta[: f * hidden].reshape(f, hidden)
-    b1 = theta[f * hidden: f * hidden + hidden]
-    w2 = theta[f * hidden + hidden:]
+    b1 = theta[f * hidden : f * hidden + hidden]
+    w2 = theta[f * hidden + hidden :]
     return w1, b1, w2
 
 
-def fit_ranker(groups: Sequence[np.ndarray], targets: Sequence[np.ndarray], hidden: int = 0, l2: float = 1.0,
-               members: int = 1, seed: int = 0, weights: Sequence[float] | None = None) -> RankerWeights:
+def fit_ranker(
+    groups: Sequence[np.ndarray],
+    targets: Sequence[np.ndarray],
+    hidden: int = 0,
+    l2: float = 1.0,
+    members: int = 1,
+    seed: int = 0,
+    weights: Sequence[float] | None = None,
+) -> RankerWeights:
     """Fit on objects: ``groups[k]`` (n_k, PART_FEATURES) features of object k's parts, ``targets[k]``
     (n_k,) its parts' vote shares (summing to 1), ``weights[k]`` its weight in the loss."""
     x_all = np.concatenate(groups)
@@ -154,5 +175,9 @@ def fit_ranker(groups: Sequence[np.ndarray], targets: Sequence[np.ndarray], hidd
         layers.append(_unpack(res.x, hidden))
         if hidden == 0:
             break  # convex: every member is the same
-    return RankerWeights(mean, scale, tuple(tuple(np.asarray(a) for a in layer) for layer in layers),
-                         {"hidden": hidden, "l2": l2, "objects": len(xs)})
+    return RankerWeights(
+        mean,
+        scale,
+        tuple(tuple(np.asarray(a) for a in layer) for layer in layers),
+        {"hidden": hidden, "l2": l2, "objects": len(xs)},
+    )

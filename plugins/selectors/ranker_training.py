@@ -1,5 +1,6 @@
 """Training of the ``ranker`` selector: labelled objects (real ones and the segmented catalogue, see
 :mod:`.labelled`) → per-part features and vote shares → :func:`.ranker_model.fit_ranker`."""
+
 from __future__ import annotations
 
 from collections import Counter
@@ -49,10 +50,20 @@ def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> li
     pair_selector = MLPSelector(MLPParams())
     for s in segs:
         rng = np.random.default_rng([s.seed, 2])
-        competing, features = competing_features(s.obj, s.face_labels, s.parts, s.primitives, rng, settings.min_area_fraction, pair_selector)
+        competing, features = competing_features(
+            s.obj, s.face_labels, s.parts, s.primitives, rng, settings.min_area_fraction, pair_selector
+        )
         index = {p.label: k for k, p in enumerate(s.parts)}
-        out.append(Featurised(s.item.name, s.item.family, s.item.source, tuple(p.label for p in competing), features,
-                              np.array([s.votes[index[p.label]] for p in competing])))
+        out.append(
+            Featurised(
+                s.item.name,
+                s.item.family,
+                s.item.source,
+                tuple(p.label for p in competing),
+                features,
+                np.array([s.votes[index[p.label]] for p in competing]),
+            )
+        )
     return out
 
 
@@ -77,8 +88,13 @@ PIPELINE_SEEDS = (0, 1, 2)
 """Each real object is segmented and fitted with these pipeline seeds: three views of it."""
 
 
-def train_ranker(label_files: Sequence[str], settings: TrainingSettings = SHIPPED, seeds: Sequence[int] = PIPELINE_SEEDS,
-                 catalogue_variants: int = 3, workers: int = 1) -> tuple[RankerWeights, dict]:
+def train_ranker(
+    label_files: Sequence[str],
+    settings: TrainingSettings = SHIPPED,
+    seeds: Sequence[int] = PIPELINE_SEEDS,
+    catalogue_variants: int = 3,
+    workers: int = 1,
+) -> tuple[RankerWeights, dict]:
     """Segment and fit every labelled object (and the catalogue), then fit the ranker; the weights
     and figures on the training objects (they are not evidence: see benchmarks/selection_cv.py)."""
     items = read_labels(label_files)
@@ -89,6 +105,13 @@ def train_ranker(label_files: Sequence[str], settings: TrainingSettings = SHIPPE
     weights = train_from_featurised(real + catalogue, settings)
     right = sum(d.votes[int(np.argmax(weights.scores(d.features)))] == d.votes.max() > 0 for d in real)
     answerable = sum(d.votes.max() > 0 for d in real)
-    meta = {**weights.meta, "real_objects": len(items), "pipeline_seeds": list(seeds), "catalogue_objects": len(catalogue),
-            "training_right": int(right), "training_answerable": int(answerable), "sources": sorted({i.source for i in items})}
+    meta = {
+        **weights.meta,
+        "real_objects": len(items),
+        "pipeline_seeds": list(seeds),
+        "catalogue_objects": len(catalogue),
+        "training_right": int(right),
+        "training_answerable": int(answerable),
+        "sources": sorted({i.source for i in items}),
+    }
     return RankerWeights(weights.mean, weights.scale, weights.layers, meta), meta

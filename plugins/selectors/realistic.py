@@ -3,11 +3,13 @@ fitted by the real stages, and each segment takes the catalogue part it mostly l
 (grasp segment, other segment) then carry the real segmenter's splits and the fitter's class
 confusions, which the exact catalogue descriptions do not (issue 6: handles fitted as plain boxes,
 bodies in several segments)."""
+
 from __future__ import annotations
 
 import numpy as np
 
-from .catalogue import CATALOGUE, Template, place_parts, placed_mesh
+from .catalogue import CATALOGUE, Template
+from .catalogue_objects import place_parts, placed_mesh
 from .features import PAIR_FEATURES, pair_features, position_features
 from .pair_model import fitted_parameters, part_description
 from .training_pool import run_here
@@ -26,21 +28,35 @@ def face_parts(mesh, placed) -> np.ndarray:
     return np.argmin(np.array(scores), axis=0)
 
 
-def realistic_samples(templates: tuple[Template, ...] = CATALOGUE, variants: int = 3, seed: int = 0, min_area_fraction: float = 0.01, run=None):
+def realistic_samples(
+    templates: tuple[Template, ...] = CATALOGUE,
+    variants: int = 3,
+    seed: int = 0,
+    min_area_fraction: float = 0.01,
+    run=None,
+):
     """(features, labels, template index) of pairs from segmented and fitted catalogue meshes. Each
     template has its own seed ([seed, template index]); ``run(fn, jobs)`` may map the templates
     over worker processes (:func:`.training_pool.worker_pool`)."""
-    return combine_samples((run or run_here)(template_samples, realistic_jobs(templates, variants, seed, min_area_fraction)))
+    return combine_samples(
+        (run or run_here)(template_samples, realistic_jobs(templates, variants, seed, min_area_fraction))
+    )
 
 
-def realistic_jobs(templates: tuple[Template, ...], variants: int, seed: int, min_area_fraction: float = 0.01) -> list[tuple]:
+def realistic_jobs(
+    templates: tuple[Template, ...], variants: int, seed: int, min_area_fraction: float = 0.01
+) -> list[tuple]:
     """One :func:`template_samples` job per template (each with its own seed)."""
     return [(t, ti, variants, seed, min_area_fraction) for ti, t in enumerate(templates)]
 
 
 def combine_samples(out: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The templates' (features, labels, template index) joined, in job order."""
-    return np.concatenate([f for f, _, _ in out]), np.concatenate([y for _, y, _ in out]), np.concatenate([t for _, _, t in out]).astype(int)
+    return (
+        np.concatenate([f for f, _, _ in out]),
+        np.concatenate([y for _, y, _ in out]),
+        np.concatenate([t for _, _, t in out]).astype(int),
+    )
 
 
 _STAGES: dict = {}
@@ -70,7 +86,9 @@ def template_samples(job: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     feats, labels = [], []
     for v in range(variants):
         placed = place_parts(t, rng)
-        obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"{t.name}-{v}", bodies="all")  # parts are labelled per face
+        obj = object_from_mesh(
+            placed_mesh(placed, 40, 64), source=f"{t.name}-{v}", bodies="all"
+        )  # parts are labelled per face
         seg = segmenter.segment(obj, RunContext(seed, np.random.default_rng([seed, ti, v]), "segmenter"))
         parts = parts_from_segmentation(obj, seg)
         prims = fitter.fit(obj, parts, RunContext(seed, np.random.default_rng([seed, ti, v, 1]), "primitives"))

@@ -1,5 +1,6 @@
 """A process pool for training jobs: ``run(fn, jobs)`` over spawned workers with one torch and BLAS
 thread each, or in this process for one worker."""
+
 from __future__ import annotations
 
 import os

@@ -1,4 +1,5 @@
 """Example GBC plugin: segmenter ``slabs`` (equal slabs along the longest principal axis)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -27,4 +28,6 @@ class SlabsSegmenter:
 
 @hookimpl
 def gbc_segmenters():
-    yield StagePlugin("slabs", SlabsSegmenter, SlabsParams, "equal slabs along the longest principal axis (example plugin)")
+    yield StagePlugin(
+        "slabs", SlabsSegmenter, SlabsParams, "equal slabs along the longest principal axis (example plugin)"
+    )
