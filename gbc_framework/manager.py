@@ -17,10 +17,11 @@ from typing import Any, Iterable
 import pluggy
 from pydantic import BaseModel
 
-from . import DISTRIBUTION, __version__, hookspecs
+from . import hookspecs
 from .errors import PluginError
 from .registration import HandModel, StagePlugin, Subcommand
 from .stages import PROVIDER_HOOKS, STAGES
+from .version import DISTRIBUTION, __version__
 
 ENTRY_POINT_GROUP = "gbc"
 AUTOLOAD_ENV = "GBC_DISABLE_PLUGIN_AUTOLOAD"

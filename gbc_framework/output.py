@@ -12,7 +12,8 @@ import numpy as np
 
 from .destinations import atomic_write_text, check_folder
 from .errors import GBCError
-from .records import ClosureResult, ContactGrasp, ObjectModel, PipelineResult
+from .frames import OBJECT_FRAME, pose_record
+from .records import ClosureResult, ContactGrasp, HandGrasp, ObjectModel, PipelineResult
 
 GRASP_SCHEMA = "gbc.grasp/1"
 RESULT_FILES = ("grasp.json", "segmentation.seg", "grasp.png", "scene.glb", "grasp.html")
@@ -77,6 +78,15 @@ def closure_dict(c: ClosureResult) -> dict[str, Any]:
     }
 
 
+def hand_dict(hand: HandGrasp | None) -> dict[str, Any] | None:
+    """A hand grasp with its wrist pose also as position and quaternion of its base link."""
+    if hand is None:
+        return None
+    out = jsonable(hand)
+    out["pose"] = pose_record(hand.wrist_pose, hand.base_link) if hand.success else None
+    return out
+
+
 def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str, Any]:
     """The grasp.json document for one pipeline result."""
     best = result.closure.best
@@ -112,7 +122,8 @@ def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str
         },
         "grasp": contact_grasp_dict(best) if best is not None else None,
         "closure": closure_dict(result.closure),
-        "hand": jsonable(result.hand),
+        "frames": {OBJECT_FRAME: "the input file's coordinates, metres"},
+        "hand": hand_dict(result.hand),
         "approach": jsonable(result.approach),
         "timings": jsonable(result.timings),
         "provenance": jsonable(result.provenance),

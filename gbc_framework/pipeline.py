@@ -14,7 +14,6 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from . import DISTRIBUTION, __version__
 from .claims import verified_closure
 from .config import PipelineConfig
 from .errors import GBCError, PluginError, StageError
@@ -33,6 +32,7 @@ from .records import (
     Selection,
 )
 from .stages import STAGE_INTERFACES, STAGES, RunContext
+from .version import DISTRIBUTION, __version__
 
 PROVENANCE_PACKAGES = (
     DISTRIBUTION,

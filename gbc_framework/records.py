@@ -300,6 +300,12 @@ class HandGrasp:
     dofs: tuple[float, ...] = ()  # the hand's DOF vector (couplings expand it into ``joints``)
     pad_angles: Mapping[str, float] = field(default_factory=dict)  # degrees between pad normal and −surface normal
     stats: Mapping[str, Any] = field(default_factory=dict)
+    base_link: str = ""
+    """The hand's link that ``wrist_pose`` places (its palm link)."""
+    open_joints: Mapping[str, float] = field(default_factory=dict)
+    """The pre-grasp posture: every joint's value (rad or m) with the hand open."""
+    approach_direction: tuple[float, ...] = ()
+    """The way the hand moves toward the object, a unit vector in the ``base_link`` frame."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "wrist_pose", frozen_array(self.wrist_pose, shape_tail=(4, 4), name="wrist_pose"))

@@ -38,7 +38,9 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
             base = node.module or ""
             if node.level:
                 base = ".".join(package[: len(package) - node.level + 1] + ([node.module] if node.module else []))
-            targets = [base] + [f"{base}.{a.name}" for a in node.names]
+            # ``from pkg import module`` depends on the module; ``from module import name`` on the module
+            submodules = [f"{base}.{a.name}" for a in node.names if f"{base}.{a.name}" in modules]
+            targets = submodules if len(submodules) == len(node.names) else [base, *submodules]
         for target in targets:
             while target and target not in modules:
                 target = target.rpartition(".")[0]

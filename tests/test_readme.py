@@ -7,6 +7,7 @@ import re
 import shlex
 import shutil
 import subprocess
+from pathlib import Path
 
 import pytest
 from conftest import REPO
@@ -82,6 +83,17 @@ def test_readme_commands_run_as_written(tmp_path):
             site = tmp_path / "site"
             make_distribution(site, "gbc-example-plugin", "0.1.0", {"slabs": "gbc_example_plugin"})
             env.update(GBC_DISABLE_PLUGIN_AUTOLOAD="0", PYTHONPATH=os.pathsep.join([str(site), str(EXAMPLE_PLUGIN)]))
+            continue
+        if argv[0] == ".venv/bin/python" and argv[1].startswith("examples/"):  # an example script
+            proc = subprocess.run(
+                [str(Path(GBC).with_name("python")), *argv[1:]],
+                cwd=tmp_path,
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            assert proc.returncode == 0, f"{command}\n{proc.stdout}\n{proc.stderr}"
             continue
         if argv[0] != ".venv/bin/gbc":
             pytest.fail(f"README command with an unknown program: {command}")

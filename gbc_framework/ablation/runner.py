@@ -22,10 +22,10 @@ import time
 from pathlib import Path
 from typing import Any, Callable, Iterable
 
-from .. import __version__
 from ..destinations import atomic_write, atomic_write_text, check_folder
 from ..errors import GBCError
 from ..pipeline import PROVENANCE_PACKAGES
+from ..version import __version__
 from .datasets import load_dataset
 from .jobs import job_id, run_job
 from .spec import Ablation

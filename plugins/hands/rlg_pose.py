@@ -203,6 +203,9 @@ def try_pose(
             method=f"rlg+{chosen[i][2]}",
             dofs=tuple(float(v) for v in result.q[i]),
             pad_angles={name: float(np.degrees(a)) for name, a in zip(order, result.angle[i])},
+            base_link=bound.hand.desc.palm_link,
+            open_joints=bound.hand.joint_values(bound.hand.open_q),
+            approach_direction=tuple(float(v) for v in bound.hand.desc.approach_direction),
         )
     return None
 

@@ -1,0 +1,129 @@
+"""The Python API: ``load_pipeline`` builds a pipeline once (reuse it for many objects), ``grasp``
+runs it on a mesh file or a mesh in memory and returns a :class:`GraspResult`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import trimesh
+
+from .config import build_config, default_pipeline_data, read_yaml
+from .errors import ConfigError
+from .manager import PluginManager
+from .meshio import Bodies, load_object, object_from_mesh
+from .output import result_dict
+from .overrides import apply_overrides
+from .pipeline import Pipeline
+from .records import ContactGrasp, HandGrasp, ObjectModel, PipelineResult
+from .stages import STAGES
+
+MeshInput = str | Path | trimesh.Trimesh | tuple[np.ndarray, np.ndarray] | ObjectModel
+"""A mesh file's path, a trimesh mesh, (vertices (V, 3), faces (F, 3)) in metres, or a loaded object."""
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    """What :func:`grasp` found: ``success``, the best contact ``grasp``, the ``hand_grasps`` (best
+    first; empty without a hand stage) and the complete pipeline ``result``."""
+
+    result: PipelineResult
+
+    @property
+    def success(self) -> bool:
+        return self.result.success
+
+    @property
+    def grasp(self) -> ContactGrasp | None:
+        return self.result.closure.best
+
+    @property
+    def hand_grasps(self) -> tuple[HandGrasp, ...]:
+        hand = self.result.hand
+        return (hand,) if hand is not None and hand.success else ()
+
+    def to_json(self) -> dict[str, Any]:
+        """The result as ``grasp.json`` holds it (plain JSON data)."""
+        return result_dict(self.result)
+
+
+def _stage_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Pipeline data with ``stage=plugin`` or ``stage={"plugin": ..., "params": {...}}`` written in;
+    params given without a plugin update the pipeline's (or the default pipeline's) choice for that stage."""
+    unknown = sorted(set(overrides) - set(STAGES))
+    if unknown:
+        raise ConfigError("grasp()", [f"{k}: not a stage; the stages are {', '.join(STAGES)}" for k in unknown])
+    patched = dict(data)
+    stages = dict(patched.get("stages") or {})
+    for stage, value in overrides.items():
+        if isinstance(value, str):
+            stages[stage] = {"plugin": value}
+        elif isinstance(value, Mapping) and "plugin" in value:
+            stages[stage] = dict(value)
+        elif isinstance(value, Mapping):
+            current = dict(stages.get(stage) or default_pipeline_data()["stages"][stage])
+            current["params"] = {**(current.get("params") or {}), **dict(value.get("params", value))}
+            stages[stage] = current
+        else:
+            raise ConfigError("grasp()", [f"{stage}: expected a plugin name or a mapping, got {type(value).__name__}"])
+    patched["stages"] = stages
+    return patched
+
+
+def load_pipeline(
+    path: str | Path | None = None,
+    *,
+    seed: int | None = None,
+    fingers: int | None = None,
+    hand: str | None = None,
+    manager: PluginManager | None = None,
+    **stages: Any,
+) -> Pipeline:
+    """A pipeline from a pipeline file (``None``: the default pipeline), with the command line's
+    overrides (``seed``, ``fingers``, ``hand``) and stage choices (``selector="ranker"``,
+    ``closure={"plugin": "prop1", "params": {"mu": 0.3}}``). Plugins are built once: call
+    ``pipeline.run(obj)`` for every object."""
+    manager = manager or PluginManager()
+    source = "default pipeline" if path is None else str(path)
+    data = {} if path is None else read_yaml(path)
+    if stages:
+        if not isinstance(data or {}, Mapping):
+            raise ConfigError(source, ["(top level): expected a mapping"])
+        data = _stage_overrides(data or {}, stages)
+    data = apply_overrides(data, manager, source, seed=seed, fingers=fingers, hand=hand)
+    return Pipeline(build_config(data, manager, source), manager)
+
+
+def as_object(mesh: MeshInput, bodies: Bodies = "largest") -> ObjectModel:
+    """The object model of any :data:`MeshInput`."""
+    if isinstance(mesh, ObjectModel):
+        return mesh
+    if isinstance(mesh, (str, Path)):
+        return load_object(mesh, bodies=bodies)
+    if isinstance(mesh, tuple):
+        vertices, faces = mesh
+        mesh = trimesh.Trimesh(np.asarray(vertices, dtype=float), np.asarray(faces, dtype=np.int64), process=False)
+    return object_from_mesh(mesh, "<mesh>", bodies=bodies)
+
+
+def grasp(
+    mesh: MeshInput,
+    pipeline: Pipeline | str | Path | None = None,
+    *,
+    hand: str | None = None,
+    seed: int | None = None,
+    bodies: Bodies = "largest",
+    **stages: Any,
+) -> GraspResult:
+    """Where to grasp ``mesh``: run a pipeline (a built :class:`Pipeline`, a pipeline file, or the
+    default) with ``hand`` placed on the contacts when given. Building a pipeline loads its plugins
+    (and a hand); to grasp many objects, build it once with :func:`load_pipeline` and pass it in."""
+    if not isinstance(pipeline, Pipeline):
+        pipeline = load_pipeline(pipeline, seed=seed, hand=hand, **stages)
+    elif hand is not None or seed is not None or stages:
+        raise ConfigError(
+            "grasp()", ["hand, seed and stage choices go to load_pipeline() when a built pipeline is given"]
+        )
+    return GraspResult(pipeline.run(as_object(mesh, bodies)))

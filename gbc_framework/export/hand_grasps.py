@@ -1,0 +1,67 @@
+"""The hand grasps of a ``grasp.json``, read once for every exporter: wrist pose, joint values of the
+open and the closed hand, quality, and the approach (from the planned path when there is one)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import GBCError
+
+DEFAULT_APPROACH_DISTANCE = 0.1
+"""Approach and retreat distance (m) when the result has no planned approach."""
+
+
+@dataclass(frozen=True)
+class ExportedGrasp:
+    """One hand grasp, in the object frame unless said otherwise."""
+
+    hand: str
+    base_link: str
+    wrist_pose: np.ndarray  # 4×4, places base_link in the object frame
+    joint_names: tuple[str, ...]
+    open_positions: tuple[float, ...]
+    grasp_positions: tuple[float, ...]
+    dofs: tuple[float, ...]
+    quality: float
+    approach_direction: np.ndarray  # unit, base_link frame
+    approach_distance: float
+
+
+def hand_grasps(doc: Mapping[str, Any], source: str) -> list[ExportedGrasp]:
+    """Every successful hand grasp of a parsed ``grasp.json`` (best first); none is an error."""
+    if doc.get("schema") != "gbc.grasp/1":
+        raise GBCError(f"{source}: not a GBC grasp result (schema gbc.grasp/1)")
+    hands = doc.get("hand_grasps") or ([doc["hand"]] if doc.get("hand") else [])
+    found = [h for h in hands if h.get("success")]
+    if not found:
+        reason = (doc.get("hand") or {}).get("reason") or "the run had no hand stage (gbc grasp --hand HAND)"
+        raise GBCError(f"{source}: no hand grasp to export ({reason})")
+    out = []
+    for h in found:
+        if not h.get("base_link") or not h.get("approach_direction"):
+            raise GBCError(f"{source}: the hand grasp lacks its base link and approach: re-run gbc grasp with this GBC")
+        names = tuple(h["joints"])
+        wrist = np.asarray(h["wrist_pose"], dtype=float)
+        distance = DEFAULT_APPROACH_DISTANCE
+        approach = doc.get("approach") or {}
+        if approach.get("found") and len(approach.get("waypoints") or []) >= 2:
+            start = np.asarray(approach["waypoints"][0], dtype=float)
+            distance = float(np.linalg.norm(wrist[:3, 3] - start[:3, 3])) or DEFAULT_APPROACH_DISTANCE
+        out.append(
+            ExportedGrasp(
+                hand=str(h["hand"]),
+                base_link=str(h["base_link"]),
+                wrist_pose=wrist,
+                joint_names=names,
+                open_positions=tuple(float(h["open_joints"].get(n, 0.0)) for n in names),
+                grasp_positions=tuple(float(h["joints"][n]) for n in names),
+                dofs=tuple(float(v) for v in h.get("dofs") or ()),
+                quality=float(h.get("epsilon") or 0.0),
+                approach_direction=np.asarray(h["approach_direction"], dtype=float),
+                approach_distance=distance,
+            )
+        )
+    return out
