@@ -19,6 +19,7 @@ from .overrides import apply_overrides
 from .pipeline import Pipeline
 from .records import ContactGrasp, HandGrasp, ObjectModel, PipelineResult
 from .stages import STAGES
+from .units import Units
 
 MeshInput = str | Path | trimesh.Trimesh | tuple[np.ndarray, np.ndarray] | ObjectModel
 """A mesh file's path, a trimesh mesh, (vertices (V, 3), faces (F, 3)) in metres, or a loaded object."""
@@ -96,16 +97,16 @@ def load_pipeline(
     return Pipeline(build_config(data, manager, source), manager)
 
 
-def as_object(mesh: MeshInput, bodies: Bodies = "largest") -> ObjectModel:
-    """The object model of any :data:`MeshInput`."""
+def as_object(mesh: MeshInput, bodies: Bodies = "largest", units: Units | None = None) -> ObjectModel:
+    """The object model of any :data:`MeshInput`, in metres (``units``: the input's unit)."""
     if isinstance(mesh, ObjectModel):
         return mesh
     if isinstance(mesh, (str, Path)):
-        return load_object(mesh, bodies=bodies)
+        return load_object(mesh, bodies=bodies, units=units)
     if isinstance(mesh, tuple):
         vertices, faces = mesh
         mesh = trimesh.Trimesh(np.asarray(vertices, dtype=float), np.asarray(faces, dtype=np.int64), process=False)
-    return object_from_mesh(mesh, "<mesh>", bodies=bodies)
+    return object_from_mesh(mesh, "<mesh>", bodies=bodies, units=units, declared_units=getattr(mesh, "units", None))
 
 
 def grasp(
@@ -115,6 +116,7 @@ def grasp(
     hand: str | None = None,
     seed: int | None = None,
     bodies: Bodies = "largest",
+    units: Units | None = None,
     **stages: Any,
 ) -> GraspResult:
     """Where to grasp ``mesh``: run a pipeline (a built :class:`Pipeline`, a pipeline file, or the
@@ -126,4 +128,4 @@ def grasp(
         raise ConfigError(
             "grasp()", ["hand, seed and stage choices go to load_pipeline() when a built pipeline is given"]
         )
-    return GraspResult(pipeline.run(as_object(mesh, bodies)))
+    return GraspResult(pipeline.run(as_object(mesh, bodies, units)))

@@ -75,13 +75,18 @@ def check_outputs(meshes: Sequence[str | Path], outdir: str | Path) -> Path:
 
 
 def grasp_file(
-    pipeline: Pipeline, mesh: str | Path, outdir: Path, bodies: str = "largest", max_seconds: float | None = None
+    pipeline: Pipeline,
+    mesh: str | Path,
+    outdir: Path,
+    bodies: str = "largest",
+    max_seconds: float | None = None,
+    units: str | None = None,
 ) -> ObjectRun:
     """Run the pipeline on one mesh file and write its results; any failure is returned, not raised."""
     try:
         check_folder(outdir, RESULT_FILES)  # a blocked output fails this object alone, before its run
         with time_limit(max_seconds, what=f"{mesh}: the run"):
-            result = pipeline.run(load_object(mesh, bodies=bodies))
+            result = pipeline.run(load_object(mesh, bodies=bodies, units=units))
         files = write_result(result, outdir)
     except GBCError as exc:
         return ObjectRun(str(mesh), outdir, error=exc)

@@ -18,6 +18,7 @@ import trimesh
 from .errors import MeshError
 from .records import ObjectModel
 from .surface import duplicate_face_count
+from .units import Units, metres_per_unit
 
 Bodies = Literal["largest", "all"]
 SUPPORTED_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
@@ -25,8 +26,11 @@ DEFAULT_MAX_FACES = 5_000_000
 LARGE_EXTENT_M = 10.0
 
 
-def load_object(path: str | Path, *, max_faces: int = DEFAULT_MAX_FACES, bodies: Bodies = "largest") -> ObjectModel:
-    """Read and validate a mesh file (units: metres). ``bodies``: see :func:`object_from_mesh`."""
+def load_object(
+    path: str | Path, *, max_faces: int = DEFAULT_MAX_FACES, bodies: Bodies = "largest", units: Units | None = None
+) -> ObjectModel:
+    """Read and validate a mesh file, scaled to metres (``units``, or the unit the file declares);
+    ``bodies``: see :func:`object_from_mesh`."""
     p = Path(path)
     if not p.exists():
         raise MeshError(p, "file not found")
@@ -45,7 +49,8 @@ def load_object(path: str | Path, *, max_faces: int = DEFAULT_MAX_FACES, bodies:
     except Exception as exc:  # trimesh raises many types for malformed files
         raise MeshError(p, f"cannot read as {suffix[1:].upper()}: {type(exc).__name__}: {exc}") from None
     mesh = _as_single_mesh(loaded, p)
-    obj = object_from_mesh(mesh, p, max_faces=max_faces, bodies=bodies)
+    declared = getattr(loaded, "units", None) or getattr(mesh, "units", None)
+    obj = object_from_mesh(mesh, p, max_faces=max_faces, bodies=bodies, units=units, declared_units=declared)
     return replace(obj, warnings=tuple(notes) + obj.warnings) if notes else obj
 
 
@@ -109,12 +114,15 @@ def object_from_mesh(
     *,
     max_faces: int = DEFAULT_MAX_FACES,
     bodies: Bodies = "largest",
+    units: Units | None = None,
+    declared_units: str | None = None,
 ) -> ObjectModel:
     """Validate a triangle mesh and derive the object figures (centre of mass, torque scale).
 
     A mesh of separate bodies (pieces that do not touch: two objects in one file) is one object
     only with ``bodies="all"``; by default the largest body is the object and the others are left
-    out, with a warning that says so (their faces get label -1 in written segmentations)."""
+    out, with a warning that says so (their faces get label -1 in written segmentations). Coordinates
+    are scaled to metres by ``units`` or ``declared_units`` (:func:`.units.metres_per_unit`)."""
     p = Path(source)
     vertices = np.asarray(mesh.vertices, dtype=float)
     faces = np.asarray(mesh.faces, dtype=np.int64)
@@ -131,9 +139,11 @@ def object_from_mesh(
     finite = np.isfinite(vertices).all(axis=1)
     if not finite.all():
         raise MeshError(p, f"{int((~finite).sum())} vertices have NaN or infinite coordinates")
-    warnings: list[str] = []
-
-    merged = trimesh.Trimesh(vertices, faces, process=False)
+    try:
+        scale, unit, warnings = metres_per_unit(units, declared_units, float(np.linalg.norm(np.ptp(vertices, axis=0))))
+    except ValueError as exc:
+        raise MeshError(p, str(exc)) from None
+    merged = trimesh.Trimesh(vertices * scale, faces, process=False)
     merged.merge_vertices(merge_tex=True, merge_norm=True)
     merged.remove_unreferenced_vertices()
     extent = float(np.linalg.norm(merged.extents))
@@ -206,6 +216,7 @@ def object_from_mesh(
         warnings=tuple(warnings),
         input_faces=input_faces,
         input_face_count=len(faces) if input_faces is not None else None,
+        units=unit,
     )
 
 

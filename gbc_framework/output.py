@@ -52,6 +52,7 @@ def object_summary(obj: ObjectModel) -> dict[str, Any]:
         "diagonal": obj.diagonal,
         "center_of_mass": jsonable(obj.center_of_mass),
         "torque_scale": obj.torque_scale,
+        "units": obj.units,
     }
 
 

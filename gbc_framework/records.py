@@ -57,6 +57,8 @@ class ObjectModel:
     warnings: tuple[str, ...] = ()
     input_faces: np.ndarray | None = None
     input_face_count: int | None = None
+    units: str = "m"
+    """The unit the input's coordinates were in (``mesh`` is always in metres)."""
 
     def labels_for_input(self, labels: np.ndarray, fill: int = -1) -> np.ndarray:
         """Per-face labels of this mesh in the input file's face order (``fill`` on faces not used)."""

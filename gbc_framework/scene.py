@@ -13,6 +13,7 @@ import numpy as np
 import trimesh
 
 from .errors import GBCError
+from .units import UNIT_SCALES
 
 LAYERS = ("parts", "primitives", "contacts", "hand", "path")
 HIGHLIGHT = (255, 140, 0)
@@ -121,7 +122,8 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
         )
     base = grasp_path.parent
     source = Path(mesh_path) if mesh_path else _find(str(data["object"]["source"]), base, "object mesh", grasp_path)
-    obj = load_object(source)
+    given = data["object"].get("units")  # a unit the file declares is read again from it
+    obj = load_object(source, units=given if given in UNIT_SCALES else None)
     mesh = obj.mesh
     seg_file = base / "segmentation.seg"
     labels = (

@@ -99,9 +99,38 @@ def test_open_surface_is_accepted_with_a_warning():
     assert any("not watertight" in w for w in obj.warnings)
 
 
-def test_large_extent_warns_about_units():
-    obj = object_from_mesh(trimesh.creation.box(extents=[100.0, 50.0, 20.0]), "mm.stl")
-    assert any("millimetres" in w for w in obj.warnings)
+def test_a_mesh_in_millimetres_is_refused_with_advice_unless_its_unit_is_given():
+    box = trimesh.creation.box(extents=[100.0, 50.0, 20.0])  # a 100 mm box
+    with pytest.raises(MeshError, match=r"mm.stl: .*probably in millimetres; give --units mm"):
+        object_from_mesh(box, "mm.stl")
+    obj = object_from_mesh(box, "mm.stl", units="mm")
+    assert obj.units == "mm" and obj.diagonal == pytest.approx(np.linalg.norm([0.1, 0.05, 0.02]))
+    assert any("scaled by 0.001 to metres" in w for w in obj.warnings)
+    big = object_from_mesh(box, "mm.stl", units="m")  # the user says metres: taken as it is, with a warning
+    assert big.diagonal > 100 and any("GBC expects metres" in w for w in big.warnings)
+    assert object_from_mesh(box, "cm.stl", units="cm").diagonal == pytest.approx(10 * obj.diagonal)
+
+
+def test_a_unit_the_file_declares_is_honoured(tmp_path):
+    box = trimesh.creation.box(extents=[100.0, 50.0, 20.0])
+    box.units = "millimeters"
+    path = tmp_path / "declared.glb"
+    box.export(path)
+    obj = load_object(path)
+    assert obj.diagonal == pytest.approx(np.linalg.norm([0.1, 0.05, 0.02]))
+    assert obj.units == "millimeters" and any("declares units" in w for w in obj.warnings)
+    assert load_object(path, units="m").diagonal > 100  # an explicit unit wins
+
+
+def test_units_from_the_command_line(tmp_path):
+    from test_cli import gbc
+
+    box = trimesh.creation.box(extents=[100.0, 50.0, 20.0])
+    box.export(tmp_path / "mm.ply")
+    refused = gbc("segment", str(tmp_path / "mm.ply"), "-o", str(tmp_path / "a.seg"))
+    assert refused.returncode == 2 and "--units mm" in refused.stderr
+    done = gbc("segment", str(tmp_path / "mm.ply"), "--units", "mm", "-o", str(tmp_path / "a.seg"))
+    assert done.returncode == 0, done.stderr
 
 
 def _write(tmp_path, name, text):

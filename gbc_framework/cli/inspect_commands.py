@@ -100,7 +100,7 @@ def evaluate_arguments(ev: argparse.ArgumentParser) -> None:
 
 
 def run_evaluate(args: argparse.Namespace, ctx: CommandContext) -> int:
-    obj = load_object(args.mesh, bodies="all")  # labels refer to every face of the file
+    obj = load_object(args.mesh, bodies="all", units="m")  # labels refer to every face; the unit does not matter
     labels = read_seg_checked(args.labels, obj.face_count, "the segmentation")
     files: list[Path] = []
     for ref in args.references:

@@ -19,13 +19,16 @@ from ..output import summary_line, write_seg
 from ..overrides import load_config
 from ..pipeline import Pipeline
 from ..registration import CommandContext, Subcommand
+from ..units import UNIT_SCALES
 from .view_commands import write_pictures
 
 BODIES = ("largest", "all")
+UNITS = tuple(UNIT_SCALES)
+UNITS_HELP = "the unit of the file's coordinates (default: the unit the file declares, else metres)"
 
 
 def grasp_arguments(g: argparse.ArgumentParser) -> None:
-    g.add_argument("meshes", nargs="+", metavar="MESH", help="OBJ, STL, PLY, OFF or GLB file(s), in metres")
+    g.add_argument("meshes", nargs="+", metavar="MESH", help="OBJ, STL, PLY, OFF or GLB file(s)")
     g.add_argument(
         "-p", "--pipeline", metavar="PIPELINE.yaml", help="pipeline file (default: the shipped default pipeline)"
     )
@@ -55,6 +58,7 @@ def grasp_arguments(g: argparse.ArgumentParser) -> None:
         default="largest",
         help="a file of separate bodies (pieces that do not touch): grasp the largest (default), or all as one object",
     )
+    g.add_argument("--units", choices=UNITS, help=UNITS_HELP)
     g.add_argument(
         "--hand",
         metavar="HAND",
@@ -75,7 +79,7 @@ def run_grasp(args: argparse.Namespace, ctx: CommandContext) -> int:
     )
     runs: list[ObjectRun] = []
     for mesh, target in zip(args.meshes, output_folders(args.meshes, outdir)):
-        run = grasp_file(pipeline, mesh, target, bodies=args.bodies, max_seconds=args.max_seconds)
+        run = grasp_file(pipeline, mesh, target, bodies=args.bodies, max_seconds=args.max_seconds, units=args.units)
         runs.append(run)
         if run.error is not None:
             if args.debug:
@@ -109,6 +113,7 @@ def segment_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument(
         "--bodies", choices=BODIES, default="largest", help="separate bodies: segment the largest (default) or all"
     )
+    s.add_argument("--units", choices=UNITS, help=UNITS_HELP)
 
 
 def run_segment(args: argparse.Namespace, ctx: CommandContext) -> int:
@@ -116,7 +121,7 @@ def run_segment(args: argparse.Namespace, ctx: CommandContext) -> int:
     if args.verbose:
         ctx.manager.register(ProgressPrinter(), provider="gbc")
     pipeline = Pipeline(load_config(args.pipeline, ctx.manager, seed=args.seed), ctx.manager)
-    obj = load_object(args.mesh, bodies=args.bodies)
+    obj = load_object(args.mesh, bodies=args.bodies, units=args.units)
     ctx.warn(obj.warnings)
     seg = pipeline.segment(obj)
     write_seg(args.output, obj.labels_for_input(seg.face_labels))
