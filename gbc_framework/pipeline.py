@@ -57,7 +57,11 @@ class Pipeline:
         self.config = config
         self.manager = manager
         self.plugins: dict[str, Any] = {}
+        self.setup_seconds: dict[str, float] = {}
+        """Wall time each stage's plugin took to build and bind (a hand's model and reach maps)."""
+        self._setup_reported = False
         for stage in STAGES:
+            started = time.perf_counter()
             choice = config.stages[stage]
             try:
                 instance = choice.plugin.spec.factory(choice.params)
@@ -83,6 +87,7 @@ class Pipeline:
                     f"{STAGE_INTERFACES[stage].__name__}"
                 )
             self.plugins[stage] = instance
+            self.setup_seconds[stage] = time.perf_counter() - started
 
     # ------------------------------------------------------------------ helpers
 
@@ -234,6 +239,9 @@ class Pipeline:
                 f"part {sel.part_label} passed over ({passed_over[0]['reason']}); grasped part {label}, "
                 f"number {sel.ranked().index(label) + 1} of the selector's ranking"
             )
+        if not self._setup_reported:  # the first object a pipeline runs pays for building its plugins
+            timings["setup"] = float(sum(self.setup_seconds.values()))
+            self._setup_reported = True
         timings["total"] = float(sum(timings.values()))
         return PipelineResult(
             object=obj,

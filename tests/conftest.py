@@ -1,12 +1,15 @@
 """Shared fixtures. Entry-point autoloading is off for the whole suite, so plugins installed on the
-machine cannot leak into the tests; tests of entry points turn it back on explicitly."""
+machine cannot leak into the tests; tests of entry points turn it back on explicitly. The hands'
+reach-map cache goes to a fresh folder of the session, never the user's."""
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 os.environ["GBC_DISABLE_PLUGIN_AUTOLOAD"] = "1"
+os.environ["GBC_CACHE_DIR"] = tempfile.mkdtemp(prefix="gbc-test-cache-")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402

@@ -33,7 +33,8 @@ from gbc_framework.errors import ConfigError
 from gbc_framework.hands.collision import HandCollider
 from gbc_framework.hands.ik import HandIK
 from gbc_framework.hands.loading import resolve_hand
-from gbc_framework.hands.workspace import finger_workspaces, reach_maps
+from gbc_framework.hands.reach_cache import cached_reach_maps
+from gbc_framework.hands.workspace import finger_workspaces
 from gbc_framework.records import ClosureResult, HandGrasp, ObjectModel, Part
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import (
@@ -74,7 +75,7 @@ class RlgPlacer:
             self.orders.append(self.orders[-1][:-2] + self.orders[-1][-1:])
         self.iks = {tuple(o): HandIK(self.hand, o) for o in self.orders}
         self.workspaces = finger_workspaces(self.hand)
-        self.maps = reach_maps(self.hand)
+        self.maps = cached_reach_maps(self.hand)
         self.palm_poses = PalmPoses(self.hand, self.params, self.workspaces, self.maps, self.orders)
         self.bound = BoundHand(self.params, self.hand, self.finger, self.iks, self.maps)
 
