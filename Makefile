@@ -23,11 +23,11 @@ demo: setup
 	@echo "results: $(DEMO)/grasp.json (contacts, verdict, timings) and $(DEMO)/segmentation.seg (one label per face)"
 
 test: setup
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile
 
 # The suite without the tests marked slow (full trainings, the documented commands, long runs): CI runs `make test`.
 test-fast: setup
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -n auto --dist loadfile -m "not slow"
 
 # ruff's lint rules and formatting (pyproject.toml); tests/test_lint.py checks the same in the suite.
 lint: setup

@@ -17,7 +17,8 @@ from typing import Any, Iterable
 import pluggy
 from pydantic import BaseModel
 
-from . import hookspecs
+import gbc_framework.hookspecs as hookspecs
+
 from .errors import PluginError
 from .registration import HandModel, StagePlugin, Subcommand
 from .stages import PROVIDER_HOOKS, STAGES
