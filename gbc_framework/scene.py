@@ -4,7 +4,6 @@ this one scene, so they always show the same thing."""
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ from typing import Any
 import numpy as np
 import trimesh
 
+from .documents import read_document
 from .errors import GBCError
 from .units import UNIT_SCALES
 
@@ -109,12 +109,7 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
     from .output import read_seg
 
     grasp_path = Path(grasp_path)
-    try:
-        data = json.loads(grasp_path.read_text())
-    except OSError as exc:
-        raise SceneError(f"{grasp_path}: cannot read: {exc.strerror}") from exc
-    except json.JSONDecodeError as exc:
-        raise SceneError(f"{grasp_path}: not a JSON grasp result: {exc}") from exc
+    data = read_document(grasp_path, "grasp result", SceneError, json_format=True)
     if not isinstance(data, dict) or data.get("schema") != "gbc.grasp/1":
         raise SceneError(
             f"{grasp_path}: not a gbc.grasp/1 result (schema "

@@ -112,3 +112,12 @@ def test_a_result_without_a_hand_grasp_is_a_one_line_error(mug_path, tmp_path):
     run = gbc("export", str(tmp_path / "grasp.json"), "--format", "moveit", "-o", str(tmp_path / "g.yaml"))
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and "no hand grasp to export" in run.stderr
     assert not (tmp_path / "g.yaml").exists()
+
+
+@pytest.mark.parametrize("content", [b"{not json", b"\xff\xfe\x00", b"[1, 2]"])
+def test_an_unreadable_grasp_json_is_a_one_line_error_naming_it(tmp_path, content):
+    bad = tmp_path / "grasp.json"
+    bad.write_bytes(content)
+    run = gbc("export", str(bad), "--format", "graspit", "-o", str(tmp_path / "w.xml"))
+    assert run.returncode == 2 and run.stderr.count("\n") == 1 and str(bad) in run.stderr, run.stderr
+    assert "Traceback" not in run.stderr

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from ..destinations import atomic_write_text, check_file
+from ..documents import read_document
 from ..errors import GBCError
 from ..export.graspit import graspit_world
 from ..export.hand_grasps import hand_grasps
@@ -28,12 +28,7 @@ def export_arguments(e: argparse.ArgumentParser) -> None:
 def run_export(args: argparse.Namespace, ctx: CommandContext) -> int:
     out = check_file(args.output)
     path = Path(args.grasp)
-    try:
-        doc = json.loads(path.read_text())
-    except OSError as exc:
-        raise GBCError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise GBCError(f"{path}: not a JSON grasp result: {exc}") from None
+    doc = read_document(path, "grasp result", json_format=True)
     if not isinstance(doc, dict):
         raise GBCError(f"{path}: not a GBC grasp result")
     grasps = hand_grasps(doc, str(path))

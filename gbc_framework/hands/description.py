@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
+from gbc_framework.documents import read_document
 from gbc_framework.errors import GBCError
 
 
@@ -112,12 +112,7 @@ def load_description(path: str | Path) -> HandDescription:
     """Parse a hand description YAML (its URDF file is relative to the YAML) and check its fields; the
     URDF itself is checked when the hand is built (:func:`.loading.load_hand`)."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise HandDescriptionError(f"{path}: cannot read hand description: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise HandDescriptionError(f"{path}: not valid YAML: {exc}") from exc
+    data = read_document(path, "hand description", HandDescriptionError)
     if not isinstance(data, dict):
         raise HandDescriptionError(f"{path}: a hand description is a mapping with keys {sorted(_TOP_KEYS)}")
     unknown = set(data) - _TOP_KEYS
