@@ -5,20 +5,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import trimesh
 
-from .config import build_config, default_pipeline_data, read_yaml
 from .errors import ConfigError
 from .manager import PluginManager
 from .meshio import Bodies, load_object, object_from_mesh
 from .output import result_dict
-from .overrides import apply_overrides
+from .overrides import load_config
 from .pipeline import Pipeline
 from .records import ContactGrasp, HandGrasp, ObjectModel, PipelineResult
-from .stages import STAGES
 from .units import Units
 
 MeshInput = str | Path | trimesh.Trimesh | tuple[np.ndarray, np.ndarray] | ObjectModel
@@ -50,29 +48,6 @@ class GraspResult:
         return result_dict(self.result)
 
 
-def _stage_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
-    """Pipeline data with ``stage=plugin`` or ``stage={"plugin": ..., "params": {...}}`` written in;
-    params given without a plugin update the pipeline's (or the default pipeline's) choice for that stage."""
-    unknown = sorted(set(overrides) - set(STAGES))
-    if unknown:
-        raise ConfigError("grasp()", [f"{k}: not a stage; the stages are {', '.join(STAGES)}" for k in unknown])
-    patched = dict(data)
-    stages = dict(patched.get("stages") or {})
-    for stage, value in overrides.items():
-        if isinstance(value, str):
-            stages[stage] = {"plugin": value}
-        elif isinstance(value, Mapping) and "plugin" in value:
-            stages[stage] = dict(value)
-        elif isinstance(value, Mapping):
-            current = dict(stages.get(stage) or default_pipeline_data()["stages"][stage])
-            current["params"] = {**(current.get("params") or {}), **dict(value.get("params", value))}
-            stages[stage] = current
-        else:
-            raise ConfigError("grasp()", [f"{stage}: expected a plugin name or a mapping, got {type(value).__name__}"])
-    patched["stages"] = stages
-    return patched
-
-
 def load_pipeline(
     path: str | Path | None = None,
     *,
@@ -87,14 +62,7 @@ def load_pipeline(
     ``closure={"plugin": "prop1", "params": {"mu": 0.3}}``). Plugins are built once: call
     ``pipeline.run(obj)`` for every object."""
     manager = manager or PluginManager()
-    source = "default pipeline" if path is None else str(path)
-    data = {} if path is None else read_yaml(path)
-    if stages:
-        if not isinstance(data or {}, Mapping):
-            raise ConfigError(source, ["(top level): expected a mapping"])
-        data = _stage_overrides(data or {}, stages)
-    data = apply_overrides(data, manager, source, seed=seed, fingers=fingers, hand=hand)
-    return Pipeline(build_config(data, manager, source), manager)
+    return Pipeline(load_config(path, manager, seed=seed, fingers=fingers, hand=hand, stages=stages), manager)
 
 
 def as_object(mesh: MeshInput, bodies: Bodies = "largest", units: Units | None = None) -> ObjectModel:

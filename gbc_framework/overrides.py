@@ -1,5 +1,6 @@
-"""Command-line overrides (``--seed``, ``--fingers``, ``--hand``) as a patch of pipeline data, and
-``load_config``: read a pipeline file, patch it, validate it. ``build_config`` never sees a flag."""
+"""Overrides (``--seed``, ``--fingers``, ``--hand``, and the Python API's stage choices) as a patch of
+pipeline data, and ``load_config``: read a pipeline file, patch it, validate it. ``build_config``
+never sees a flag."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from typing import Any, Mapping
 from .config import NO_PLUGIN, PipelineConfig, build_config, default_pipeline_data, read_yaml
 from .errors import ConfigError, PluginError
 from .manager import PluginManager
+from .stages import STAGES
 
 HAND_PLACER = "rlg"
 """The hand stage's plugin that ``--hand`` selects."""
@@ -25,6 +27,21 @@ def _stage(data: Mapping[str, Any], default: Mapping[str, Any], stage: str) -> d
     return {"plugin": entry.get("plugin"), "params": dict(entry.get("params") or {})}
 
 
+def _stage_choice(data: Mapping[str, Any], default: Mapping[str, Any], stage: str, value: Any, source: str) -> dict:
+    """The entry a stage choice makes: a plugin name, a full entry, or params for the current plugin."""
+    if stage not in STAGES:
+        raise ConfigError(source, [f"{stage}: not a stage; the stages are {', '.join(STAGES)}"])
+    if isinstance(value, str):
+        return {"plugin": value}
+    if isinstance(value, Mapping) and "plugin" in value:
+        return dict(value)
+    if isinstance(value, Mapping):
+        current = _stage(data, default, stage)
+        current["params"].update(dict(value.get("params", value)))
+        return current
+    raise ConfigError(source, [f"{stage}: expected a plugin name or a mapping, got {type(value).__name__}"])
+
+
 def apply_overrides(
     data: Any,
     manager: PluginManager,
@@ -33,20 +50,25 @@ def apply_overrides(
     seed: int | None = None,
     fingers: int | None = None,
     hand: str | None = None,
+    stages: Mapping[str, Any] | None = None,
 ) -> Any:
-    """Pipeline data with the overrides written in: ``seed``; ``fingers`` into the closure plugin's
-    params; ``hand`` puts that hand on the object with the ``rlg`` placer and, unless the pipeline
-    names an approach planner, adds ``ompl``. Data that is not a mapping is returned as it is, for
-    validation to report."""
+    """Pipeline data with the overrides written in: ``stages`` first (per stage a plugin name, a
+    ``{"plugin", "params"}`` entry, or ``{"params": ...}`` updating the pipeline's own choice); then
+    ``seed``; ``fingers`` into the closure plugin's params; ``hand`` puts that hand on the object with
+    the ``rlg`` placer and, unless the pipeline names an approach planner, adds ``ompl``. Data that is
+    not a mapping is returned as it is, for validation to report."""
     if seed is not None and seed < 0:
         raise ConfigError(source, [f"--seed: must be a non-negative integer, got {seed}"])
-    if seed is None and fingers is None and hand is None or not isinstance(data if data is not None else {}, Mapping):
+    nothing = seed is None and fingers is None and hand is None and not stages
+    if nothing or not isinstance(data if data is not None else {}, Mapping):
         return data
     patched = copy.deepcopy(dict(data or {}))
     if not isinstance(patched.get("stages") or {}, Mapping):
         return patched
-    stages = patched["stages"] = dict(patched.get("stages") or {})
+    entries = patched["stages"] = dict(patched.get("stages") or {})
     default = default_pipeline_data()
+    for stage, value in (stages or {}).items():
+        entries[stage] = _stage_choice(patched, default, stage, value, source)
     if seed is not None:
         patched["seed"] = seed
     if fingers is not None:
@@ -58,13 +80,13 @@ def apply_overrides(
         if plugin is not None and "fingers" not in plugin.spec.params.model_fields:
             raise ConfigError(source, [f"--fingers: closure plugin {plugin.name!r} has no 'fingers' parameter"])
         closure["params"]["fingers"] = fingers
-        stages["closure"] = closure
+        entries["closure"] = closure
     if hand is not None:
         placer = _stage(patched, default, "hand")
         params = placer["params"] if placer["plugin"] == HAND_PLACER else {}
-        stages["hand"] = {"plugin": HAND_PLACER, "params": {**params, "hand": hand}}
+        entries["hand"] = {"plugin": HAND_PLACER, "params": {**params, "hand": hand}}
         if _stage(patched, default, "approach")["plugin"] == NO_PLUGIN:
-            stages["approach"] = {"plugin": HAND_APPROACH, "params": {}}
+            entries["approach"] = {"plugin": HAND_APPROACH, "params": {}}
     return patched
 
 
@@ -75,8 +97,10 @@ def load_config(
     seed: int | None = None,
     fingers: int | None = None,
     hand: str | None = None,
+    stages: Mapping[str, Any] | None = None,
 ) -> PipelineConfig:
     """Load a pipeline file (``None``: the default pipeline), apply the overrides, and validate."""
     source = "default pipeline" if path is None else str(path)
     data = {} if path is None else read_yaml(path)
-    return build_config(apply_overrides(data, manager, source, seed=seed, fingers=fingers, hand=hand), manager, source)
+    patched = apply_overrides(data, manager, source, seed=seed, fingers=fingers, hand=hand, stages=stages)
+    return build_config(patched, manager, source)

@@ -6,7 +6,6 @@ method call. A stage that raises becomes a :class:`StageError` naming the object
 
 from __future__ import annotations
 
-import importlib.metadata as metadata
 import platform
 import sys
 import time
@@ -32,7 +31,7 @@ from .records import (
     Selection,
 )
 from .stages import STAGE_INTERFACES, STAGES, RunContext
-from .version import DISTRIBUTION, __version__
+from .version import DISTRIBUTION, __version__, installed_versions
 
 PROVENANCE_PACKAGES = (
     DISTRIBUTION,
@@ -124,12 +123,7 @@ class Pipeline:
 
     def provenance(self) -> Provenance:
         """Versions, the full config and the seed: enough to reproduce a run."""
-        packages = {}
-        for pkg in PROVENANCE_PACKAGES:
-            try:
-                packages[pkg] = metadata.version(pkg)
-            except metadata.PackageNotFoundError:
-                pass
+        packages = installed_versions(PROVENANCE_PACKAGES)
         plugins = tuple(
             PluginInfo(stage, c.plugin.name, c.plugin.provider, c.plugin.version, c.params.model_dump(mode="json"))
             for stage, c in self.config.stages.items()

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import importlib.metadata as metadata
 import json
 import os
 import platform
@@ -25,7 +24,7 @@ from typing import Any, Callable, Iterable
 from ..destinations import atomic_write, atomic_write_text, check_folder
 from ..errors import GBCError
 from ..pipeline import PROVENANCE_PACKAGES
-from ..version import __version__
+from ..version import __version__, installed_versions
 from .datasets import load_dataset
 from .jobs import job_id, run_job
 from .spec import Ablation
@@ -164,12 +163,7 @@ def _git_revision() -> str | None:
 
 
 def write_manifest(rundir: Path, ab: Ablation, executor: str, workers: int) -> None:
-    packages = {}
-    for pkg in (*PROVENANCE_PACKAGES, "dask", "distributed"):
-        try:
-            packages[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            pass
+    packages = installed_versions((*PROVENANCE_PACKAGES, "dask", "distributed"))
     manifest = {
         "schema": "gbc.ablation/1",
         "gbc_version": __version__,

@@ -31,11 +31,10 @@ class ExportedGrasp:
 
 
 def hand_grasps(doc: Mapping[str, Any], source: str) -> list[ExportedGrasp]:
-    """Every successful hand grasp of a parsed ``grasp.json`` (best first); none is an error."""
+    """The successful hand grasps of a parsed ``grasp.json`` (today the one ``hand`` record); none is an error."""
     if doc.get("schema") != "gbc.grasp/1":
         raise GBCError(f"{source}: not a GBC grasp result (schema gbc.grasp/1)")
-    hands = doc.get("hand_grasps") or ([doc["hand"]] if doc.get("hand") else [])
-    found = [h for h in hands if h.get("success")]
+    found = [doc["hand"]] if isinstance(doc.get("hand"), dict) and doc["hand"].get("success") else []
     if not found:
         reason = (doc.get("hand") or {}).get("reason") or "the run had no hand stage (gbc grasp --hand HAND)"
         raise GBCError(f"{source}: no hand grasp to export ({reason})")

@@ -7,7 +7,6 @@ that cannot be read is recomputed and replaced; a folder that cannot be written 
 from __future__ import annotations
 
 import hashlib
-import importlib.metadata as metadata
 import json
 import os
 from pathlib import Path
@@ -17,7 +16,7 @@ from scipy.spatial import cKDTree
 
 from ..destinations import atomic_write
 from ..errors import GBCError
-from ..version import __version__
+from ..version import __version__, installed_versions
 from .urdf_model import UrdfHand
 from .workspace import ReachGrid, ReachMap, reach_maps
 
@@ -34,13 +33,6 @@ def cache_dir() -> Path:
     return base / "gbc"
 
 
-def _version(dist: str) -> str:
-    try:
-        return metadata.version(dist)
-    except metadata.PackageNotFoundError:
-        return ""
-
-
 def cache_key(hand: UrdfHand, samples: int, seed: int) -> str:
     """A hash of everything the maps depend on: the hand's URDF and description, the sampling, versions."""
     desc = hand.desc
@@ -51,7 +43,7 @@ def cache_key(hand: UrdfHand, samples: int, seed: int) -> str:
     data = {
         "format": CACHE_FORMAT,
         "gbc": __version__,
-        "versions": {d: _version(d) for d in VERSIONED},
+        "versions": installed_versions(VERSIONED),
         "urdf": desc.urdf,
         "palm": desc.palm_link,
         "fingers": fingers,
