@@ -23,6 +23,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 import trimesh  # noqa: E402
+from results_file import publish  # noqa: E402
 
 from gbc_framework.contacts import ClosureParams, sample_surface  # noqa: E402
 from gbc_framework.examples import make_example  # noqa: E402
@@ -284,27 +285,8 @@ def main() -> int:
         + [""]
     )
     out += [f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
-    text = "\n".join(out)
-    print(text)
-    if args.write:
-        write_section(HERE / "RESULTS.md", "closure", "## Closure (`prop1` and `sampling`)\n\n" + text)
+    publish("closure", "\n".join(out), args.write, "## Closure (`prop1` and `sampling`)")
     return 0
-
-
-def write_section(path: Path, key: str, body: str) -> None:
-    """Replace (or append) the section between <!-- key:begin --> and <!-- key:end --> markers."""
-    begin, end = f"<!-- {key}:begin -->", f"<!-- {key}:end -->"
-    text = (
-        path.read_text()
-        if path.exists()
-        else "# Benchmark results\n\nFigures written by the scripts in `benchmarks/`.\n"
-    )
-    block = f"{begin}\n{body.rstrip()}\n{end}"
-    if begin in text and end in text:
-        text = text[: text.index(begin)] + block + text[text.index(end) + len(end) :]
-    else:
-        text = text.rstrip() + "\n\n" + block + "\n"
-    path.write_text(text)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from gbc_framework.stages import RunContext  # noqa: E402
 from gbc_plugins.primitives.superquadric import SuperquadricFitter, SuperquadricParams  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from closure import write_section  # noqa: E402
+from results_file import publish  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 NOISE = 0.0003
@@ -288,9 +288,7 @@ def main(argv=None) -> int:
         )
         + "\n"
     )
-    print(text)
-    if args.write:
-        write_section(HERE / "RESULTS.md", "deformed-parts", text)
+    publish("deformed-parts", text, args.write)
     return 0
 
 

@@ -27,7 +27,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from closure import write_section  # noqa: E402
+from results_file import publish  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 HANDS = ("dlr", "rutgers", "barrett", "parallel_jaw")
@@ -197,9 +197,7 @@ def main(argv=None) -> int:
             *lines,
         ]
     )
-    print(body)
-    if args.write:
-        write_section(HERE / "RESULTS.md", "hands", body)
+    publish("hands", body, args.write)
     return 0
 
 

@@ -33,7 +33,7 @@ from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric, model_ch
 from gbc_plugins.primitives.sq_synthetic import random_model, synthetic_points  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from closure import write_section  # noqa: E402
+from results_file import publish  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SHARED_OBJECTS = HERE.parent.parent / "shared" / "data" / "objects"
@@ -185,10 +185,7 @@ def main() -> int:
     text += ["### Fit time", ""] + timing(70, args.seed + 1) + [""]
     text += ["### Real parts (`../shared/data/objects`)", ""] + real_parts() + [""]
     text += [f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
-    body = "\n".join(text)
-    print(body)
-    if args.write:
-        write_section(HERE / "RESULTS.md", "primitives", "## Primitives (`superquadric`)\n\n" + body)
+    publish("primitives", "\n".join(text), args.write, "## Primitives (`superquadric`)")
     return 0
 
 

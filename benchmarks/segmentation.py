@@ -29,7 +29,7 @@ from gbc_framework.output import read_seg  # noqa: E402
 from gbc_framework.stages import RunContext  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from closure import write_section  # noqa: E402
+from results_file import publish  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 SEGMENTERS = ("curvature", "curvature-no-fit-check", "spectral", "components", "whole")
@@ -182,12 +182,7 @@ def main() -> int:
     text += ["### Speed (subdivided generated mug)", ""] + speed(pm) + [""]
     text += ["### Real labelled objects", ""] + real_objects(args.objects, pm) + [""]
     text += [f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
-    body = "\n".join(text)
-    print(body)
-    if args.write:
-        write_section(
-            HERE / "RESULTS.md", "segmentation", "## Segmentation (`curvature`, `spectral` and baselines)\n\n" + body
-        )
+    publish("segmentation", "\n".join(text), args.write, "## Segmentation (`curvature`, `spectral` and baselines)")
     return 0
 
 

@@ -34,7 +34,7 @@ from gbc_framework.pipeline import Pipeline  # noqa: E402
 from gbc_framework.stages import RunContext  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from closure import write_section  # noqa: E402
+from results_file import publish  # noqa: E402
 from segmentation import NO_FIT_CHECK_PIPELINE  # noqa: E402  (the ablation both benchmarks run)
 
 HERE = Path(__file__).resolve().parent
@@ -392,13 +392,8 @@ def main() -> int:
         + fit_spread()[0]
         + ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
     )
-    print(body)
-    if args.write:
-        write_section(
-            HERE / "RESULTS.md",
-            "selection",
-            "## Selection (the paper's Table I on the 21 development objects: features were tuned on them)\n\n" + body,
-        )
+    heading = "## Selection (the paper's Table I on the 21 development objects: features were tuned on them)"
+    publish("selection", body, args.write, heading)
     return 0
 
 

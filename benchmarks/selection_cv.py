@@ -36,7 +36,7 @@ from gbc_plugins.selectors.ranker_model import WEIGHTS_FILE, load_weights  # noq
 from gbc_plugins.selectors.ranker_training import SHIPPED, TrainingSettings, featurise, train_from_featurised  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from closure import write_section  # noqa: E402
+from results_file import publish  # noqa: E402
 from selection import score  # noqa: E402  (Table I's verdict, as booleans)
 
 HERE = Path(__file__).resolve().parent
@@ -241,16 +241,8 @@ def main(argv=None) -> int:
         f"bit: {'yes' if same else 'no'}.",
         f"({time.perf_counter() - start:.0f} s)",
     ]
-    text = "\n".join(lines)
-    print(text)
-    if args.write:
-        write_section(
-            HERE / "RESULTS.md",
-            "selection-cv",
-            f"Command: `.venv/bin/python benchmarks/selection_cv.py {' '.join(map(str, args.labels))} --write`.\n\n"
-            + text
-            + "\n",
-        )
+    command = f"Command: `.venv/bin/python benchmarks/selection_cv.py {' '.join(map(str, args.labels))} --write`."
+    publish("selection-cv", "\n".join(lines) + "\n", args.write, command)
     return 0 if headline else 1
 
 

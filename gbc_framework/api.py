@@ -40,8 +40,7 @@ class GraspResult:
 
     @property
     def hand_grasps(self) -> tuple[HandGrasp, ...]:
-        hand = self.result.hand
-        return (hand,) if hand is not None and hand.success else ()
+        return tuple(plan.hand for plan in self.result.hand_grasps)
 
     def to_json(self) -> dict[str, Any]:
         """The result as ``grasp.json`` holds it (plain JSON data)."""
@@ -54,15 +53,18 @@ def load_pipeline(
     seed: int | None = None,
     fingers: int | None = None,
     hand: str | None = None,
+    grasps: int | None = None,
     manager: PluginManager | None = None,
     **stages: Any,
 ) -> Pipeline:
     """A pipeline from a pipeline file (``None``: the default pipeline), with the command line's
-    overrides (``seed``, ``fingers``, ``hand``) and stage choices (``selector="ranker"``,
+    overrides (``seed``, ``fingers``, ``hand``, ``grasps``) and stage choices (``selector="ranker"``,
     ``closure={"plugin": "prop1", "params": {"mu": 0.3}}``). Plugins are built once: call
     ``pipeline.run(obj)`` for every object."""
     manager = manager or PluginManager()
-    return Pipeline(load_config(path, manager, seed=seed, fingers=fingers, hand=hand, stages=stages), manager)
+    return Pipeline(
+        load_config(path, manager, seed=seed, fingers=fingers, hand=hand, grasps=grasps, stages=stages), manager
+    )
 
 
 def as_object(mesh: MeshInput, bodies: Bodies = "largest", units: Units | None = None) -> ObjectModel:
@@ -82,18 +84,20 @@ def grasp(
     pipeline: Pipeline | str | Path | None = None,
     *,
     hand: str | None = None,
+    grasps: int | None = None,
     seed: int | None = None,
     bodies: Bodies = "largest",
     units: Units | None = None,
     **stages: Any,
 ) -> GraspResult:
     """Where to grasp ``mesh``: run a pipeline (a built :class:`Pipeline`, a pipeline file, or the
-    default) with ``hand`` placed on the contacts when given. Building a pipeline loads its plugins
-    (and a hand); to grasp many objects, build it once with :func:`load_pipeline` and pass it in."""
+    default) with ``hand`` placed on the contacts when given (``grasps``: how many hand grasps, ranked).
+    Building a pipeline loads its plugins (and a hand); to grasp many objects, build it once with
+    :func:`load_pipeline` and pass it in."""
     if not isinstance(pipeline, Pipeline):
-        pipeline = load_pipeline(pipeline, seed=seed, hand=hand, **stages)
-    elif hand is not None or seed is not None or stages:
+        pipeline = load_pipeline(pipeline, seed=seed, hand=hand, grasps=grasps, **stages)
+    elif hand is not None or grasps is not None or seed is not None or stages:
         raise ConfigError(
-            "grasp()", ["hand, seed and stage choices go to load_pipeline() when a built pipeline is given"]
+            "grasp()", ["hand, grasps, seed and stage choices go to load_pipeline() when a built pipeline is given"]
         )
     return GraspResult(pipeline.run(as_object(mesh, bodies, units)))

@@ -1,6 +1,7 @@
 """What the pipeline re-checks of a closure plugin's grasps, so no plugin can report a wrong one:
 each contact lies on the object's surface with an outward normal, and the force-closure verdict and
-ε come from the exact test, recomputed here whatever the plugin said."""
+ε come from the exact test, recomputed here whatever the plugin said. A hand plugin's alternative
+grasps are checked for their type and success before they are ranked."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 
 from .contacts import evaluate_contacts
-from .records import ClosureResult, ContactGrasp, ObjectModel
+from .records import ClosureResult, ContactGrasp, HandGrasp, ObjectModel
 from .stages import RunContext
 
 SURFACE_TOLERANCE = 0.005
@@ -67,3 +68,23 @@ def verified_closure(obj: ObjectModel, result: object, ctx: RunContext) -> Closu
         checked.append(exact)
     checked.sort(key=lambda g: (not g.force_closure, -g.epsilon))
     return replace(result, grasps=tuple(checked))
+
+
+def checked_hand_grasp(hand: HandGrasp | None) -> HandGrasp | None:
+    """A hand plugin's grasp, once its alternatives are known to be successful :class:`HandGrasp`
+    records of a successful search."""
+    if hand is None:
+        return None
+    if hand.alternatives and not hand.success:
+        raise ValueError("a failed hand grasp came with alternatives")
+    for i, alt in enumerate(hand.alternatives):
+        if not isinstance(alt, HandGrasp) or not alt.success:
+            raise TypeError(f"alternative {i} of the hand grasp is not a successful HandGrasp")
+    return hand
+
+
+def ranked_hand_grasps(hand: HandGrasp | None) -> tuple[HandGrasp, ...]:
+    """A checked hand grasp and its alternatives as one ranked tuple, each without alternatives."""
+    if hand is None:
+        return ()
+    return tuple(replace(g, alternatives=()) for g in (hand, *hand.alternatives))

@@ -15,19 +15,24 @@ from .wrench import contact_wrenches, force_closure, friction_cone_edges, hull_q
 class ClosureParams(PluginParams):
     """Parameters shared by contact-level closure planners."""
 
-    fingers: int = Field(4, ge=2, le=10, description="number of contacts n")
-    mu: float = Field(0.5, gt=0.0, le=5.0, description="Coulomb friction coefficient")
-    cone_edges: int = Field(8, ge=3, le=64, description="edges m of each linearized friction cone")
-    candidates: int = Field(2000, ge=10, le=1_000_000, description="surface points sampled on the part")
-    keep: int = Field(5, ge=1, le=1000, description="number of best grasps returned, ranked by ε")
-    stop_after: int = Field(
-        20, ge=0, description="stop once this many force-closure grasps are found (0: use the whole budget)"
-    )
-    min_separation: float = Field(
-        0.05, ge=0.0, lt=1.0, description="minimum distance between two contacts, as a fraction of the part's size"
-    )
-    max_iterations: int = Field(5000, ge=1, description="budget: contact sets drawn")
-    max_seconds: float = Field(10.0, gt=0.0, description="budget: wall time (s)")
+    fingers: int = Field(4, ge=2, le=10)
+    """number of contacts n"""
+    mu: float = Field(0.5, gt=0.0, le=5.0)
+    """Coulomb friction coefficient"""
+    cone_edges: int = Field(8, ge=3, le=64)
+    """edges m of each linearized friction cone"""
+    candidates: int = Field(2000, ge=10, le=1_000_000)
+    """surface points sampled on the part"""
+    keep: int = Field(5, ge=1, le=1000)
+    """number of best grasps returned, ranked by ε"""
+    stop_after: int = Field(20, ge=0)
+    """stop once this many force-closure grasps are found (0: use the whole budget)"""
+    min_separation: float = Field(0.05, ge=0.0, lt=1.0)
+    """minimum distance between two contacts, as a fraction of the part's size"""
+    max_iterations: int = Field(5000, ge=1)
+    """budget: contact sets drawn"""
+    max_seconds: float = Field(10.0, gt=0.0)
+    """budget: wall time (s)"""
 
 
 def unusable_part(obj: ObjectModel, part: Part) -> str | None:

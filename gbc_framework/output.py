@@ -13,9 +13,13 @@ import numpy as np
 from .destinations import atomic_write_text, check_folder
 from .errors import GBCError
 from .frames import OBJECT_FRAME, pose_record
-from .records import ClosureResult, ContactGrasp, HandGrasp, ObjectModel, PipelineResult
+from .records import ClosureResult, ContactGrasp, GraspPlan, HandGrasp, ObjectModel, PipelineResult
 
 GRASP_SCHEMA = "gbc.grasp/1"
+DEFAULT_APPROACH_DISTANCE = 0.1
+"""Approach and retreat distance (m) of a hand grasp without a planned approach path."""
+APPROACH_SUMMARY = ("found", "planner", "length", "reason")
+"""What ``hand_grasps`` says of each grasp's approach (the chosen grasp's path is under ``approach``)."""
 RESULT_FILES = ("grasp.json", "segmentation.seg", "grasp.png", "scene.glb", "grasp.html")
 """What ``gbc grasp`` may write into its output folder."""
 
@@ -80,12 +84,33 @@ def closure_dict(c: ClosureResult) -> dict[str, Any]:
 
 
 def hand_dict(hand: HandGrasp | None) -> dict[str, Any] | None:
-    """A hand grasp with its wrist pose also as position and quaternion of its base link."""
+    """A hand grasp with its wrist pose also as position and quaternion of its base link (its
+    alternatives are listed in ``hand_grasps``, not here)."""
     if hand is None:
         return None
-    out = jsonable(hand)
+    out = jsonable(dataclasses.replace(hand, alternatives=()))
+    del out["alternatives"]
     out["pose"] = pose_record(hand.wrist_pose, hand.base_link) if hand.success else None
     return out
+
+
+def grasp_plan_dict(plan: GraspPlan, rank: int) -> dict[str, Any]:
+    """One ranked hand grasp for ``hand_grasps``: the hand grasp, how its approach went, and the
+    approach and retreat a robot executes (the retreat goes back the way the hand came, object frame)."""
+    hand, approach = plan.hand, plan.approach
+    distance = DEFAULT_APPROACH_DISTANCE
+    if approach is not None and approach.found and len(approach.waypoints) >= 2:
+        distance = float(np.linalg.norm(hand.wrist_pose[:3, 3] - approach.waypoints[0][:3, 3])) or distance
+    inward = hand.wrist_pose[:3, :3] @ np.asarray(hand.approach_direction or (0.0, 0.0, 1.0), dtype=float)
+    summary = None if approach is None else {k: jsonable(getattr(approach, k)) for k in APPROACH_SUMMARY}
+    return {
+        "rank": rank,
+        **hand_dict(hand),
+        "approach": summary,
+        "approach_distance": distance,
+        "retreat_direction": jsonable(-inward),
+        "retreat_distance": distance,
+    }
 
 
 def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str, Any]:
@@ -125,6 +150,7 @@ def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str
         "closure": closure_dict(result.closure),
         "frames": {OBJECT_FRAME: "the input file's coordinates, metres"},
         "hand": hand_dict(result.hand),
+        "hand_grasps": [grasp_plan_dict(plan, rank) for rank, plan in enumerate(result.hand_grasps, 1)],
         "approach": jsonable(result.approach),
         "timings": jsonable(result.timings),
         "provenance": jsonable(result.provenance),

@@ -13,7 +13,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from .claims import verified_closure
+from .claims import checked_hand_grasp, ranked_hand_grasps, verified_closure
 from .config import PipelineConfig
 from .errors import GBCError, PluginError, StageError
 from .manager import PluginManager
@@ -21,6 +21,7 @@ from .parts import check_segmentation, parts_from_segmentation
 from .records import (
     ApproachPath,
     ClosureResult,
+    GraspPlan,
     HandGrasp,
     ObjectModel,
     PipelineResult,
@@ -206,27 +207,39 @@ class Pipeline:
                 warnings,
                 timings,
             )
-            hand = self._run_stage(
+            placed = self._run_stage(
                 "hand",
                 obj,
-                lambda ctx, part=part, closure=closure: _checked_type(
-                    p["hand"].place(obj, part, closure, ctx), HandGrasp, "hand"
+                lambda ctx, part=part, closure=closure: checked_hand_grasp(
+                    _checked_type(p["hand"].place(obj, part, closure, ctx), HandGrasp, "hand")
                 ),
                 warnings,
                 timings,
             )
-            approach = self._run_stage(
-                "approach",
-                obj,
-                lambda ctx, hand=hand: _checked_type(p["approach"].plan(obj, hand, ctx), ApproachPath, "approach"),
-                warnings,
-                timings,
-            )
-            attempts.append((label, closure, hand, approach, _failure(closure, hand, approach)))
+            hands = ranked_hand_grasps(placed)
+            plans = [
+                GraspPlan(
+                    hand,
+                    self._run_stage(
+                        "approach",
+                        obj,
+                        lambda ctx, hand=hand: _checked_type(
+                            p["approach"].plan(obj, hand, ctx), ApproachPath, "approach"
+                        ),
+                        warnings,
+                        timings,
+                    ),
+                )
+                for hand in hands or (None,)
+            ]
+            plans.sort(key=lambda plan: plan.hand is not None and not plan.ready)  # stable: the plugin's order
+            hand, approach = plans[0].hand, plans[0].approach
+            ready = tuple(plan for plan in plans if plan.hand is not None and plan.hand.success)
+            attempts.append((label, closure, hand, approach, ready, _failure(closure, hand, approach)))
             if not attempts[-1][-1]:
                 break
         # the first part that worked; when none did, the selector's first choice
-        label, closure, hand, approach, _ = next((a for a in attempts if not a[-1]), attempts[0])
+        label, closure, hand, approach, hand_grasps, _ = next((a for a in attempts if not a[-1]), attempts[0])
         passed_over = tuple({"part": a[0], "reason": a[-1]} for a in attempts if a[0] != label)
         if label != sel.part_label:
             warnings.append(
@@ -248,6 +261,7 @@ class Pipeline:
             closure=closure,
             hand=hand,
             approach=approach,
+            hand_grasps=hand_grasps,
             timings=timings,
             provenance=self.provenance(),
             warnings=tuple(warnings),

@@ -1,7 +1,8 @@
 """Frozen records passed between the stages. Units: metres, radians, seconds; arrays are read-only.
 
 Data flows one way: ObjectModel -> Segmentation -> Part/Primitive -> Selection -> ClosureResult
--> HandGrasp -> ApproachPath, all collected in a PipelineResult.
+-> HandGrasp -> ApproachPath, all collected in a PipelineResult. The hand's records are defined in
+:mod:`.hand_records` and importable from here too.
 """
 
 from __future__ import annotations
@@ -13,6 +14,9 @@ from typing import Any, Mapping
 import numpy as np
 import trimesh
 
+from .arrays import frozen_array
+from .hand_records import ApproachPath, FingerContact, GraspPlan, HandGrasp  # noqa: F401  (re-exported)
+
 PRIMITIVE_KINDS: tuple[str, ...] = (
     "box",
     "cylinder",
@@ -23,20 +27,6 @@ PRIMITIVE_KINDS: tuple[str, ...] = (
     "tapered_cylinder",
 )
 """The paper's 7 superquadric classes; a failed fit has kind ``"unknown"``."""
-
-
-def frozen_array(
-    values: Any, dtype: Any = float, shape_tail: tuple[int, ...] | None = None, name: str = "array"
-) -> np.ndarray:
-    """Copy ``values`` into a read-only array, checking the trailing shape when given."""
-    arr = np.array(values, dtype=dtype, copy=True)
-    if shape_tail is not None:
-        if arr.size == 0 and arr.ndim == 1:
-            arr = arr.reshape((0,) + shape_tail)
-        if arr.shape[arr.ndim - len(shape_tail) :] != shape_tail:
-            raise ValueError(f"{name} must have shape (..., {', '.join(map(str, shape_tail))}), got {arr.shape}")
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,64 +262,6 @@ class ClosureResult:
 
 
 @dataclass(frozen=True, eq=False)
-class FingerContact:
-    """Where one finger of a hand touches the object."""
-
-    finger: str
-    link: str
-    point: np.ndarray
-    normal: np.ndarray
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "point", frozen_array(self.point, shape_tail=(3,), name="point"))
-        object.__setattr__(self, "normal", frozen_array(self.normal, shape_tail=(3,), name="normal"))
-
-
-@dataclass(frozen=True, eq=False)
-class HandGrasp:
-    """A hand placed on the object: wrist pose (4×4, object frame), every joint value by name (rad or m)."""
-
-    hand: str
-    success: bool
-    wrist_pose: np.ndarray
-    joints: Mapping[str, float]
-    contacts: tuple[FingerContact, ...] = ()
-    force_closure: bool = False
-    epsilon: float = 0.0
-    clearance: float = float("nan")
-    reason: str = ""
-    method: str = ""
-    dofs: tuple[float, ...] = ()  # the hand's DOF vector (couplings expand it into ``joints``)
-    pad_angles: Mapping[str, float] = field(default_factory=dict)  # degrees between pad normal and −surface normal
-    stats: Mapping[str, Any] = field(default_factory=dict)
-    base_link: str = ""
-    """The hand's link that ``wrist_pose`` places (its palm link)."""
-    open_joints: Mapping[str, float] = field(default_factory=dict)
-    """The pre-grasp posture: every joint's value (rad or m) with the hand open."""
-    approach_direction: tuple[float, ...] = ()
-    """The way the hand moves toward the object, a unit vector in the ``base_link`` frame."""
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "wrist_pose", frozen_array(self.wrist_pose, shape_tail=(4, 4), name="wrist_pose"))
-
-
-@dataclass(frozen=True, eq=False)
-class ApproachPath:
-    """Wrist poses (k, 4, 4) from a pre-grasp pose to the grasp pose, collision-free when ``found``."""
-
-    found: bool
-    waypoints: np.ndarray
-    planner: str
-    reason: str = ""
-    length: float = 0.0
-    hand_joints: Mapping[str, float] = field(default_factory=dict)  # finger posture during the approach (URDF names)
-    stats: Mapping[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "waypoints", frozen_array(self.waypoints, shape_tail=(4, 4), name="waypoints"))
-
-
-@dataclass(frozen=True, eq=False)
 class PluginInfo:
     """Which plugin ran a stage, who provides it and with what parameters."""
 
@@ -373,6 +305,9 @@ class PipelineResult:
     """The part the grasp is on: the selector's choice, or the next ranked part that worked."""
     passed_over: tuple[Mapping[str, Any], ...] = ()
     """Ranked parts tried before (or, when none worked, besides) it: ``{"part", "reason"}``."""
+    hand_grasps: tuple[GraspPlan, ...] = ()
+    """The hand grasps on that part, ranked, each with its approach: :attr:`hand` and :attr:`approach`
+    are the first one's (empty without a hand stage, or when it found none)."""
 
     @property
     def selected_part(self) -> Part:

@@ -14,9 +14,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 class PluginParams(BaseModel):
     """Base of every plugin's params model: unknown keys are rejected, values are validated, and
-    a number must be finite (``.inf`` would lift a budget for ever)."""
+    a number must be finite (``.inf`` would lift a budget for ever). A field's docstring is its description."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, use_attribute_docstrings=True)
 
 
 class NoParams(PluginParams):

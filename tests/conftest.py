@@ -58,6 +58,16 @@ def two_boxes_path(tmp_path) -> Path:
     return path
 
 
+@pytest.fixture
+def dataset(tmp_path) -> Path:
+    """A folder of three generated meshes (mug, hammer, box), as an ablation's dataset."""
+    d = tmp_path / "meshes"
+    d.mkdir()
+    for name in ("mug", "hammer", "box"):
+        make_example(name).export(d / f"{name}.ply")
+    return d
+
+
 def sphere_points(n: int, rng: np.random.Generator) -> np.ndarray:
     p = rng.normal(size=(n, 3))
     return p / np.linalg.norm(p, axis=1, keepdims=True)

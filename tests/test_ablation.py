@@ -16,18 +16,8 @@ from gbc_framework.ablation.report import write_report
 from gbc_framework.ablation.runner import read_results, run_ablation
 from gbc_framework.ablation.spec import load_ablation
 from gbc_framework.errors import ConfigError, GBCError
-from gbc_framework.examples import make_example
 
 FAST = "{plugin: prop1, params: {max_seconds: 2, stop_after: 2}}"
-
-
-@pytest.fixture
-def dataset(tmp_path):
-    d = tmp_path / "meshes"
-    d.mkdir()
-    for name in ("mug", "hammer", "box"):
-        make_example(name).export(d / f"{name}.ply")
-    return d
 
 
 def _ablation(tmp_path, dataset, variants=None, extra="", seeds="[0]") -> Path:

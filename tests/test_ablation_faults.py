@@ -68,15 +68,6 @@ def hostile(tmp_path, monkeypatch):
     return site
 
 
-@pytest.fixture
-def dataset(tmp_path):
-    d = tmp_path / "meshes"
-    d.mkdir()
-    for name in ("mug", "box", "hammer"):
-        make_example(name).export(d / f"{name}.ply")
-    return d
-
-
 def _ablation(tmp_path, dataset, variants: str, timeout: float = 120, seeds: str = "[0]") -> Path:
     path = tmp_path / "ablation.yaml"
     path.write_text(

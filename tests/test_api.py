@@ -60,6 +60,8 @@ def test_stage_choices_and_params_are_applied(mug_path):
         ({"grasper": "x"}, "grasper: not a stage"),
         ({"selector": "nope"}, "unknown selector 'nope'"),
         ({"closure": {"params": {"mu": -1}}}, "stages.closure.params.mu"),
+        ({"grasps": 3}, r"--grasps: hand plugin 'none' has no 'grasps' parameter \(put a hand on the object"),
+        ({"hand": "dlr", "grasps": 0}, "stages.hand.params.grasps"),
     ],
 )
 def test_bad_choices_are_one_line_config_errors(mug_path, kwargs, message):
@@ -70,8 +72,8 @@ def test_bad_choices_are_one_line_config_errors(mug_path, kwargs, message):
 
 def test_a_hand_grasp_from_python(mug_path):
     mesh = mug_path
-    found = gbc_framework.grasp(mesh, hand="dlr", seed=0)
-    assert found.success
-    (hand,) = found.hand_grasps
+    found = gbc_framework.grasp(mesh, hand="dlr", grasps=2, seed=0)
+    assert found.success and found.hand_grasps[0] is found.result.hand and 1 <= len(found.hand_grasps) <= 2
+    hand = found.hand_grasps[0]
     assert hand.hand == "dlr" and hand.force_closure and len(hand.contacts) >= 3
     assert found.result.approach is not None and found.result.approach.found

@@ -22,7 +22,7 @@ def gbc(*args, cwd=None):
 @pytest.fixture(scope="module")
 def dlr_grasp(tmp_path_factory, mug_path):
     out = tmp_path_factory.mktemp("dlr")
-    run = gbc("grasp", str(mug_path), "--hand", "dlr", "-o", str(out), "--seed", "0")
+    run = gbc("grasp", str(mug_path), "--hand", "dlr", "--grasps", "3", "-o", str(out), "--seed", "0")
     assert run.returncode == 0, run.stderr
     return out / "grasp.json", json.loads((out / "grasp.json").read_text())
 
@@ -43,11 +43,40 @@ def test_grasp_json_names_the_frames_and_the_hand_pose(dlr_grasp):
     )
 
 
+def test_hand_grasps_are_ranked_distinct_and_ready_to_execute(dlr_grasp):
+    """``--grasps 3``: up to 3 hand grasps, the first the ``hand`` record, ranked by the exact ε of
+    their real contacts, wrists at least 1 cm or 15° apart, each with its own planned approach and a
+    retreat back the way the hand came."""
+    _, doc = dlr_grasp
+    grasps = doc["hand_grasps"]
+    assert 2 <= len(grasps) <= 3 and [g["rank"] for g in grasps] == list(range(1, len(grasps) + 1))
+    assert {k: v for k, v in grasps[0].items() if k in doc["hand"]} == doc["hand"]
+    assert all(g["success"] and g["force_closure"] and g["approach"]["found"] for g in grasps)
+    assert [g["epsilon"] for g in grasps] == sorted((g["epsilon"] for g in grasps), reverse=True)
+    wrists = [np.array(g["wrist_pose"]) for g in grasps]
+    for i in range(len(wrists)):
+        for j in range(i):
+            turn = np.degrees(Rotation.from_matrix(wrists[i][:3, :3].T @ wrists[j][:3, :3]).magnitude())
+            assert np.linalg.norm(wrists[i][:3, 3] - wrists[j][:3, 3]) >= 0.01 or turn >= 15.0
+    for g, wrist in zip(grasps, wrists):
+        inward = wrist[:3, :3] @ np.array(g["approach_direction"])
+        assert np.allclose(g["retreat_direction"], -inward) and g["retreat_distance"] == g["approach_distance"] > 0
+    start = np.array(doc["approach"]["waypoints"][0])
+    assert grasps[0]["approach_distance"] == pytest.approx(np.linalg.norm(wrists[0][:3, 3] - start[:3, 3]))
+
+
 def test_moveit_yaml_has_every_field_of_a_grasp_message(dlr_grasp, tmp_path):
     path, doc = dlr_grasp
     run = gbc("export", str(path), "--format", "moveit", "-o", str(tmp_path / "grasps.yaml"))
     assert run.returncode == 0, run.stderr
-    (msg,) = yaml.safe_load((tmp_path / "grasps.yaml").read_text())
+    messages = yaml.safe_load((tmp_path / "grasps.yaml").read_text())
+    assert len(messages) == len(doc["hand_grasps"]) and len({m["id"] for m in messages}) == len(messages)
+    for m, g in zip(messages, doc["hand_grasps"]):
+        assert np.allclose([m["grasp_pose"]["pose"]["position"][k] for k in "xyz"], np.array(g["wrist_pose"])[:3, 3])
+        assert m["pre_grasp_approach"]["desired_distance"] == pytest.approx(g["approach_distance"])
+        retreat = m["post_grasp_retreat"]["direction"]["vector"]
+        assert np.allclose([retreat[k] for k in "xyz"], g["retreat_direction"])
+    msg = messages[0]
     for key in (
         "id",
         "pre_grasp_posture",

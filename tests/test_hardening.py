@@ -169,18 +169,15 @@ def test_odd_pipeline_files_get_one_line_errors(tmp_path, meshes):
     deep = tmp_path / "deep.yaml"
     deep.write_text("stages: " + "{a: " * 1000 + "1" + "}" * 1000 + "\n")
     assert "nested too deeply" in _one_line_error(gbc("validate", str(deep)))
-    inf = tmp_path / "inf.yaml"
-    inf.write_text("stages:\n  closure: {plugin: prop1, params: {max_seconds: .inf}}\n")
-    assert "max_seconds: Input should be a finite number" in _one_line_error(gbc("validate", str(inf)))
-    typo = tmp_path / "typo.yaml"
-    typo.write_text("stages:\n  hand: {plugin: rlg, params: {hand: dlrr}}\n")
-    assert "unknown hand 'dlrr'; choose one of: " in _one_line_error(gbc("validate", str(typo)))
-    lonely = tmp_path / "lonely.yaml"
-    lonely.write_text("stages:\n  approach: {plugin: ompl}\n")
-    assert "plugin 'ompl' needs a hand stage" in _one_line_error(gbc("validate", str(lonely)))
-    many = tmp_path / "many.yaml"
-    many.write_text("stages:\n  hand: {plugin: rlg, params: {hand: dlr, fingers: 5}}\n")
-    assert "hand 'dlr' has 4 fingers, 5 asked" in _one_line_error(gbc("validate", str(many)))
+    for stages, error in (
+        ("closure: {plugin: prop1, params: {max_seconds: .inf}}", "max_seconds: Input should be a finite number"),
+        ("hand: {plugin: rlg, params: {hand: dlrr}}", "unknown hand 'dlrr'; choose one of: "),
+        ("approach: {plugin: ompl}", "plugin 'ompl' needs a hand stage"),
+        ("hand: {plugin: rlg, params: {hand: dlr, fingers: 5}}", "hand 'dlr' has 4 fingers, 5 asked"),
+    ):
+        odd = tmp_path / "odd.yaml"
+        odd.write_text(f"stages:\n  {stages}\n")
+        assert error in _one_line_error(gbc("validate", str(odd))), stages
 
 
 def test_max_seconds_stops_a_run(tmp_path, meshes):
@@ -199,16 +196,7 @@ def test_nan_weights_are_an_error_naming_the_file(tmp_path, meshes):
 
     weights = load_weights()
     bad = tmp_path / "nan.npz"
-    np.savez(
-        bad,
-        w1=weights.w1 * np.nan,
-        b1=weights.b1,
-        w2=weights.w2,
-        b2=weights.b2,
-        mean=weights.mean,
-        scale=weights.scale,
-        meta=json.dumps(weights.meta),
-    )
+    np.savez(bad, **{**weights.arrays(), "w1": weights.w1 * np.nan})
     pipeline = tmp_path / "nan.yaml"
     pipeline.write_text(f"stages:\n  selector: {{plugin: mlp, params: {{weights: {bad}}}}}\n")
     line = _one_line_error(gbc("grasp", str(meshes["box"]), "-p", str(pipeline), "-o", str(tmp_path / "o")))

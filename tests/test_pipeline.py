@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
+from plugin_factory import provider
 
 from gbc_framework import NoParams, StagePlugin, hookimpl
 from gbc_framework.config import build_config
@@ -12,7 +15,7 @@ from gbc_framework.errors import PluginError, StageError
 from gbc_framework.manager import PluginManager
 from gbc_framework.meshio import load_object
 from gbc_framework.pipeline import Pipeline
-from gbc_framework.records import ClosureResult, ContactGrasp, Segmentation
+from gbc_framework.records import ApproachPath, ClosureResult, ContactGrasp, HandGrasp, Segmentation
 from gbc_framework.wrench import force_closure, grasp_wrenches
 
 FAST = {"closure": {"plugin": "sampling", "params": {"stop_after": 5, "max_seconds": 5}}}
@@ -103,49 +106,33 @@ def test_a_false_force_closure_claim_is_corrected(mug):
     assert any("which the exact test fails; verdict corrected" in w for w in result.warnings)
 
 
-class WrongLabels:
+class Hollow:
     @hookimpl
     def gbc_segmenters(self):
-        class Seg:
-            def __init__(self, params):
-                pass
-
-            def segment(self, obj, ctx):
-                return Segmentation(np.zeros(3, dtype=int), "short")
-
         class NotASegmenter:
             def __init__(self, params):
                 pass
 
-        yield StagePlugin("short", Seg, NoParams)
         yield StagePlugin("hollow", NotASegmenter, NoParams)
 
 
 def test_wrong_label_count_is_a_stage_error(mug):
     faces = len(mug.mesh.faces)  # the loaded mesh's own count, whatever the boolean library made of it
     with pytest.raises(StageError, match=rf"stage segmenter \(plugin 'short'\).*3 labels for {faces} faces"):
-        _run(mug, {"segmenter": {"plugin": "short"}}, plugins=[WrongLabels()])
+        short = provider("segmenter", "short", lambda obj, ctx: Segmentation(np.zeros(3, dtype=int), "short"))
+        _run(mug, {"segmenter": {"plugin": "short"}}, plugins=[short])
 
 
 def test_plugin_without_the_stage_method_is_rejected_when_built(mug):
     with pytest.raises(PluginError, match="does not implement Segmenter"):
-        _run(mug, {"segmenter": {"plugin": "hollow"}}, plugins=[WrongLabels()])
+        _run(mug, {"segmenter": {"plugin": "hollow"}}, plugins=[Hollow()])
 
 
 def test_labels_are_renumbered_in_order_of_appearance(mug):
-    class Sparse:
-        @hookimpl
-        def gbc_segmenters(self):
-            class Seg:
-                def __init__(self, params):
-                    pass
+    def sparse(obj, ctx):
+        return Segmentation(np.where(obj.mesh.triangles_center[:, 2] > 0, 7, 3), "sparse")
 
-                def segment(self, obj, ctx):
-                    return Segmentation(np.where(obj.mesh.triangles_center[:, 2] > 0, 7, 3), "sparse")
-
-            yield StagePlugin("sparse", Seg, NoParams)
-
-    result = _run(mug, {"segmenter": {"plugin": "sparse"}}, plugins=[Sparse()])
+    result = _run(mug, {"segmenter": {"plugin": "sparse"}}, plugins=[provider("segmenter", "sparse", sparse)])
     assert sorted(np.unique(result.segmentation.face_labels)) == [0, 1]
     assert [p.label for p in result.parts] == [0, 1]
 
@@ -206,38 +193,19 @@ def test_one_fallback_part_means_the_first_choice_only(mug):
 def test_a_ranking_that_names_unknown_parts_is_a_stage_error(mug):
     from gbc_framework.records import Selection
 
-    class BadRanking:
-        @hookimpl
-        def gbc_selectors(self):
-            class Sel:
-                def __init__(self, params):
-                    pass
-
-                def select(self, obj, parts, prims, ctx):
-                    return Selection(parts[0].label, {}, "bad", ranking=(parts[0].label, 99))
-
-            yield StagePlugin("bad-ranking", Sel, NoParams)
+    def bad_ranking(obj, parts, prims, ctx):
+        return Selection(parts[0].label, {}, "bad", ranking=(parts[0].label, 99))
 
     with pytest.raises(StageError, match=r"selector.*ranked part\(s\) \[99\]"):
-        _run(mug, {"selector": {"plugin": "bad-ranking"}}, plugins=[BadRanking()])
+        _run(mug, {"selector": {"plugin": "bad-ranking"}}, plugins=[provider("selector", "bad-ranking", bad_ranking)])
 
 
 def _closure_plugin(name: str, make):
     """A closure plugin whose plan() returns ``make(obj, part, rng)``: ContactGrasps claimed as it likes."""
 
-    class Provider:
-        @hookimpl
-        def gbc_closures(self):
-            class Planner:
-                def __init__(self, params):
-                    pass
-
-                def plan(self, obj, part, primitive, ctx):
-                    return ClosureResult(tuple(make(obj, part, ctx.rng)), method=name)
-
-            yield StagePlugin(name, Planner, NoParams)
-
-    return Provider()
+    return provider(
+        "closure", name, lambda obj, part, primitive, ctx: ClosureResult(tuple(make(obj, part, ctx.rng)), name)
+    )
 
 
 def _claimed(points, normals, fc=True, eps=0.9):
@@ -284,19 +252,54 @@ def test_a_claimed_epsilon_is_recomputed(mug):
     assert any("claimed ε 0.9" in w and "corrected" in w for w in result.warnings)
 
 
-class Exiting:
-    @hookimpl
-    def gbc_segmenters(self):
-        class Seg:
-            def __init__(self, params):
-                pass
-
-            def segment(self, obj, ctx):
-                raise SystemExit(0)
-
-        yield StagePlugin("exits", Seg, NoParams)
+def _exit(obj, ctx):
+    raise SystemExit(0)
 
 
 def test_a_stage_that_calls_sys_exit_is_a_stage_error(mug):
     with pytest.raises(StageError, match=r"stage segmenter \(plugin 'exits'\) failed: SystemExit"):
-        _run(mug, {"segmenter": {"plugin": "exits"}}, plugins=[Exiting()])
+        _run(mug, {"segmenter": {"plugin": "exits"}}, plugins=[provider("segmenter", "exits", _exit)])
+
+
+def _hand_with_alternatives(alternatives):
+    def place(obj, part, closure, ctx):
+        wrists = [np.eye(4) for _ in range(3)]
+        for i, w in enumerate(wrists):
+            w[0, 3] = 0.3 + 0.1 * i
+        best, *rest = [HandGrasp("toy", True, w, {"j": float(i)}, epsilon=0.1) for i, w in enumerate(wrists)]
+        return replace(best, alternatives=alternatives(rest))
+
+    return provider("hand", "toy", place)
+
+
+def _approach_to_far_wrists(obj, grasp, ctx):
+    """Finds a path only to wrists beyond x = 0.35."""
+    found = bool(grasp is not None and grasp.wrist_pose[0, 3] > 0.35)
+    return ApproachPath(found, np.repeat(grasp.wrist_pose[None], 2, axis=0), "toy", reason="" if found else "blocked")
+
+
+def test_a_hand_grasp_whose_approach_fails_ranks_after_those_whose_approach_is_found(mug):
+    plugins = [_hand_with_alternatives(tuple), provider("approach", "far", _approach_to_far_wrists)]
+    result = _run(mug, {"hand": {"plugin": "toy"}, "approach": {"plugin": "far"}}, plugins=plugins)
+    assert result.success and [p.hand.joints["j"] for p in result.hand_grasps] == [1.0, 2.0, 0.0]
+    assert result.hand is result.hand_grasps[0].hand and result.approach.found
+    assert [p.ready for p in result.hand_grasps] == [True, True, False]
+    assert all(p.hand.alternatives == () for p in result.hand_grasps)
+
+    from gbc_framework.output import result_dict
+
+    listed = result_dict(result)["hand_grasps"]
+    assert [g["rank"] for g in listed] == [1, 2, 3] and [g["approach"]["found"] for g in listed] == [True, True, False]
+    assert "alternatives" not in result_dict(result)["hand"]
+
+
+@pytest.mark.parametrize(
+    "alternatives, message",
+    [
+        (lambda rest: ("not a grasp",), "alternative 0 of the hand grasp is not a successful HandGrasp"),
+        (lambda rest: (replace(rest[0], success=False),), "alternative 0 of the hand grasp is not a successful"),
+    ],
+)
+def test_bad_alternative_hand_grasps_are_a_stage_error_naming_the_plugin(mug, alternatives, message):
+    with pytest.raises(StageError, match=rf"stage hand \(plugin 'toy'\).*{message}"):
+        _run(mug, {"hand": {"plugin": "toy"}}, plugins=[_hand_with_alternatives(alternatives)])

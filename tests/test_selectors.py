@@ -59,8 +59,9 @@ def test_shipped_weights_pick_the_human_choice_on_held_back_variants():
 
 @pytest.mark.slow
 def test_the_readme_training_command_reproduces_the_shipped_weights(tmp_path):
-    """The README's `gbc train-selector` command, run as written (test_readme leaves it to this
-    test), writes the weights the package ships."""
+    """The documented `gbc train-selector` command, run as written (test_readme leaves it to this
+    test), writes the weights the package ships: bit for bit on a CPU of the same vector capability as
+    the one they were trained on, the same decisions on another."""
     import shlex
     import subprocess
 
@@ -77,8 +78,18 @@ def test_the_readme_training_command_reproduces_the_shipped_weights(tmp_path):
     assert {k: again.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")} == {
         k: shipped.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")
     }
-    for name in ("w1", "b1", "w2", "b2", "mean", "scale"):
-        np.testing.assert_allclose(getattr(again, name), getattr(shipped, name), atol=1e-6, err_msg=name)
+    if again.meta["cpu_capability"] == shipped.meta.get("cpu_capability"):  # the same rounding: bit for bit
+        for name in ("w1", "b1", "w2", "b2", "mean", "scale"):
+            np.testing.assert_allclose(getattr(again, name), getattr(shipped, name), atol=1e-6, err_msg=name)
+    else:  # another CPU's vector unit rounds otherwise, and 60 epochs amplify it: the same decisions
+        from gbc_plugins.selectors.mlp_training import CATALOGUE, make_pairs
+
+        x, _, _ = make_pairs(CATALOGUE, 20, np.random.default_rng(12345), noise=1.0)
+        p_again, p_shipped = again.predict(x), shipped.predict(x)
+        assert ((p_again > 0.5) == (p_shipped > 0.5)).mean() >= 0.99
+        assert np.abs(p_again - p_shipped).mean() < 0.01
+        for figure in ("pair_accuracy", "pair_accuracy_perturbed", "object_accuracy"):
+            assert abs(again.meta[figure] - shipped.meta[figure]) <= 0.01, figure
 
 
 @pytest.mark.slow

@@ -65,6 +65,12 @@ def grasp_arguments(g: argparse.ArgumentParser) -> None:
         help="put this hand on the object (a name from `gbc plugins` or a hand description YAML): "
         "hand stage rlg, approach ompl unless the pipeline names one",
     )
+    g.add_argument(
+        "--grasps",
+        type=int,
+        metavar="K",
+        help="hand grasps to find and rank, each with its approach (overrides stages.hand.params.grasps; rlg: 5)",
+    )
 
 
 def run_grasp(args: argparse.Namespace, ctx: CommandContext) -> int:
@@ -75,7 +81,10 @@ def run_grasp(args: argparse.Namespace, ctx: CommandContext) -> int:
     if args.verbose:
         ctx.manager.register(ProgressPrinter(), provider="gbc")
     pipeline = Pipeline(
-        load_config(args.pipeline, ctx.manager, seed=args.seed, fingers=args.fingers, hand=args.hand), ctx.manager
+        load_config(
+            args.pipeline, ctx.manager, seed=args.seed, fingers=args.fingers, hand=args.hand, grasps=args.grasps
+        ),
+        ctx.manager,
     )
     runs: list[ObjectRun] = []
     for mesh, target in zip(args.meshes, output_folders(args.meshes, outdir)):

@@ -9,9 +9,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import GBCError
-
-DEFAULT_APPROACH_DISTANCE = 0.1
-"""Approach and retreat distance (m) when the result has no planned approach."""
+from ..output import DEFAULT_APPROACH_DISTANCE
 
 
 @dataclass(frozen=True)
@@ -31,36 +29,41 @@ class ExportedGrasp:
 
 
 def hand_grasps(doc: Mapping[str, Any], source: str) -> list[ExportedGrasp]:
-    """The successful hand grasps of a parsed ``grasp.json`` (today the one ``hand`` record); none is an error."""
+    """The successful hand grasps of a parsed ``grasp.json``, best first (``hand_grasps``; a file
+    written before it was there: its one ``hand``); none is an error."""
     if doc.get("schema") != "gbc.grasp/1":
         raise GBCError(f"{source}: not a GBC grasp result (schema gbc.grasp/1)")
-    found = [doc["hand"]] if isinstance(doc.get("hand"), dict) and doc["hand"].get("success") else []
+    entries = doc.get("hand_grasps")
+    if not isinstance(entries, list):
+        entries = [doc["hand"]] if isinstance(doc.get("hand"), dict) else []
+    found = [h for h in entries if isinstance(h, dict) and h.get("success")]
     if not found:
         reason = (doc.get("hand") or {}).get("reason") or "the run had no hand stage (gbc grasp --hand HAND)"
         raise GBCError(f"{source}: no hand grasp to export ({reason})")
-    out = []
-    for h in found:
-        if not h.get("base_link") or not h.get("approach_direction"):
-            raise GBCError(f"{source}: the hand grasp lacks its base link and approach: re-run gbc grasp with this GBC")
-        names = tuple(h["joints"])
-        wrist = np.asarray(h["wrist_pose"], dtype=float)
+    return [_exported(h, doc, source) for h in found]
+
+
+def _exported(h: Mapping[str, Any], doc: Mapping[str, Any], source: str) -> ExportedGrasp:
+    if not h.get("base_link") or not h.get("approach_direction"):
+        raise GBCError(f"{source}: the hand grasp lacks its base link and approach: re-run gbc grasp with this GBC")
+    names = tuple(h["joints"])
+    wrist = np.asarray(h["wrist_pose"], dtype=float)
+    distance = h.get("approach_distance")
+    if distance is None:  # written before hand_grasps: from the planned path, when there is one
         distance = DEFAULT_APPROACH_DISTANCE
         approach = doc.get("approach") or {}
         if approach.get("found") and len(approach.get("waypoints") or []) >= 2:
             start = np.asarray(approach["waypoints"][0], dtype=float)
             distance = float(np.linalg.norm(wrist[:3, 3] - start[:3, 3])) or DEFAULT_APPROACH_DISTANCE
-        out.append(
-            ExportedGrasp(
-                hand=str(h["hand"]),
-                base_link=str(h["base_link"]),
-                wrist_pose=wrist,
-                joint_names=names,
-                open_positions=tuple(float(h["open_joints"].get(n, 0.0)) for n in names),
-                grasp_positions=tuple(float(h["joints"][n]) for n in names),
-                dofs=tuple(float(v) for v in h.get("dofs") or ()),
-                quality=float(h.get("epsilon") or 0.0),
-                approach_direction=np.asarray(h["approach_direction"], dtype=float),
-                approach_distance=distance,
-            )
-        )
-    return out
+    return ExportedGrasp(
+        hand=str(h["hand"]),
+        base_link=str(h["base_link"]),
+        wrist_pose=wrist,
+        joint_names=names,
+        open_positions=tuple(float(h["open_joints"].get(n, 0.0)) for n in names),
+        grasp_positions=tuple(float(h["joints"][n]) for n in names),
+        dofs=tuple(float(v) for v in h.get("dofs") or ()),
+        quality=float(h.get("epsilon") or 0.0),
+        approach_direction=np.asarray(h["approach_direction"], dtype=float),
+        approach_distance=float(distance),
+    )

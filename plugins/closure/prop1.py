@@ -43,19 +43,18 @@ RELATIVE_MIN_VOLUME = 1e-6
 
 
 class Prop1Params(ClosureParams):
-    variant: Literal["paper", "extended"] = Field(
-        "extended",
-        description="paper: one greedy basis, single cone edges; extended: several bases and edge pairs (still sound)",
-    )
-    bases: int = Field(4, ge=1, le=32, description="bases per (n−1)-set in the extended variant")
-    placement: Literal["basis_volume", "random"] = Field(
-        "basis_volume", description="how the first n−1 contacts are chosen"
-    )
-    first_sets: int = Field(64, ge=1, le=100_000, description="(n−1)-sets drawn per round")
-    sets_tried: int = Field(4, ge=1, le=1000, description="best sets of a round tested against all candidates")
-    candidate_source: Literal["samples", "vertices"] = Field(
-        "samples", description="area-uniform samples or the part's vertices"
-    )
+    variant: Literal["paper", "extended"] = "extended"
+    """paper: one greedy basis, single cone edges; extended: several bases and edge pairs (still sound)"""
+    bases: int = Field(4, ge=1, le=32)
+    """bases per (n−1)-set in the extended variant"""
+    placement: Literal["basis_volume", "random"] = "basis_volume"
+    """how the first n−1 contacts are chosen"""
+    first_sets: int = Field(64, ge=1, le=100_000)
+    """(n−1)-sets drawn per round"""
+    sets_tried: int = Field(4, ge=1, le=1000)
+    """best sets of a round tested against all candidates"""
+    candidate_source: Literal["samples", "vertices"] = "samples"
+    """area-uniform samples or the part's vertices"""
 
 
 class Prop1Closure:

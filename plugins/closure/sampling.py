@@ -13,15 +13,7 @@ import time
 
 import numpy as np
 
-from gbc_framework import StagePlugin, hookimpl
-from gbc_framework.contacts import (
-    ClosureParams,
-    draw_index_sets,
-    evaluate_contacts,
-    sample_surface,
-    unusable_part,
-    well_separated,
-)
+from gbc_framework import StagePlugin, contacts, hookimpl
 from gbc_framework.records import ClosureResult, ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import contact_wrenches, friction_cone_edges, may_be_force_closure, separated_from_origin
@@ -32,17 +24,17 @@ BATCH = 256
 class SamplingClosure:
     """Random contact sets + exact force-closure test."""
 
-    def __init__(self, params: ClosureParams):
+    def __init__(self, params: contacts.ClosureParams):
         self.params = params
 
     def plan(self, obj: ObjectModel, part: Part, primitive: Primitive | None, ctx: RunContext) -> ClosureResult:
         prm = self.params
-        problem = unusable_part(obj, part)
+        problem = contacts.unusable_part(obj, part)
         if problem:
             return ClosureResult((), method="sampling", reason=f"no force-closure grasp: {problem}")
         n, m = prm.fingers, prm.cone_edges
         start = time.perf_counter()
-        points, normals, _ = sample_surface(obj, part, prm.candidates, ctx.rng)
+        points, normals, _ = contacts.sample_surface(obj, part, prm.candidates, ctx.rng)
         cones = friction_cone_edges(normals, prm.mu, m)  # (N, m, 3)
         wrenches = contact_wrenches(points, cones, obj.center_of_mass, obj.torque_scale)  # (N, m, 6)
         size = float(np.linalg.norm(part.extents)) or obj.diagonal
@@ -52,13 +44,13 @@ class SamplingClosure:
         while drawn < prm.max_iterations and time.perf_counter() - start < prm.max_seconds:
             b = min(BATCH, prm.max_iterations - drawn)
             drawn += b
-            sets = draw_index_sets(ctx.rng, len(points), b, n)
+            sets = contacts.draw_index_sets(ctx.rng, len(points), b, n)
             candidate_sets = wrenches[sets].reshape(b, n * m, 6)
-            keep = well_separated(points[sets], min_gap) & may_be_force_closure(candidate_sets)
+            keep = contacts.well_separated(points[sets], min_gap) & may_be_force_closure(candidate_sets)
             keep[keep] = ~separated_from_origin(candidate_sets[keep])
             for idx in sets[keep]:
                 exact_tests += 1
-                grasp = evaluate_contacts(obj, points[idx], normals[idx], prm.mu, m, "sampling")
+                grasp = contacts.evaluate_contacts(obj, points[idx], normals[idx], prm.mu, m, "sampling")
                 if grasp.force_closure:
                     found.append(grasp)
                 if (prm.stop_after and len(found) >= prm.stop_after) or time.perf_counter() - start >= prm.max_seconds:
@@ -86,6 +78,6 @@ def gbc_closures():
     yield StagePlugin(
         "sampling",
         SamplingClosure,
-        ClosureParams,
+        contacts.ClosureParams,
         "random contact sets kept when the exact LP test says force closure (baseline)",
     )

@@ -30,23 +30,20 @@ PLANNERS = ("RRTConnect", "RRT", "RRTstar", "PRM", "KPIECE1", "BKPIECE1", "LBKPI
 
 class OmplParams(PluginParams):
     planner: str = Field("RRTConnect", description=f"OMPL geometric planner: one of {', '.join(PLANNERS)}")
-    backoff: float = Field(
-        0.12, gt=0.0, le=2.0, description="pre-grasp distance behind the grasp pose along the approach direction (m)"
-    )
-    max_seconds: float = Field(3.0, gt=0.0, description="planning time limit (s)")
-    resolution: float = Field(
-        0.004, gt=0.0, description="collision-checking step along motions (m); keep it below the thinnest link"
-    )
-    margin: float = Field(
-        0.15, gt=0.0, description="the workspace box extends this far beyond the object and both poses (m)"
-    )
-    try_direct: bool = Field(
-        True, description="first ask OMPL's motion validator for the straight approach; plan only if it is blocked"
-    )
-    waypoints: int = Field(25, ge=2, le=10_000, description="states of the interpolated path")
-    support_height: float | None = Field(
-        None, description="a support plane z = height under the object (object frame), or none"
-    )
+    backoff: float = Field(0.12, gt=0.0, le=2.0)
+    """pre-grasp distance behind the grasp pose along the approach direction (m)"""
+    max_seconds: float = Field(3.0, gt=0.0)
+    """planning time limit (s)"""
+    resolution: float = Field(0.004, gt=0.0)
+    """collision-checking step along motions (m); keep it below the thinnest link"""
+    margin: float = Field(0.15, gt=0.0)
+    """the workspace box extends this far beyond the object and both poses (m)"""
+    try_direct: bool = True
+    """first ask OMPL's motion validator for the straight approach; plan only if it is blocked"""
+    waypoints: int = Field(25, ge=2, le=10_000)
+    """states of the interpolated path"""
+    support_height: float | None = None
+    """a support plane z = height under the object (object frame), or none"""
 
     @field_validator("planner")
     @classmethod

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from dataclasses import replace
 
 import numpy as np
 import trimesh
@@ -163,22 +164,21 @@ class RlgPlacer:
             budget = spare + (
                 p.max_poses if attempt == 0 else max(1, int(p.max_poses * p.fallback_share))
             )  # the full hand first, then each fallback
-            grasp, n_tried = self._search(order, sample, poses, rest, deadline, ctx, budget)
+            found, n_tried = self._search(order, sample, poses, rest, deadline, ctx, budget)
             tried += n_tried
             spare = budget - n_tried
-            if grasp is not None:
+            if found:
                 model = f"soft finger, torsion {p.torsion:g} m" if p.torsion > 0 else "point contact with friction"
-                return HandGrasp(
-                    **{
-                        **grasp,
-                        "stats": {
-                            **self._stats(poses, tried, start, causes, hits),
-                            "fingers_in_contact": len(order),
-                            "contact_model": model,
-                            "mu": p.mu,
-                        },
-                    }
-                )
+                stats = {
+                    **self._stats(poses, tried, start, causes, hits),
+                    "fingers_in_contact": len(order),
+                    "contact_model": model,
+                    "mu": p.mu,
+                }
+                best, *rest_grasps = [
+                    HandGrasp(**grasp, stats=stats) for grasp in sorted(found, key=lambda g: -g["epsilon"])
+                ]
+                return replace(best, alternatives=tuple(rest_grasps))
         summary = (
             ", ".join(f"{v}× {c}" for c, v in causes.most_common() if v)
             or "no palm pose puts every finger's workspace on the part"
@@ -190,9 +190,10 @@ class RlgPlacer:
             self._stats(poses, tried, start, causes, hits),
         )
 
-    def _search(self, order, sample: PartSample, poses, rest, deadline, ctx, budget):
-        """Palm poses in ranked order for one set of contact fingers until a grasp or the deadline: the
-        poses facing the part and the poses anchored by the Prop-1 finger are ranked apart and taken in turn."""
+    def _search(self, order, sample: PartSample, poses, rest, deadline, ctx, budget) -> tuple[list[dict], int]:
+        """Palm poses in ranked order for one set of contact fingers until ``grasps`` distinct grasps,
+        the budget or the deadline: the poses facing the part and the poses anchored by the Prop-1 finger
+        are ranked apart and taken in turn. Returns the grasps found and the poses tried."""
         points, normals, collider, causes = sample.points, sample.normals, sample.collider, sample.causes
         radius = np.array([self.finger[name].pad_radius for name in order])
         targets_all = (
@@ -206,7 +207,7 @@ class RlgPlacer:
         ws = self.workspaces
         index = [ws.fingers.index(f) for f in order]
         gap = 2.0 * radius.max() + 0.001  # two pad spheres side by side, measured between their centres
-        tried = 0
+        tried, found = 0, []
         for wrist in queue[:budget]:
             if time.perf_counter() > deadline:
                 causes["time budget"] += 1
@@ -215,9 +216,21 @@ class RlgPlacer:
             centres = wrist[:3, :3] @ ws.centres[index].T + wrist[:3, 3:4]
             inside = in_spheres(targets_all, centres.T[None], ws.radii[index])[0]  # (n, N)
             grasp = try_pose(self.bound, sample, order, wrist, inside, targets_all, gap, ctx)
-            if grasp is not None:
-                return grasp, tried
-        return None, tried
+            if grasp is not None and self._distinct(grasp["wrist_pose"], found):
+                found.append(grasp)
+                if len(found) >= self.params.grasps:
+                    break
+        return found, tried
+
+    def _distinct(self, wrist: np.ndarray, found: list[dict]) -> bool:
+        """Whether ``wrist`` is at least the params' distance or angle away from every wrist found."""
+        p = self.params
+        for other in found:
+            turn = np.clip((np.trace(wrist[:3, :3].T @ other["wrist_pose"][:3, :3]) - 1.0) / 2.0, -1.0, 1.0)
+            near = np.linalg.norm(wrist[:3, 3] - other["wrist_pose"][:3, 3]) < p.distinct_distance
+            if near and np.degrees(np.arccos(turn)) < p.distinct_angle:
+                return False
+        return True
 
     def _stats(self, poses, tried, start, causes, hits) -> dict:
         return {

@@ -73,7 +73,7 @@ class FitOptions:
     loss: str = "soft_l1"
     f_scale: float = 0.05
     fit_points: int = 300
-    max_nfev: int = 40
+    max_evaluations: int = 40
     deformation_gain: float = 0.25
     min_taper: float = 0.2
     min_bend: float = 0.3
@@ -159,7 +159,7 @@ def _solve(
         method="trf",
         loss=opt.loss,
         f_scale=opt.f_scale,
-        max_nfev=max_nfev or opt.max_nfev,
+        max_nfev=max_nfev or opt.max_evaluations,
         x_scale="jac",
         ftol=opt.tolerance,
         xtol=opt.tolerance,
@@ -254,7 +254,7 @@ def fit_superquadric(
 
     # each principal axis as z: a short fit for each, then the best one is refined
     rigid_fits = [
-        _solve(rigid_start(sub, rot), RIGID, sub, opt, max(opt.max_nfev // 3, 8)) for rot in start_frames(sub)
+        _solve(rigid_start(sub, rot), RIGID, sub, opt, max(opt.max_evaluations // 3, 8)) for rot in start_frames(sub)
     ]
     best = min(range(3), key=lambda i: rigid_fits[i][1])
     rigid_fits[best] = _solve(rigid_fits[best][0], RIGID, sub, opt)
@@ -273,7 +273,7 @@ def fit_superquadric(
         if int(np.argmax(rigid[:3])) != 2:
             starts.append(axis_as_z(rigid, int(np.argmax(rigid[:3]))))
         tap, tap_err = min((_solve(taper_start(s, sub), TAPERED, sub, opt) for s in starts), key=lambda f: f[1])
-        screen = max(opt.max_nfev // 3, 8)  # bend starts are screened on a short budget
+        screen = max(opt.max_evaluations // 3, 8)  # bend starts are screened on a short budget
         bent, bent_err = min(
             (_solve(bend_start(s, sub, a), BENT, sub, opt, screen) for s in starts for a in BEND_STARTS),
             key=lambda f: f[1],

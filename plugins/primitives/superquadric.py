@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import fields
 from typing import Literal, Sequence
 
 import numpy as np
@@ -25,35 +26,26 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small SVDs run far slower 
 
 
 class SuperquadricParams(PluginParams):
-    model: Literal["deformable", "rigid"] = Field(
-        "deformable",
-        description="deformable: 15 parameters (tapering, bending) and 7 classes; rigid: plain 11-parameter "
-        "superellipsoid",
-    )
-    cost: Literal["solina", "radial"] = Field(
-        "solina", description="solina: √(a1a2a3)(F^ε1 − 1); radial: radial Euclidean distance"
-    )
-    loss: Literal["linear", "soft_l1", "huber", "cauchy"] = Field(
-        "soft_l1", description="robust loss of least_squares (outliers, partial views)"
-    )
-    fit_points: int = Field(300, ge=20, le=20000, description="points used by the solver (a random subset of the part)")
-    max_evaluations: int = Field(40, ge=5, le=1000, description="solver budget per fit (function evaluations)")
-    deformation_gain: float = Field(
-        0.25,
-        ge=0.0,
-        lt=1.0,
-        description="a deformation is kept when it lowers the mean distance by more than this fraction",
-    )
-    min_taper: float = Field(0.2, ge=0.0, le=1.0, description="|K| a kept taper must reach")
-    min_bend: float = Field(0.3, ge=0.0, le=3.2, description="bend angle k·a3 (rad) a kept bend must reach")
-    denoise_above: float = Field(
-        0.006,
-        ge=0.0,
-        le=0.1,
-        description="estimated noise σ (fraction of the part's size) above which points are smoothed before fitting; "
-        "0 disables",
-    )
-    max_points: int = Field(5000, ge=100, description="parts with more vertices are subsampled to this many")
+    model: Literal["deformable", "rigid"] = "deformable"
+    """deformable: 15 parameters (tapering, bending) and 7 classes; rigid: plain 11-parameter superellipsoid"""
+    cost: Literal["solina", "radial"] = "solina"
+    """solina: √(a1a2a3)(F^ε1 − 1); radial: radial Euclidean distance"""
+    loss: Literal["linear", "soft_l1", "huber", "cauchy"] = "soft_l1"
+    """robust loss of least_squares (outliers, partial views)"""
+    fit_points: int = Field(300, ge=20, le=20000)
+    """points used by the solver (a random subset of the part)"""
+    max_evaluations: int = Field(40, ge=5, le=1000)
+    """solver budget per fit (function evaluations)"""
+    deformation_gain: float = Field(0.25, ge=0.0, lt=1.0)
+    """a deformation is kept when it lowers the mean distance by more than this fraction"""
+    min_taper: float = Field(0.2, ge=0.0, le=1.0)
+    """|K| a kept taper must reach"""
+    min_bend: float = Field(0.3, ge=0.0, le=3.2)
+    """bend angle k·a3 (rad) a kept bend must reach"""
+    denoise_above: float = Field(0.006, ge=0.0, le=0.1)
+    """estimated noise σ (fraction of the part's size) above which points are smoothed before fitting; 0 disables"""
+    max_points: int = Field(5000, ge=100)
+    """parts with more vertices are subsampled to this many"""
 
 
 class SuperquadricFitter:
@@ -61,17 +53,8 @@ class SuperquadricFitter:
 
     def __init__(self, params: SuperquadricParams):
         self.params = params
-        self.options = FitOptions(
-            deformable=params.model == "deformable",
-            cost=params.cost,
-            loss=params.loss,
-            fit_points=params.fit_points,
-            max_nfev=params.max_evaluations,
-            deformation_gain=params.deformation_gain,
-            min_taper=params.min_taper,
-            min_bend=params.min_bend,
-            denoise_above=params.denoise_above,
-        )
+        shared = {f.name: getattr(params, f.name) for f in fields(FitOptions) if f.name in type(params).model_fields}
+        self.options = FitOptions(deformable=params.model == "deformable", **shared)
 
     def fit(self, obj: ObjectModel, parts: Sequence[Part], ctx: RunContext) -> list[Primitive]:
         return [self.fit_part(obj, part, ctx) for part in parts]

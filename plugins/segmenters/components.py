@@ -13,12 +13,8 @@ from gbc_framework.surface import edge_adjacency
 
 
 class ComponentsParams(PluginParams):
-    min_area_fraction: float = Field(
-        0.0,
-        ge=0.0,
-        lt=1.0,
-        description="components with less than this fraction of the total area join the nearest larger one",
-    )
+    min_area_fraction: float = Field(0.0, ge=0.0, lt=1.0)
+    """components with less than this fraction of the total area join the nearest larger one"""
 
 
 class ComponentsSegmenter:

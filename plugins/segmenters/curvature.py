@@ -39,72 +39,45 @@ from .regions import connected_labels, mask_components, merge_regions
 
 
 class CurvatureParams(PluginParams):
-    ring_radius: float = Field(
-        0.1, gt=0.0, le=0.5, description="neighbourhood radius for curvature, as a fraction of the object's radius"
-    )
-    rings: int = Field(0, ge=0, le=64, description="k of the k-ring; 0 chooses it from ring_radius (scale-aware)")
-    max_rings: int = Field(12, ge=1, le=64, description="upper bound on k of the k-ring")
-    seed_threshold: float = Field(
-        1.0, gt=0.0, le=100.0, description="faces scoring below this (concaveness × radius) can seed a part"
-    )
-    background: float = Field(
-        0.0,
-        ge=0.0,
-        le=1.0,
-        description="fraction of the wide-ring concaveness subtracted (smooth concave walls are not creases)",
-    )
-    saddle_gaussian: float = Field(
-        0.0,
-        ge=0.0,
-        le=1000.0,
-        description="a vertex is saddle-shaped when its ring Gaussian curvature × R² is below minus this",
-    )
-    saddle_weight: float = Field(
-        0.05, ge=0.0, le=1.0, description="weight of concaveness where the Gaussian curvature is not negative"
-    )
-    crease_cost: float = Field(
-        10.0, ge=0.0, le=1000.0, description="extra path cost per unit score when growing regions across a crease"
-    )
-    merge_threshold: float = Field(
-        1.5, ge=0.0, le=100.0, description="adjacent parts whose boundary scores less than this on average are merged"
-    )
-    level_weight: float = Field(
-        1.0, ge=0.0, le=10.0, description="how much a region's own mean score discounts the strength of its boundaries"
-    )
-    min_part_fraction: float = Field(
-        0.02, ge=0.0, lt=0.5, description="parts with less than this fraction of the area join a neighbour"
-    )
-    min_part_span: float = Field(
-        0.1,
-        ge=0.0,
-        le=10.0,
-        description="...unless they are thin handles: their bounding box's diagonal at least this fraction of the "
-        "object's, their area at least a tenth of min_part_fraction...",
-    )
-    small_part_crease: float = Field(
-        6.0, ge=0.0, le=1000.0, description="...and their boundary at least this strong (as merge_threshold)"
-    )
-    resample_edge: float = Field(
-        0.05,
-        ge=0.0,
-        le=1.0,
-        description="edges longer than this fraction of the object's radius are split before segmenting (labels go "
-        "back to the input faces); 0 disables",
-    )
-    max_resampled_faces: int = Field(300_000, ge=1000, description="upper bound on the resampled copy's faces")
-    fit_merge: float = Field(
-        0.03,
-        ge=0.0,
-        le=1.0,
-        description="adjacent parts whose union one superellipsoid fits within this mean distance (fraction of the "
-        "object's radius)...; 0 disables the fit check",
-    )
-    fit_merge_ratio: float = Field(
-        1.5, ge=1.0, le=100.0, description="...and within this many times the parts' own mean distance are merged"
-    )
-    min_seed_fraction: float = Field(
-        0.003, ge=0.0, lt=0.5, description="smallest seed region, as a fraction of the area"
-    )
+    ring_radius: float = Field(0.1, gt=0.0, le=0.5)
+    """neighbourhood radius for curvature, as a fraction of the object's radius"""
+    rings: int = Field(0, ge=0, le=64)
+    """k of the k-ring; 0 chooses it from ring_radius (scale-aware)"""
+    max_rings: int = Field(12, ge=1, le=64)
+    """upper bound on k of the k-ring"""
+    seed_threshold: float = Field(1.0, gt=0.0, le=100.0)
+    """faces scoring below this (concaveness × radius) can seed a part"""
+    background: float = Field(0.0, ge=0.0, le=1.0)
+    """fraction of the wide-ring concaveness subtracted (smooth concave walls are not creases)"""
+    saddle_gaussian: float = Field(0.0, ge=0.0, le=1000.0)
+    """a vertex is saddle-shaped when its ring Gaussian curvature × R² is below minus this"""
+    saddle_weight: float = Field(0.05, ge=0.0, le=1.0)
+    """weight of concaveness where the Gaussian curvature is not negative"""
+    crease_cost: float = Field(10.0, ge=0.0, le=1000.0)
+    """extra path cost per unit score when growing regions across a crease"""
+    merge_threshold: float = Field(1.5, ge=0.0, le=100.0)
+    """adjacent parts whose boundary scores less than this on average are merged"""
+    level_weight: float = Field(1.0, ge=0.0, le=10.0)
+    """how much a region's own mean score discounts the strength of its boundaries"""
+    min_part_fraction: float = Field(0.02, ge=0.0, lt=0.5)
+    """parts with less than this fraction of the area join a neighbour"""
+    min_part_span: float = Field(0.1, ge=0.0, le=10.0)
+    """...unless they are thin handles: their bounding box's diagonal at least this fraction of the object's, their area
+    at least a tenth of min_part_fraction..."""
+    small_part_crease: float = Field(6.0, ge=0.0, le=1000.0)
+    """...and their boundary at least this strong (as merge_threshold)"""
+    resample_edge: float = Field(0.05, ge=0.0, le=1.0)
+    """edges longer than this fraction of the object's radius are split before segmenting (labels go back to the input
+    faces); 0 disables"""
+    max_resampled_faces: int = Field(300_000, ge=1000)
+    """upper bound on the resampled copy's faces"""
+    fit_merge: float = Field(0.03, ge=0.0, le=1.0)
+    """adjacent parts whose union one superellipsoid fits within this mean distance (fraction of the object's
+    radius)...; 0 disables the fit check"""
+    fit_merge_ratio: float = Field(1.5, ge=1.0, le=100.0)
+    """...and within this many times the parts' own mean distance are merged"""
+    min_seed_fraction: float = Field(0.003, ge=0.0, lt=0.5)
+    """smallest seed region, as a fraction of the area"""
 
 
 class CurvatureSegmenter:

@@ -24,20 +24,16 @@ from .regions import connected_labels, merge_regions
 
 
 class SpectralParams(PluginParams):
-    parts: int = Field(0, ge=0, le=50, description="number of parts; 0 chooses it by the largest eigengap")
-    max_parts: int = Field(5, ge=2, le=50, description="upper bound when the number of parts is chosen automatically")
-    convex_weight: float = Field(
-        0.1, gt=0.0, le=1.0, description="η of convex edges in the angular distance (concave edges: 1)"
-    )
-    patches: int = Field(
-        3000,
-        ge=100,
-        le=100_000,
-        description="the face graph is coarsened to about this many nodes before the eigenproblem",
-    )
-    min_part_fraction: float = Field(
-        0.02, ge=0.0, lt=0.5, description="parts with less than this fraction of the area join a neighbour"
-    )
+    parts: int = Field(0, ge=0, le=50)
+    """number of parts; 0 chooses it by the largest eigengap"""
+    max_parts: int = Field(5, ge=2, le=50)
+    """upper bound when the number of parts is chosen automatically"""
+    convex_weight: float = Field(0.1, gt=0.0, le=1.0)
+    """η of convex edges in the angular distance (concave edges: 1)"""
+    patches: int = Field(3000, ge=100, le=100_000)
+    """the face graph is coarsened to about this many nodes before the eigenproblem"""
+    min_part_fraction: float = Field(0.02, ge=0.0, lt=0.5)
+    """parts with less than this fraction of the area join a neighbour"""
 
 
 class SpectralSegmenter:

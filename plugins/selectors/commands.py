@@ -73,15 +73,8 @@ def run_train_selector(args: argparse.Namespace, ctx: CommandContext) -> int:
         raise GBCError(f"train-selector: --workers must be at least 1 (got {args.workers})")
     if not 0.0 <= args.fragments <= 1.0:
         raise GBCError(f"train-selector: --fragments must be a probability between 0 and 1 (got {args.fragments})")
-    weights, figures = train(
-        seed=args.seed,
-        variants=args.variants,
-        epochs=args.epochs,
-        realistic=args.realistic,
-        members=args.members,
-        workers=args.workers,
-        fragments=args.fragments,
-    )
+    options = ("seed", "variants", "epochs", "realistic", "members", "workers", "fragments")
+    weights, figures = train(**{name: getattr(args, name) for name in options})
     atomic_write(out, weights.save)
     print(
         f"trained {weights.members} MLP{'s' if weights.members > 1 else ''} on {weights.meta['samples']:,} pairs in "

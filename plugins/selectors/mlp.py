@@ -27,29 +27,19 @@ from .pair_model import fitted_parameters, load_weights, part_description, tourn
 
 
 class MLPParams(PluginParams):
-    weights: str | None = Field(
-        None, description="weights file (.npz from 'gbc train-selector'); default: the shipped weights"
-    )
-    min_area_fraction: float = Field(
-        0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete"
-    )
-    aggregate: Literal["tournament", "round-robin"] = Field(
-        "tournament",
-        description="round-robin: the part with the highest mean probability of beating every other; tournament: the "
-        "paper's knockout (the winner meets the next part, in decreasing area)",
-    )
-    class_uncertainty: bool = Field(
-        True,
-        description="average each pair's probability over the classes a doubtful fit could have had (fits near a "
-        "class threshold flip with the fitter's seed); false: the fitted class only",
-    )
-    min_exposure: float = Field(
-        0.5,
-        ge=0.0,
-        le=1.0,
-        description="parts a hand reaches less than this fraction of from outside (escaping rays) do not compete: a "
-        "cup's inner wall; 0 disables",
-    )
+    weights: str | None = None
+    """weights file (.npz from 'gbc train-selector'); default: the shipped weights"""
+    min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5)
+    """parts smaller than this fraction of the surface do not compete"""
+    aggregate: Literal["tournament", "round-robin"] = "tournament"
+    """round-robin: the part with the highest mean probability of beating every other; tournament: the paper's knockout
+    (the winner meets the next part, in decreasing area)"""
+    class_uncertainty: bool = True
+    """average each pair's probability over the classes a doubtful fit could have had (fits near a class threshold flip
+    with the fitter's seed); false: the fitted class only"""
+    min_exposure: float = Field(0.5, ge=0.0, le=1.0)
+    """parts a hand reaches less than this fraction of from outside (escaping rays) do not compete: a cup's inner wall;
+    0 disables"""
 
 
 class MLPSelector:

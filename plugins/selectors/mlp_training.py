@@ -190,6 +190,7 @@ def train(
             "samples": int(sum(len(d[0]) for d in draws)),
             "realistic": realistic,
             "fragments": fragments,
+            "cpu_capability": torch.backends.cpu.get_cpu_capability(),  # float rounding differs between them
         },
     )
     figures = validate(w, seed, templates)

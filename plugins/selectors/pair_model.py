@@ -20,6 +20,8 @@ from gbc_framework.records import Part, Primitive
 from .features import FEATURE_VERSION, PAIR_FEATURES, pair_features, position_features
 
 WEIGHTS_NAME = "mlp_selector.npz"
+WEIGHT_ARRAYS = ("w1", "b1", "w2", "b2", "mean", "scale")
+"""The arrays of :class:`MLPWeights`, in field order."""
 
 
 @dataclass(frozen=True)
@@ -53,17 +55,12 @@ class MLPWeights:
         logits = np.einsum("mnh,mh->mn", h, self.w2) + self.b2[:, None]
         return (1.0 / (1.0 + np.exp(-logits))).mean(axis=0)
 
+    def arrays(self) -> dict[str, np.ndarray | str]:
+        """What :meth:`save` writes: the arrays by name, and the metadata as JSON."""
+        return {name: getattr(self, name) for name in WEIGHT_ARRAYS} | {"meta": json.dumps(self.meta)}
+
     def save(self, path: str | Path) -> None:
-        np.savez(
-            path,
-            w1=self.w1,
-            b1=self.b1,
-            w2=self.w2,
-            b2=self.b2,
-            mean=self.mean,
-            scale=self.scale,
-            meta=json.dumps(self.meta),
-        )
+        np.savez(path, **self.arrays())
 
 
 def default_weights_path() -> Path:
@@ -78,7 +75,7 @@ def load_weights(path: str | Path | None = None) -> MLPWeights:
     try:
         data = np.load(p, allow_pickle=False)
         meta = json.loads(str(data["meta"]))
-        weights = MLPWeights(data["w1"], data["b1"], data["w2"], data["b2"], data["mean"], data["scale"], meta)
+        weights = MLPWeights(*(data[name] for name in WEIGHT_ARRAYS), meta)
     except Exception as exc:
         raise GBCError(f"{p}: not a GBC selector weights file ({type(exc).__name__}: {exc})") from None
     if meta.get("feature_version") != FEATURE_VERSION or weights.w1.shape[1] != PAIR_FEATURES:
@@ -86,9 +83,7 @@ def load_weights(path: str | Path | None = None) -> MLPWeights:
             f"{p}: weights for feature version {meta.get('feature_version')} ({weights.w1.shape[1]} inputs); "
             f"this GBC expects version {FEATURE_VERSION} ({PAIR_FEATURES} inputs): retrain with 'gbc train-selector'"
         )
-    if not all(
-        np.isfinite(a).all() for a in (weights.w1, weights.b1, weights.w2, weights.b2, weights.mean, weights.scale)
-    ):
+    if not all(np.isfinite(getattr(weights, name)).all() for name in WEIGHT_ARRAYS):
         raise GBCError(
             f"{p}: the weights hold NaN or infinite values (a corrupt file or a diverged training): retrain with "
             "'gbc train-selector'"

@@ -25,12 +25,10 @@ from .ranker_model import RankerWeights, load_weights
 
 
 class RankerParams(PluginParams):
-    weights: str | None = Field(
-        None, description="weights file (.npz from 'gbc train-ranker'); default: the shipped weights"
-    )
-    min_area_fraction: float = Field(
-        0.01, ge=0.0, lt=0.5, description="parts smaller than this fraction of the surface do not compete"
-    )
+    weights: str | None = None
+    """weights file (.npz from 'gbc train-ranker'); default: the shipped weights"""
+    min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5)
+    """parts smaller than this fraction of the surface do not compete"""
 
 
 def competing_parts(parts: Sequence[Part], min_area_fraction: float) -> list[Part]:
