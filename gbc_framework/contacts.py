@@ -40,14 +40,17 @@ def unusable_part(obj: ObjectModel, part: Part) -> str | None:
     area = float(obj.mesh.area_faces[part.face_ids].sum())
     if not area > 0:
         return f"part {part.label} has zero surface area ({len(part.face_ids)} degenerate faces)"
+    if not obj.mesh.area_faces[obj.seen_faces(part.face_ids)].sum() > 0:
+        return f"part {part.label} lies wholly on the unseen back of a partial point cloud"
     return None
 
 
 def sample_surface(
     obj: ObjectModel, part: Part, count: int, rng: np.random.Generator
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``count`` area-uniform points on the part's faces: (points, outward normals, face ids)."""
-    faces = part.face_ids
+    """``count`` area-uniform points on the part's faces, seen ones only (a point cloud's unseen back
+    is no place for a contact): (points, outward normals, face ids)."""
+    faces = obj.seen_faces(part.face_ids)
     areas = obj.mesh.area_faces[faces]
     total = areas.sum()
     if not total > 0:

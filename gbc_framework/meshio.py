@@ -1,4 +1,5 @@
-"""Mesh input: read OBJ/STL/PLY/OFF/GLB with trimesh, validate, and build an :class:`ObjectModel`.
+"""Mesh input: read OBJ/STL/PLY/OFF/GLB with trimesh, validate, and build an :class:`ObjectModel`;
+a point cloud (PLY without faces, XYZ, PCD, NPY) becomes one through a reconstructed surface.
 
 Faces keep the file's order (vertices are merged for connectivity only), so labels written per face
 always match the input. Unusable input raises :class:`MeshError` with a one-line reason; usable but
@@ -14,9 +15,12 @@ from typing import Literal
 
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
 
 from .errors import MeshError
-from .records import ObjectModel
+from .pointcloud import POINT_SUFFIXES, PointCloud, read_point_cloud
+from .reconstruction import PARTIAL_FRACTION, UNSEEN_SPACING, reconstruct_surface
+from .records import CloudInput, ObjectModel
 from .surface import duplicate_face_count
 from .units import Units, metres_per_unit
 
@@ -37,17 +41,23 @@ def load_object(
     if not p.is_file():
         raise MeshError(p, "not a file")
     suffix = p.suffix.lower()
-    if suffix not in SUPPORTED_SUFFIXES:
+    if suffix not in SUPPORTED_SUFFIXES + POINT_SUFFIXES:
         raise MeshError(
-            p, f"unsupported mesh format {suffix or '(none)'!r}; use one of {', '.join(SUPPORTED_SUFFIXES)}"
+            p,
+            f"unsupported format {suffix or '(none)'!r}; meshes: {', '.join(SUPPORTED_SUFFIXES)}; point clouds: "
+            f"{', '.join(POINT_SUFFIXES)} and .ply without faces",
         )
     if p.stat().st_size == 0:
         raise MeshError(p, "empty file")
+    if suffix in POINT_SUFFIXES:
+        return object_from_cloud(read_point_cloud(p), p, max_faces=max_faces, bodies=bodies, units=units)
     source, notes = _text_as_utf8(p) if suffix in TEXT_SUFFIXES else (str(p), ())
     try:
         loaded = trimesh.load(source, file_type=suffix[1:], process=False)
     except Exception as exc:  # trimesh raises many types for malformed files
         raise MeshError(p, f"cannot read as {suffix[1:].upper()}: {type(exc).__name__}: {exc}") from None
+    if suffix == ".ply" and isinstance(loaded, trimesh.PointCloud):
+        return object_from_cloud(read_point_cloud(p, loaded), p, max_faces=max_faces, bodies=bodies, units=units)
     mesh = _as_single_mesh(loaded, p)
     declared = getattr(loaded, "units", None) or getattr(mesh, "units", None)
     obj = object_from_mesh(mesh, p, max_faces=max_faces, bodies=bodies, units=units, declared_units=declared)
@@ -255,3 +265,46 @@ def separate_bodies(mesh: trimesh.Trimesh) -> list[np.ndarray]:
             body[members] = groups
             groups += 1
     return [np.flatnonzero(body[piece] == b) for b in range(groups)]
+
+
+def object_from_cloud(
+    cloud: PointCloud,
+    source: str | Path = "<points>",
+    *,
+    max_faces: int = DEFAULT_MAX_FACES,
+    bodies: Bodies = "largest",
+    units: Units | None = None,
+) -> ObjectModel:
+    """The object of a point cloud: a surface reconstructed through its points (in metres), each
+    input point tied to the face under it, and the faces no point is near marked unseen."""
+    p = Path(source)
+    try:
+        scale, unit, notes = metres_per_unit(units, None, float(np.linalg.norm(np.ptp(cloud.points, axis=0))))
+    except ValueError as exc:
+        raise MeshError(p, str(exc)) from None
+    points = np.asarray(cloud.points) * scale
+    surface = reconstruct_surface(PointCloud(points, cloud.normals, cloud.viewpoint), p)
+    obj = object_from_mesh(surface.mesh, p, max_faces=max_faces, bodies=bodies, units="m")
+    reach = UNSEEN_SPACING * surface.spacing
+    near, face_points = cKDTree(points).query(obj.mesh.triangles_center)
+    unseen = near > reach
+    _, off_surface, point_faces = trimesh.proximity.closest_point(obj.mesh, points)
+    point_faces = np.where(off_surface <= reach, point_faces, -1)
+    area = obj.mesh.area_faces
+    unseen_fraction = float(area[unseen].sum() / area.sum())
+    partial = unseen_fraction > PARTIAL_FRACTION
+    warnings = [
+        f"point cloud of {len(points):,} points: surface reconstructed ({surface.method}), normals {surface.normals}",
+        *notes,
+        *([f"{cloud.dropped:,} points with NaN or infinite coordinates left out"] if cloud.dropped else []),
+    ]
+    if partial:
+        warnings.append(
+            f"the cloud does not close around the object ({unseen_fraction:.0%} of the reconstructed "
+            "surface is unseen): a partial view; contacts go on the seen surface only, and the hand treats the "
+            "reconstructed back as solid"
+        )
+    record = CloudInput(
+        point_faces, face_points, unseen, surface.normals, surface.method, partial, unseen_fraction, cloud.dropped
+    )
+    return replace(obj, units=unit, cloud=record, warnings=tuple(warnings) + obj.warnings)

@@ -13,7 +13,7 @@ import numpy as np
 from .destinations import atomic_write_text, check_folder
 from .errors import GBCError
 from .frames import OBJECT_FRAME, pose_record
-from .records import ClosureResult, ContactGrasp, GraspPlan, HandGrasp, ObjectModel, PipelineResult
+from .records import ClosureResult, CloudInput, ContactGrasp, GraspPlan, HandGrasp, ObjectModel, PipelineResult
 
 GRASP_SCHEMA = "gbc.grasp/1"
 DEFAULT_APPROACH_DISTANCE = 0.1
@@ -57,6 +57,21 @@ def object_summary(obj: ObjectModel) -> dict[str, Any]:
         "center_of_mass": jsonable(obj.center_of_mass),
         "torque_scale": obj.torque_scale,
         "units": obj.units,
+        "input": cloud_summary(obj.cloud) if obj.cloud is not None else {"kind": "mesh"},
+    }
+
+
+def cloud_summary(cloud: CloudInput) -> dict[str, Any]:
+    """What ``object.input`` says of a point-cloud input (``segmentation.seg`` then has a label per point)."""
+    return {
+        "kind": "points",
+        "points": int(len(cloud.point_faces)),
+        "dropped": cloud.dropped,
+        "normals": cloud.normals,
+        "reconstruction": cloud.method,
+        "partial": cloud.partial,
+        "unseen_fraction": cloud.unseen_fraction,
+        "points_off_the_object": int((cloud.point_faces < 0).sum()),
     }
 
 

@@ -30,6 +30,33 @@ PRIMITIVE_KINDS: tuple[str, ...] = (
 
 
 @dataclass(frozen=True, eq=False)
+class CloudInput:
+    """How a point cloud became an object's mesh (a surface reconstructed through its points)."""
+
+    point_faces: np.ndarray
+    """(N,) the object's face under each input point; -1 for a point on a body left out."""
+    face_points: np.ndarray
+    """(F,) the input point nearest each face of the object's mesh."""
+    unseen_faces: np.ndarray
+    """(F,) bool: faces no input point is near (the back of a partial view), never touched by a contact."""
+    normals: str
+    """Where the points' normals came from: the file, or how they were estimated and oriented."""
+    method: str
+    """The surface reconstruction, with its settings."""
+    partial: bool
+    """The cloud does not close around the object (one camera's view): much of the surface is unseen."""
+    unseen_fraction: float = 0.0
+    """The unseen faces' share of the surface area."""
+    dropped: int = 0
+    """Points left out because a coordinate was NaN or infinite."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "point_faces", frozen_array(self.point_faces, dtype=np.int64, name="point_faces"))
+        object.__setattr__(self, "face_points", frozen_array(self.face_points, dtype=np.int64, name="face_points"))
+        object.__setattr__(self, "unseen_faces", frozen_array(self.unseen_faces, dtype=bool, name="unseen_faces"))
+
+
+@dataclass(frozen=True, eq=False)
 class ObjectModel:
     """A loaded object: merged-vertex mesh whose faces are the input file's faces, in input order.
 
@@ -49,10 +76,15 @@ class ObjectModel:
     input_face_count: int | None = None
     units: str = "m"
     """The unit the input's coordinates were in (``mesh`` is always in metres)."""
+    cloud: CloudInput | None = None
+    """For a point-cloud input: how its points relate to the reconstructed ``mesh``."""
 
     def labels_for_input(self, labels: np.ndarray, fill: int = -1) -> np.ndarray:
         """Per-face labels of this mesh in the input file's face order (``fill`` on faces not used)."""
         labels = np.asarray(labels)
+        if self.cloud is not None:  # one label per input point: the label of the face under it
+            faces = self.cloud.point_faces
+            return np.where(faces >= 0, labels[np.maximum(faces, 0)], fill).astype(labels.dtype)
         if self.input_faces is None:
             return labels
         out = np.full(int(self.input_face_count or 0), fill, dtype=labels.dtype)
@@ -62,9 +94,17 @@ class ObjectModel:
     def labels_from_input(self, labels: np.ndarray) -> np.ndarray:
         """Per-input-face labels restricted to this mesh's faces (the inverse of labels_for_input)."""
         labels = np.asarray(labels)
+        if self.cloud is not None and len(labels) == len(self.cloud.point_faces):
+            return labels[self.cloud.face_points]  # each face takes the label of its nearest input point
         if self.input_faces is None or len(labels) != self.input_face_count:
             return labels
         return labels[self.input_faces]
+
+    def seen_faces(self, faces: np.ndarray) -> np.ndarray:
+        """Those of ``faces`` near an input point: all, except on the unseen back of a partial point cloud."""
+        if self.cloud is None:
+            return faces
+        return faces[~self.cloud.unseen_faces[faces]]
 
     @property
     def name(self) -> str:

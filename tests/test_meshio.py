@@ -147,7 +147,8 @@ def _write(tmp_path, name, text):
         ("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n", "NaN"),
         ("flat.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n", "degenerate"),
         ("point.off", "OFF\n3 1 0\n0 0 0\n0 0 0\n0 0 0\n3 0 1 2\n", "zero size"),
-        ("mesh.xyz", "0 0 0\n", "unsupported mesh format"),
+        ("mesh.xyz", "0 0 0\n", "1 usable points: a surface needs at least 100"),
+        ("mesh.dae", "0 0 0\n", "unsupported format '.dae'; meshes: .obj"),
         ("garbage.ply", "this is not a ply file\n", "cannot read"),
     ],
 )

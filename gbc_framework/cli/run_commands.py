@@ -28,7 +28,12 @@ UNITS_HELP = "the unit of the file's coordinates (default: the unit the file dec
 
 
 def grasp_arguments(g: argparse.ArgumentParser) -> None:
-    g.add_argument("meshes", nargs="+", metavar="MESH", help="OBJ, STL, PLY, OFF or GLB file(s)")
+    g.add_argument(
+        "meshes",
+        nargs="+",
+        metavar="MESH",
+        help="OBJ, STL, PLY, OFF or GLB file(s), or point clouds (XYZ, PCD, NPY, PLY)",
+    )
     g.add_argument(
         "-p", "--pipeline", metavar="PIPELINE.yaml", help="pipeline file (default: the shipped default pipeline)"
     )
@@ -133,9 +138,11 @@ def run_segment(args: argparse.Namespace, ctx: CommandContext) -> int:
     obj = load_object(args.mesh, bodies=args.bodies, units=args.units)
     ctx.warn(obj.warnings)
     seg = pipeline.segment(obj)
-    write_seg(args.output, obj.labels_for_input(seg.face_labels))
+    labels = obj.labels_for_input(seg.face_labels)
+    write_seg(args.output, labels)
     parts = f"{seg.part_count} part{'s' if seg.part_count != 1 else ''}"
-    print(f"{obj.source}: {parts} ({seg.method}), {obj.face_count} face labels -> {args.output}")
+    per = "point" if obj.cloud is not None else "face"
+    print(f"{obj.source}: {parts} ({seg.method}), {len(labels)} labels, one per input {per} -> {args.output}")
     return 0
 
 

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 from gbc_framework import CommandContext, Subcommand, hookimpl
 from gbc_framework.destinations import atomic_write, check_file
@@ -23,6 +24,7 @@ from .mlp_training import train
 from .ranker_training import train_ranker
 
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".glb")
+CLOUD_SUFFIXES = (".xyz", ".npy", ".ply")
 DEFAULT_WORKERS = min(os.cpu_count() or 1, 8)
 
 
@@ -138,6 +140,12 @@ def example_arguments(e: argparse.ArgumentParser) -> None:
     e.add_argument("-o", "--output", metavar="MESH", help="output mesh file (.ply, .obj, .stl, .off, .glb)")
     e.add_argument("--list", action="store_true", help="list the examples")
     e.add_argument(
+        "--points",
+        type=int,
+        metavar="N",
+        help="write N points sampled on the surface instead (a point cloud: .xyz, .npy or .ply)",
+    )
+    e.add_argument(
         "--catalogue",
         action="store_true",
         help="print the catalogue of synthetic objects (with the part people grasp) as a markdown table",
@@ -172,13 +180,32 @@ def run_example(args: argparse.Namespace, ctx: CommandContext) -> int:
         names = list(TEMPLATES) + [e for e in EXAMPLES if e not in TEMPLATES]
         raise GBCError(f"unknown example {args.name!r}; choose one of: {', '.join(names)}")
     out = Path(args.output)
-    if out.suffix.lower() not in MESH_SUFFIXES:
+    suffix = out.suffix.lower()
+    if args.points is not None:
+        if args.points < 100 or suffix not in CLOUD_SUFFIXES:
+            raise GBCError(f"example: --points needs N >= 100 and a {', '.join(CLOUD_SUFFIXES)} file")
+        points, faces = trimesh.sample.sample_surface(mesh, args.points, seed=args.seed)
+        atomic_write(out, lambda tmp: write_points(tmp, suffix, points))
+        print(f"wrote {out}: {args.name}, {args.points} points sampled on its surface (no normals)")
+        return 0
+    if suffix not in MESH_SUFFIXES:
         raise GBCError(
             f"example: cannot write {out.suffix or 'a file without extension'}; use .ply, .obj, .stl, .off or .glb"
         )
-    atomic_write(out, lambda tmp: mesh.export(tmp, file_type=out.suffix.lower()[1:]))
+    atomic_write(out, lambda tmp: mesh.export(tmp, file_type=suffix[1:]))
     print(f"wrote {out}: {args.name}, {len(mesh.faces)} faces, {len(mesh.vertices)} vertices")
     return 0
+
+
+def write_points(path: Path, suffix: str, points: np.ndarray) -> None:
+    """Points as an XYZ text file, an NPY array or a PLY of vertices only."""
+    if suffix == ".xyz":
+        np.savetxt(path, points, fmt="%.7g")
+    elif suffix == ".npy":
+        with open(path, "wb") as f:
+            np.save(f, points)
+    else:
+        trimesh.PointCloud(points).export(path, file_type="ply")
 
 
 @hookimpl
