@@ -305,6 +305,14 @@ def object_from_cloud(
             "reconstructed back as solid"
         )
     record = CloudInput(
-        point_faces, face_points, unseen, surface.normals, surface.method, partial, unseen_fraction, cloud.dropped
+        points,
+        point_faces,
+        face_points,
+        unseen,
+        surface.normals,
+        surface.method,
+        partial,
+        unseen_fraction,
+        cloud.dropped,
     )
     return replace(obj, units=unit, cloud=record, warnings=tuple(warnings) + obj.warnings)

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .destinations import atomic_write_text, check_folder
 from .errors import GBCError
@@ -75,10 +76,17 @@ def cloud_summary(cloud: CloudInput) -> dict[str, Any]:
     }
 
 
-def contact_grasp_dict(g: ContactGrasp) -> dict[str, Any]:
+def contact_grasp_dict(g: ContactGrasp, cloud: CloudInput | None = None) -> dict[str, Any]:
+    """A contact grasp; for a point-cloud input each contact also names its nearest input point
+    (``input_point``: the index in the file, NaN rows counted out) and that point's distance."""
+    contacts = [{"point": jsonable(p), "normal": jsonable(n)} for p, n in zip(g.points, g.normals)]
+    if cloud is not None:
+        distances, nearest = cKDTree(cloud.points).query(np.asarray(g.points))
+        for contact, index, distance in zip(contacts, nearest, distances):
+            contact["input_point"], contact["input_point_distance"] = int(index), float(distance)
     return {
         "fingers": g.fingers,
-        "contacts": [{"point": jsonable(p), "normal": jsonable(n)} for p, n in zip(g.points, g.normals)],
+        "contacts": contacts,
         "mu": g.mu,
         "cone_edges": g.cone_edge_count,
         "force_closure": g.force_closure,
@@ -161,7 +169,7 @@ def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str
             "passed_over": [dict(a) for a in result.passed_over],
             "info": jsonable(result.selection.info),
         },
-        "grasp": contact_grasp_dict(best) if best is not None else None,
+        "grasp": contact_grasp_dict(best, result.object.cloud) if best is not None else None,
         "closure": closure_dict(result.closure),
         "frames": {OBJECT_FRAME: "the input file's coordinates, metres"},
         "hand": hand_dict(result.hand),

@@ -73,7 +73,8 @@ def reconstruct_surface(cloud: PointCloud, source: Path) -> Surface:
         else:
             pcd.orient_normals_consistent_tangent_plane(NORMAL_NEIGHBOURS)
             normals = f"estimated ({NORMAL_NEIGHBOURS} neighbours), oriented by propagation"
-    made, _ = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pcd, depth=POISSON_DEPTH)
+    # one thread: with more, the vertices come out in another order on every run
+    made, _ = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pcd, depth=POISSON_DEPTH, n_threads=1)
     mesh = trimesh.Trimesh(np.asarray(made.vertices), np.asarray(made.triangles), process=False)
     if len(mesh.faces) == 0:
         raise MeshError(source, f"no surface could be reconstructed through the {len(cloud.points)} points")

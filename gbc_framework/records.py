@@ -33,6 +33,8 @@ PRIMITIVE_KINDS: tuple[str, ...] = (
 class CloudInput:
     """How a point cloud became an object's mesh (a surface reconstructed through its points)."""
 
+    points: np.ndarray
+    """(N, 3) the input points used, in metres, in file order (points with NaN left out)."""
     point_faces: np.ndarray
     """(N,) the object's face under each input point; -1 for a point on a body left out."""
     face_points: np.ndarray
@@ -51,6 +53,7 @@ class CloudInput:
     """Points left out because a coordinate was NaN or infinite."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "points", frozen_array(self.points, shape_tail=(3,), name="points"))
         object.__setattr__(self, "point_faces", frozen_array(self.point_faces, dtype=np.int64, name="point_faces"))
         object.__setattr__(self, "face_points", frozen_array(self.face_points, dtype=np.int64, name="face_points"))
         object.__setattr__(self, "unseen_faces", frozen_array(self.unseen_faces, dtype=bool, name="unseen_faces"))

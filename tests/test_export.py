@@ -150,3 +150,38 @@ def test_an_unreadable_grasp_json_is_a_one_line_error_naming_it(tmp_path, conten
     run = gbc("export", str(bad), "--format", "graspit", "-o", str(tmp_path / "w.xml"))
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and str(bad) in run.stderr, run.stderr
     assert "Traceback" not in run.stderr
+
+
+GRASPIT_CHAINS = {
+    "dlr": [
+        ((-44.5493, 26.5, 19.85), 3),
+        ((-1.92188, 134.5, 39.0717), 3),
+        ((0, 134.5, 0), 3),
+        ((-2.17275, 134.5, -39.0717), 3),
+    ],
+    "rutgers": [
+        ((59.055, 8.763, 49.53), 3),
+        ((91.059, 0, 33.02), 4),
+        ((91.059, 0, 11.43), 4),
+        ((91.059, 0, -10.16), 4),
+        ((91.059, 0, -29.21), 4),
+    ],
+}
+"""GraspIt!'s own robot files (models/robots/DLR/DLR.xml, Rutgers/Rutgers.xml): each ``<chain>``'s
+base translation (mm) and how many DOFs its joints use, in file order; GraspIt! numbers the DOFs
+d0, d1, ... chain after chain."""
+
+
+@pytest.mark.parametrize("name", sorted(GRASPIT_CHAINS))
+def test_dof_values_follow_graspit_dof_order(name, manager):
+    """``<dofValues>`` is the hand's DOF vector: its fingers and their DOFs in GraspIt!'s order."""
+    from gbc_framework.hands.urdf_model import UrdfHand
+    from gbc_plugins.hands.models import HANDS
+
+    spec = HANDS[name]()
+    hand = UrdfHand(manager.hand(name).spec.load())
+    order = []
+    for finger, (translation, dofs) in zip(spec.fingers, GRASPIT_CHAINS[name], strict=True):
+        assert np.allclose(finger.base[:3, 3] * 1000.0, translation, atol=1e-3), finger.name
+        order += [finger.name] * dofs
+    assert [j.split("_joint")[0] for j in hand.dof_joints] == order

@@ -106,6 +106,8 @@ def test_a_grasp_from_a_point_cloud_writes_a_label_per_point(cloud_files, tmp_pa
     doc = json.loads((tmp_path / "grasp.json").read_text())
     assert doc["success"] and doc["object"]["input"]["kind"] == "points"
     assert doc["object"]["input"]["points"] == POINTS and doc["object"]["input"]["partial"] is False
+    for contact in doc["grasp"]["contacts"]:  # each contact names the input point nearest it
+        assert 0 <= contact["input_point"] < POINTS and contact["input_point_distance"] < 0.01
 
 
 @pytest.fixture(scope="module")
@@ -134,7 +136,10 @@ def test_a_partial_view_is_flagged_and_its_unseen_back_gets_no_contact(partial_v
     points, _, faces = sample_surface(obj, whole, 2000, np.random.default_rng(0))
     assert not obj.cloud.unseen_faces[faces].any()
     spacing = np.median(cKDTree(seen).query(seen, k=2)[0][:, 1])
-    assert cKDTree(seen).query(points)[0].max() < 4 * spacing
+    distance = cKDTree(seen).query(points)[0]  # a face is seen when its centre is within 3 spacings
+    assert distance.max() < 5 * spacing and np.median(distance) < 2 * spacing
+    far = cKDTree(seen).query(obj.mesh.triangles_center[obj.cloud.unseen_faces])[0]
+    assert far.min() > 3 * spacing  # the control: what was left out is far from every input point
 
 
 @pytest.mark.parametrize(
@@ -170,3 +175,34 @@ def test_a_compressed_pcd_is_refused_with_advice(tmp_path):
     )
     with pytest.raises(MeshError, match="PCD data 'binary_compressed' is not supported"):
         load_object(path)
+
+
+def test_a_graspit_world_of_a_cloud_names_its_reconstructed_surface(cloud_files, tmp_path):
+    out = tmp_path / "dlr"
+    run = subprocess.run(
+        [GBC, "grasp", str(cloud_files / "points.npy"), "--hand", "dlr", "--grasps", "1", "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    world = tmp_path / "world.xml"
+    run = subprocess.run(
+        [GBC, "export", str(out / "grasp.json"), "--format", "graspit", "-o", str(world)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    surface = tmp_path / "world.object.ply"
+    assert f"<filename>{surface}</filename>" in world.read_text()
+    obj = load_object(cloud_files / "points.npy")
+    written = trimesh.load(surface, process=False)
+    assert np.allclose(written.extents, 1000.0 * obj.mesh.extents, rtol=1e-4)  # GraspIt!'s millimetres
+
+
+def test_the_same_cloud_gives_the_same_surface(partial_view):
+    path, _ = partial_view
+    a, b = load_object(path), load_object(path)
+    assert (a.mesh.faces == b.mesh.faces).all() and (a.mesh.vertices == b.mesh.vertices).all()
+    assert (a.cloud.unseen_faces == b.cloud.unseen_faces).all()
