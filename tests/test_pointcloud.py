@@ -206,3 +206,45 @@ def test_the_same_cloud_gives_the_same_surface(partial_view):
     a, b = load_object(path), load_object(path)
     assert (a.mesh.faces == b.mesh.faces).all() and (a.mesh.vertices == b.mesh.vertices).all()
     assert (a.cloud.unseen_faces == b.cloud.unseen_faces).all()
+
+
+@pytest.fixture(scope="module")
+def scanned_mug_clouds(tmp_path_factory):
+    """20,000 points with 0.5 mm noise on the real YCB mug scan: an XYZ file without normals and a
+    PLY with the scan's normals, and the scan itself (in metres) as the truth."""
+    from conftest import shared_path
+
+    truth = load_object(shared_path("data", "objects", "ycb_025_mug.ply"), bodies="all").mesh
+    points, faces = trimesh.sample.sample_surface(truth, 20000, seed=0)
+    points = points + np.random.default_rng(0).normal(0.0, 0.0005, points.shape)
+    d = tmp_path_factory.mktemp("scanned")
+    np.savetxt(d / "mug.xyz", points)
+    _write_ply(d / "mug.ply", points, truth.face_normals[faces])
+    return truth, d
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["mug.xyz", "mug.ply"])
+def test_a_hand_grasp_on_a_scanned_cloud_touches_the_true_surface(scanned_mug_clouds, tmp_path, name):
+    truth, d = scanned_mug_clouds
+    run = subprocess.run(
+        [GBC, "grasp", str(d / name), "--hand", "dlr", "--seed", "0", "-o", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    hand = json.loads((tmp_path / "grasp.json").read_text())["hand"]
+    assert hand["success"] and hand["force_closure"] and hand["epsilon"] > 0
+    contacts = np.array([c["point"] for c in hand["contacts"]])
+    _, distance, _ = trimesh.proximity.closest_point(truth, contacts)
+    assert distance.max() < 0.003  # measured: 0.45 mm
+
+
+@pytest.mark.slow
+def test_a_hand_grasp_on_a_scanned_cloud_from_python(scanned_mug_clouds):
+    import gbc_framework
+
+    _, d = scanned_mug_clouds
+    found = gbc_framework.grasp(d / "mug.xyz", hand="dlr", grasps=1, seed=0)
+    assert found.success and found.hand_grasps[0].force_closure
