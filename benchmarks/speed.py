@@ -1,0 +1,125 @@
+"""Speed (issue 27): each stage's wall time on generated objects, real scans and subdivided scans,
+the `gbc grasp` command's wall time, and the paper's Table II beside them.
+
+    .venv/bin/python benchmarks/speed.py [--write]
+
+Every row is one `gbc grasp MESH --seed 0` in a fresh process, run alone, so its wall time includes
+the imports; the stage times are `grasp.json`'s `timings`. Run it on an idle machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import trimesh
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_file import publish  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+GBC = str(HERE.parent / ".venv" / "bin" / "gbc")
+SHARED = HERE.parent.parent / "shared" / "data" / "objects"
+STAGES = ("segmenter", "primitives", "selector", "closure", "hand", "approach")
+PAPER = ((629, 2.59), (7_360, 8.87), (183_534, 267.6))
+"""The paper's Table II (vertices, seconds on 2009 hardware)."""
+
+
+def meshes(folder: Path) -> list[tuple[str, Path, list[str]]]:
+    """(label, mesh file, extra gbc grasp arguments) for every measured case."""
+    cases = []
+    for name, subdivisions in (("spoon", 0), ("bottle", 0), ("mug", 2)):
+        path = folder / f"{name}.ply"
+        subprocess.run([GBC, "example", name, "-o", str(path)], check=True, capture_output=True)
+        mesh = trimesh.load(path, process=False)
+        for _ in range(subdivisions):
+            mesh = mesh.subdivide()
+        mesh.export(path)
+        cases.append((f"generated {name}" + (f" (subdivided {subdivisions}×)" if subdivisions else ""), path, []))
+    scan = SHARED / "graspit_mug.ply"
+    if scan.exists():
+        for times in (1, 3):
+            mesh = trimesh.load(scan, process=False)
+            for _ in range(times):
+                mesh = mesh.subdivide_loop()
+            path = folder / f"graspit_mug_loop{times}.ply"
+            mesh.export(path)
+            cases.append((f"GraspIt! mug, loop-subdivided {times}×", path, []))
+        cases.append(
+            ("GraspIt! mug, loop-subdivided 1×, DLR hand", folder / "graspit_mug_loop1.ply", ["--hand", "dlr"])
+        )
+        cases.append(
+            (
+                "GraspIt! mug, loop-subdivided 1×, DLR hand, `--grasps 1`",
+                folder / "graspit_mug_loop1.ply",
+                ["--hand", "dlr", "--grasps", "1"],
+            )
+        )
+    ycb = SHARED / "ycb_025_mug.ply"
+    if ycb.exists():
+        cases.append(("YCB mug scan", ycb, []))
+    return cases
+
+
+def measure(path: Path, extra: list[str], out: Path) -> tuple[dict, float, int]:
+    start = time.perf_counter()
+    run = subprocess.run(
+        [GBC, "grasp", str(path), "--seed", "0", "-o", str(out), *extra], capture_output=True, text=True
+    )
+    wall = time.perf_counter() - start
+    if run.returncode not in (0, 1):
+        raise SystemExit(f"{path}: gbc grasp failed: {run.stderr.strip()}")
+    doc = json.loads((out / "grasp.json").read_text())
+    return doc["timings"], wall, int(doc["object"]["vertices"])
+
+
+def paper_ratio(vertices: int, stages: float) -> str:
+    size, seconds = min(PAPER, key=lambda p: abs(p[0] - vertices) / p[0])
+    return f"{stages / seconds:.2f} (vs {size:,} v)"
+
+
+def evaluate() -> list[str]:
+    rows = [
+        "| object | vertices | " + " | ".join(STAGES) + " | stages total | setup | wall | ÷ paper's Table II |",
+        "|---|---:|" + "---:|" * (len(STAGES) + 4),
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        for i, (label, path, extra) in enumerate(meshes(folder)):
+            timings, wall, vertices = measure(path, extra, folder / f"out{i}")
+            stages = sum(timings.get(s, 0.0) for s in STAGES)
+            cells = [f"{timings[s]:.2f}" if s in timings else "–" for s in STAGES]
+            rows.append(
+                f"| {label} | {vertices:,} | " + " | ".join(cells) + f" | **{stages:.2f}** | "
+                f"{timings.get('setup', 0.0):.2f} | {wall:.2f} | {paper_ratio(vertices, stages)} |"
+            )
+            print(rows[-1], flush=True)
+    return rows
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help="replace the section in benchmarks/RESULTS.md")
+    args = ap.parse_args()
+    started = time.perf_counter()
+    rows = evaluate()
+    head = [
+        "Command: `.venv/bin/python benchmarks/speed.py --write` (2 cores, one process at a time; seconds).",
+        "",
+        "The hand rows read the reach maps from the cache (the first DLR run of a machine samples them: "
+        "about 2 s more). The paper's Table II: 629 vertices in 2.59 s, 7,360 in 8.87 s, 183,534 in 4.46 min, "
+        "on 2009 hardware; the last column divides our stages total by the paper's time for the nearest size.",
+        "",
+    ]
+    tail = ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
+    publish("speed", "\n".join(head + rows + tail), args.write, "## Speed (issue 27)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
