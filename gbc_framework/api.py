@@ -12,15 +12,17 @@ import trimesh
 
 from .errors import ConfigError
 from .manager import PluginManager
-from .meshio import Bodies, load_object, object_from_mesh
+from .meshio import Bodies, load_object, object_from_cloud, object_from_mesh
 from .output import result_dict
 from .overrides import load_config
 from .pipeline import Pipeline
+from .pointcloud import checked_cloud
 from .records import ContactGrasp, HandGrasp, ObjectModel, PipelineResult
 from .units import Units
 
-MeshInput = str | Path | trimesh.Trimesh | tuple[np.ndarray, np.ndarray] | ObjectModel
-"""A mesh file's path, a trimesh mesh, (vertices (V, 3), faces (F, 3)) in metres, or a loaded object."""
+MeshInput = str | Path | trimesh.Trimesh | tuple[np.ndarray, np.ndarray] | np.ndarray | trimesh.PointCloud | ObjectModel
+"""A mesh or point-cloud file's path, a trimesh mesh, (vertices (V, 3), faces (F, 3)), a point cloud
+(an (N, 3) or (N, 6) array of points [and normals], or a trimesh point cloud), or a loaded object."""
 
 
 @dataclass(frozen=True)
@@ -73,6 +75,10 @@ def as_object(mesh: MeshInput, bodies: Bodies = "largest", units: Units | None =
         return mesh
     if isinstance(mesh, (str, Path)):
         return load_object(mesh, bodies=bodies, units=units)
+    if isinstance(mesh, (np.ndarray, trimesh.PointCloud)):  # points (and normals) of a depth camera
+        columns = np.asarray(mesh.vertices if isinstance(mesh, trimesh.PointCloud) else mesh, dtype=float)
+        cloud = checked_cloud(Path("<points>"), columns)
+        return object_from_cloud(cloud, "<points>", bodies=bodies, units=units)
     if isinstance(mesh, tuple):
         vertices, faces = mesh
         mesh = trimesh.Trimesh(np.asarray(vertices, dtype=float), np.asarray(faces, dtype=np.int64), process=False)

@@ -11,7 +11,7 @@ import trimesh
 from test_cli import GBC
 
 import gbc_framework
-from gbc_framework.errors import ConfigError
+from gbc_framework.errors import ConfigError, MeshError
 
 
 def _without_run_details(doc: dict) -> dict:
@@ -77,3 +77,13 @@ def test_a_hand_grasp_from_python(mug_path):
     hand = found.hand_grasps[0]
     assert hand.hand == "dlr" and hand.force_closure and len(hand.contacts) >= 3
     assert found.result.approach is not None and found.result.approach.found
+
+
+def test_points_in_memory_are_a_point_cloud(mug_path):
+    mesh = trimesh.load(mug_path, process=False)
+    points, _ = trimesh.sample.sample_surface(mesh, 5000, seed=0)
+    found = gbc_framework.grasp(np.asarray(points))
+    assert found.success and found.result.object.cloud is not None
+    assert found.to_json()["object"]["input"]["points"] == 5000
+    with pytest.raises(MeshError, match="<points>: a point cloud needs N×3 or N×6 values"):
+        gbc_framework.grasp(np.zeros((200, 2)))
