@@ -42,7 +42,7 @@ from gbc_framework.pointcloud import PointCloud  # noqa: E402
 from gbc_framework.reconstruction import reconstruct_surface  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from results_file import publish  # noqa: E402
+from results_file import publish_timed  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 POINTS = 6000
@@ -198,15 +198,14 @@ def main() -> int:
     args = ap.parse_args()
     started = time.perf_counter()
     lines = evaluate(args.labels)
-    head = [
-        "Command: `.venv/bin/python benchmarks/reconstruction.py ../shared/data/objects/labels.json --write`.",
-        "",
+    settings = (
         f"Clouds of {POINTS:,} points with noise of {NOISE:.1%} of the diagonal, no normals; the default pipeline, "
-        "seed 0. These objects guided the selector's features, so the choice columns compare inputs, not selectors.",
-        "",
-    ]
-    tail = ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
-    publish("reconstruction", "\n".join(head + lines + tail), args.write, "## Point-cloud input (issue 24)")
+        "seed 0. These objects guided the selector's features, so the choice columns compare inputs, not selectors."
+    )
+    command = "Command: `.venv/bin/python benchmarks/reconstruction.py ../shared/data/objects/labels.json --write`."
+    publish_timed(
+        "reconstruction", "## Point-cloud input (issue 24)", [command, "", settings, ""], lines, started, args.write
+    )
     return 0
 
 

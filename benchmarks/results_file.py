@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parent / "RESULTS.md"
@@ -28,3 +29,9 @@ def publish(key: str, body: str, write: bool, heading: str = "") -> None:
     print(body)
     if write:
         write_section(RESULTS, key, f"{heading}\n\n{body}" if heading else body)
+
+
+def publish_timed(key: str, heading: str, head: list[str], lines: list[str], started: float, write: bool) -> None:
+    """:func:`publish` of ``head`` and ``lines``, with the benchmark's total time (since ``started``) after them."""
+    tail = ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
+    publish(key, "\n".join(head + lines + tail), write, heading)

@@ -20,7 +20,7 @@ from pathlib import Path
 import trimesh
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from results_file import publish  # noqa: E402
+from results_file import publish_timed  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 GBC = str(HERE.parent / ".venv" / "bin" / "gbc")
@@ -108,16 +108,13 @@ def main() -> int:
     args = ap.parse_args()
     started = time.perf_counter()
     rows = evaluate()
-    head = [
-        "Command: `.venv/bin/python benchmarks/speed.py --write` (2 cores, one process at a time; seconds).",
-        "",
+    about = (
         "The hand rows read the reach maps from the cache (the first DLR run of a machine samples them: "
         "about 2 s more). The paper's Table II: 629 vertices in 2.59 s, 7,360 in 8.87 s, 183,534 in 4.46 min, "
-        "on 2009 hardware; the last column divides our stages total by the paper's time for the nearest size.",
-        "",
-    ]
-    tail = ["", f"Total benchmark time: {time.perf_counter() - started:.0f} s.", ""]
-    publish("speed", "\n".join(head + rows + tail), args.write, "## Speed (issue 27)")
+        "on 2009 hardware; the last column divides our stages total by the paper's time for the nearest size."
+    )
+    command = "Command: `.venv/bin/python benchmarks/speed.py --write` (2 cores, one process at a time; seconds)."
+    publish_timed("speed", "## Speed (issue 27)", [command, "", about, ""], rows, started, args.write)
     return 0
 
 

@@ -139,12 +139,8 @@ def example_arguments(e: argparse.ArgumentParser) -> None:
     e.add_argument("name", nargs="?", metavar="NAME", help="example name (see --list)")
     e.add_argument("-o", "--output", metavar="MESH", help="output mesh file (.ply, .obj, .stl, .off, .glb)")
     e.add_argument("--list", action="store_true", help="list the examples")
-    e.add_argument(
-        "--points",
-        type=int,
-        metavar="N",
-        help="write N points sampled on the surface instead (a point cloud: .xyz, .npy or .ply)",
-    )
+    points_help = "write N points sampled on the surface instead (a point cloud: .xyz, .npy or .ply)"
+    e.add_argument("--points", type=int, metavar="N", help=points_help)
     e.add_argument(
         "--catalogue",
         action="store_true",
