@@ -283,10 +283,12 @@ def object_from_cloud(
     except ValueError as exc:
         raise MeshError(p, str(exc)) from None
     points = np.asarray(cloud.points) * scale
-    surface = reconstruct_surface(PointCloud(points, cloud.normals, cloud.viewpoint), p)
+    viewpoint = None if cloud.viewpoint is None else np.asarray(cloud.viewpoint) * scale
+    surface = reconstruct_surface(PointCloud(points, cloud.normals, viewpoint), p)
     obj = object_from_mesh(surface.mesh, p, max_faces=max_faces, bodies=bodies, units="m")
-    reach = UNSEEN_SPACING * surface.spacing
-    near, face_points = cKDTree(points).query(obj.mesh.triangles_center)
+    tree = cKDTree(points)
+    reach = UNSEEN_SPACING * float(np.median(tree.query(points, k=2)[0][:, 1]))  # spacings: to the nearest point
+    near, face_points = tree.query(obj.mesh.triangles_center)
     unseen = near > reach
     _, off_surface, point_faces = trimesh.proximity.closest_point(obj.mesh, points)
     point_faces = np.where(off_surface <= reach, point_faces, -1)

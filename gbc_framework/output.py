@@ -117,13 +117,21 @@ def hand_dict(hand: HandGrasp | None) -> dict[str, Any] | None:
     return out
 
 
+def approach_distance(wrist: np.ndarray, waypoints: Any, found: bool) -> float:
+    """How far the hand comes to its grasp pose: from the approach's first waypoint, or the default
+    when no approach path was found."""
+    if not found or waypoints is None or len(waypoints) < 2:
+        return DEFAULT_APPROACH_DISTANCE
+    start = np.asarray(waypoints[0], dtype=float)
+    return float(np.linalg.norm(np.asarray(wrist)[:3, 3] - start[:3, 3])) or DEFAULT_APPROACH_DISTANCE
+
+
 def grasp_plan_dict(plan: GraspPlan, rank: int) -> dict[str, Any]:
     """One ranked hand grasp for ``hand_grasps``: the hand grasp, how its approach went, and the
     approach and retreat a robot executes (the retreat goes back the way the hand came, object frame)."""
     hand, approach = plan.hand, plan.approach
-    distance = DEFAULT_APPROACH_DISTANCE
-    if approach is not None and approach.found and len(approach.waypoints) >= 2:
-        distance = float(np.linalg.norm(hand.wrist_pose[:3, 3] - approach.waypoints[0][:3, 3])) or distance
+    found = approach is not None and approach.found
+    distance = approach_distance(hand.wrist_pose, approach.waypoints if found else None, found)
     inward = hand.wrist_pose[:3, :3] @ np.asarray(hand.approach_direction or (0.0, 0.0, 1.0), dtype=float)
     summary = None if approach is None else {k: jsonable(getattr(approach, k)) for k in APPROACH_SUMMARY}
     return {

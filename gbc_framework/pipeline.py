@@ -234,8 +234,8 @@ class Pipeline:
             ]
             plans.sort(key=lambda plan: plan.hand is not None and not plan.ready)  # stable: the plugin's order
             hand, approach = plans[0].hand, plans[0].approach
-            ready = tuple(plan for plan in plans if plan.hand is not None and plan.hand.success)
-            attempts.append((label, closure, hand, approach, ready, _failure(closure, hand, approach)))
+            found = tuple(plan for plan in plans if plan.hand is not None and plan.hand.success)
+            attempts.append((label, closure, hand, approach, found, _failure(closure, hand, approach)))
             if not attempts[-1][-1]:
                 break
         # the first part that worked; when none did, the selector's first choice

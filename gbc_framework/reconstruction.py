@@ -1,7 +1,7 @@
 """A surface through a point cloud: normals estimated where the file has none (Open3D, oriented towards
 the sensor when the file states where it was and that lies outside the points, else by propagation
-over a tangent-plane graph), then
-Open3D's screened Poisson reconstruction, which closes the surface (behind a partial view too)."""
+over a tangent-plane graph), then Open3D's screened Poisson reconstruction, which closes the surface
+(behind a partial view too)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import trimesh
-from scipy.spatial import cKDTree
 
 from .errors import MeshError
 from .pointcloud import PointCloud
@@ -33,14 +32,6 @@ class Surface:
     mesh: trimesh.Trimesh
     normals: str
     method: str
-    spacing: float
-    """Median distance between an input point and its nearest neighbour."""
-
-
-def point_spacing(points: np.ndarray) -> float:
-    """Median nearest-neighbour distance of the points."""
-    distances, _ = cKDTree(points).query(points, k=2)
-    return float(np.median(distances[:, 1]))
 
 
 def sensor_outside(cloud: PointCloud) -> bool:
@@ -78,4 +69,4 @@ def reconstruct_surface(cloud: PointCloud, source: Path) -> Surface:
     mesh = trimesh.Trimesh(np.asarray(made.vertices), np.asarray(made.triangles), process=False)
     if len(mesh.faces) == 0:
         raise MeshError(source, f"no surface could be reconstructed through the {len(cloud.points)} points")
-    return Surface(mesh, normals, f"Open3D screened Poisson, depth {POISSON_DEPTH}", point_spacing(cloud.points))
+    return Surface(mesh, normals, f"Open3D screened Poisson, depth {POISSON_DEPTH}")

@@ -9,7 +9,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import GBCError
-from ..output import DEFAULT_APPROACH_DISTANCE
+from ..output import approach_distance
 
 
 @dataclass(frozen=True)
@@ -50,11 +50,8 @@ def _exported(h: Mapping[str, Any], doc: Mapping[str, Any], source: str) -> Expo
     wrist = np.asarray(h["wrist_pose"], dtype=float)
     distance = h.get("approach_distance")
     if distance is None:  # written before hand_grasps: from the planned path, when there is one
-        distance = DEFAULT_APPROACH_DISTANCE
         approach = doc.get("approach") or {}
-        if approach.get("found") and len(approach.get("waypoints") or []) >= 2:
-            start = np.asarray(approach["waypoints"][0], dtype=float)
-            distance = float(np.linalg.norm(wrist[:3, 3] - start[:3, 3])) or DEFAULT_APPROACH_DISTANCE
+        distance = approach_distance(wrist, approach.get("waypoints"), bool(approach.get("found")))
     return ExportedGrasp(
         hand=str(h["hand"]),
         base_link=str(h["base_link"]),
