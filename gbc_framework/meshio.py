@@ -21,7 +21,7 @@ from .errors import MeshError
 from .pointcloud import POINT_SUFFIXES, PointCloud, read_point_cloud
 from .reconstruction import PARTIAL_FRACTION, UNSEEN_SPACING, reconstruct_surface
 from .records import CloudInput, ObjectModel
-from .surface import duplicate_face_count
+from .surface import duplicate_face_count, row_ids
 from .units import Units, metres_per_unit
 
 Bodies = Literal["largest", "all"]
@@ -171,7 +171,7 @@ def object_from_mesh(
     repeated = duplicate_face_count(merged)
     if repeated:
         warnings.append(f"{repeated} faces repeat another face (a double-sided or duplicated surface): segmented once")
-    _, edge_counts = np.unique(merged.edges_sorted, axis=0, return_counts=True)
+    edge_counts = np.bincount(row_ids(merged.edges_sorted, len(merged.vertices))[2])
     non_manifold = int((edge_counts > 2).sum())
     if non_manifold:
         warnings.append(f"{non_manifold} non-manifold edges (shared by more than two faces)")

@@ -36,7 +36,7 @@ def test_omitted_stages_use_defaults_and_given_ones_validate(manager):
     assert cfg.seed == 3
     assert cfg.stages["segmenter"].plugin.name == "whole"
     assert cfg.stages["closure"].params.mu == 0.8
-    assert cfg.stages["selector"].plugin.name == "mlp"
+    assert cfg.stages["selector"].plugin.name == "ranker"
 
 
 def test_unknown_top_level_key_names_it(manager):

@@ -280,7 +280,7 @@ def test_full_chain_on_catalogue_objects_picks_the_human_choice(name, grasp):
         assert centre[0] > main[0] * 0.9  # the handle sits on the +x side of the body
     else:
         assert abs(centre[2]) < main[2]  # the hammer's handle is the main part, around the origin
-    assert result.selection.method == "mlp"
+    assert result.selection.method == "ranker"
 
 
 @pytest.mark.parametrize("name", ["smallest", "most-elongated", "random", "largest"])

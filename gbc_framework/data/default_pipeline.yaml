@@ -7,7 +7,7 @@ stages:
   primitives:
     plugin: superquadric
   selector:
-    plugin: mlp
+    plugin: ranker
   closure:
     plugin: prop1
     params:

@@ -74,7 +74,7 @@ class CurvatureParams(PluginParams):
     fit_merge: float = Field(0.03, ge=0.0, le=1.0)
     """adjacent parts whose union one superellipsoid fits within this mean distance (fraction of the object's
     radius)...; 0 disables the fit check"""
-    fit_merge_ratio: float = Field(1.5, ge=1.0, le=100.0)
+    fit_merge_ratio: float = Field(2.5, ge=1.0, le=100.0)
     """...and within this many times the parts' own mean distance are merged"""
     min_seed_fraction: float = Field(0.003, ge=0.0, lt=0.5)
     """smallest seed region, as a fraction of the area"""

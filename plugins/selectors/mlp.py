@@ -12,7 +12,7 @@ one-part object returns that part. The score of each part is its mean probabilit
 
 from __future__ import annotations
 
-from typing import Literal, Sequence
+from typing import Literal, Mapping, Sequence
 
 import numpy as np
 from pydantic import Field
@@ -48,8 +48,14 @@ class MLPSelector:
         self.weights = load_weights(params.weights)
 
     def select(
-        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+        self,
+        obj: ObjectModel,
+        parts: Sequence[Part],
+        primitives: Sequence[Primitive],
+        ctx: RunContext,
+        known_exposure: Mapping[int, float] | None = None,
     ) -> Selection:
+        """``known_exposure``: exposures a caller already measured, by part label (the others are cast)."""
         by_label = {p.part_label: p for p in primitives}
         total = sum(p.area for p in parts)
         competing = [p for p in parts if p.area >= self.params.min_area_fraction * total] or [
@@ -57,7 +63,11 @@ class MLPSelector:
         ]
         exposure = {}
         if self.params.min_exposure > 0 and len(competing) > 1:
-            exposure = dict(zip((p.label for p in competing), exposures(obj, competing, ctx.rng).tolist()))
+            known = dict(known_exposure or {})
+            missing = [p for p in competing if p.label not in known]
+            if missing:
+                known.update(zip((p.label for p in missing), exposures(obj, missing, ctx.rng).tolist()))
+            exposure = {p.label: float(known[p.label]) for p in competing}
             competing = [p for p in competing if exposure[p.label] >= self.params.min_exposure] or [
                 max(competing, key=lambda p: exposure[p.label])
             ]

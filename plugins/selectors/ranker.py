@@ -50,7 +50,8 @@ def competing_features(
     """The competing parts and their features (what the model sees, at run time and in training)."""
     competing = competing_parts(parts, min_area_fraction)
     exposure = exposures(obj, competing, rng) if len(competing) > 1 else np.ones(len(competing))
-    pair = pair_selector.select(obj, parts, primitives, RunContext(0, rng, "selector")).scores
+    measured = dict(zip((p.label for p in competing), exposure.tolist()))
+    pair = pair_selector.select(obj, parts, primitives, RunContext(0, rng, "selector"), measured).scores
     return competing, part_features(
         obj, face_labels, competing, primitives, exposure, np.array([pair[p.label] for p in competing])
     )
