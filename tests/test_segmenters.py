@@ -241,6 +241,19 @@ def test_face_graph_of_a_manifold_mesh_is_trimeshs_and_non_manifold_edges_join_t
     assert len(edge_adjacency(fins)[0]) == 2
 
 
+@pytest.mark.parametrize("base", [50, 3_000_000])
+def test_row_ids_is_numpys_unique_over_rows(base):
+    """One int64 key per row gives numpy's unique rows, first indices and inverse; a base whose key
+    would overflow (3 million³ > 2⁶³) takes numpy's own path."""
+    from gbc_framework.surface import row_ids
+
+    rows = np.random.default_rng(0).integers(0, 50, size=(2000, 3)) * (base // 50)
+    expected = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    got = row_ids(rows, base)
+    for a, b in zip(expected, got):
+        np.testing.assert_array_equal(a.reshape(b.shape), b)
+
+
 def test_a_double_sided_cad_mesh_segments_like_its_single_sided_surface():
     """Every face repeated with the other winding (as PartNet exports are): trimesh's face graph has
     no edge left, so without the duplicate-free surface each face was a part of its own."""

@@ -91,7 +91,9 @@ class CurvatureSegmenter:
         labels, info = segment_resampled(mesh, self.params)
         if self.params.fit_merge > 0 and labels.max() > 0:
             tolerance = self.params.fit_merge * object_radius(mesh)
-            labels, merges = merge_by_fit(mesh, labels, tolerance, self.params.fit_merge_ratio)
+            labels, merges = merge_by_fit(
+                mesh, labels, tolerance, self.params.fit_merge_ratio, kept_fraction=self.params.min_part_fraction
+            )
             info.update(fit_merges=merges, parts=int(labels.max()) + 1)
         if len(mesh.faces) != len(obj.mesh.faces):
             info.update(duplicate_faces=int(len(obj.mesh.faces) - len(mesh.faces)))

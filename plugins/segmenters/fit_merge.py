@@ -41,10 +41,17 @@ def fit_distance(mesh, faces: np.ndarray, options: FitOptions) -> float:
 
 
 def merge_by_fit(
-    mesh, labels: np.ndarray, tolerance: float, ratio: float, options: FitOptions | None = None
+    mesh,
+    labels: np.ndarray,
+    tolerance: float,
+    ratio: float,
+    options: FitOptions | None = None,
+    kept_fraction: float = 0.0,
 ) -> tuple[np.ndarray, int]:
     """Greedy merging, best-fitting union first; returns the labels (0..k−1) and the merge count.
 
+    Segments under ``kept_fraction`` of the area never merge: the segmenter kept them, though small,
+    as thin handles behind a strong crease (a bucket's wire handle barely moves a union's fit).
     Every label must be one connected set of faces (the union of two adjacent ones then is too)."""
     options = options or FitOptions(deformable=False)
     labels = np.asarray(labels, dtype=np.int64).copy()
@@ -60,8 +67,11 @@ def merge_by_fit(
             break
         pairs = np.unique(np.stack([np.minimum(la[cut], lb[cut]), np.maximum(la[cut], lb[cut])], axis=1), axis=0)
         region_area = np.bincount(labels, areas)
+        small = region_area < kept_fraction * region_area.sum()
         best, best_d = None, np.inf
         for a, b in pairs.tolist():
+            if small[a] or small[b]:
+                continue
             for r in (a, b):
                 if r not in own:
                     own[r] = fit_distance(mesh, np.flatnonzero(labels == r), options)
