@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 
 from .contacts import evaluate_contacts
+from .nearest import nearest_within
 from .records import ClosureResult, ContactGrasp, HandGrasp, ObjectModel
 from .stages import RunContext
 
@@ -28,8 +29,10 @@ def check_contacts(obj: ObjectModel, grasp: ContactGrasp, index: int) -> None:
     lengths = np.linalg.norm(normals, axis=1)
     if (lengths < 1e-9).any():
         raise ValueError(f"grasp {index}: a contact normal of zero length")
-    _, distance, faces = obj.mesh.nearest.on_surface(points)
     tolerance = SURFACE_TOLERANCE * obj.diagonal
+    _, distance, faces = nearest_within(obj.mesh, points, tolerance)
+    if not np.isfinite(distance).all():  # off the surface: how far, for the message
+        _, distance, faces = obj.mesh.nearest.on_surface(points)
     far = int(np.argmax(distance))
     if distance[far] > tolerance:
         raise ValueError(
