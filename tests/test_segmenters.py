@@ -211,7 +211,7 @@ def test_fit_merge_lets_a_fluted_handle_absorb_its_side_patch_but_not_its_shaft(
 @pytest.mark.parametrize("params", [{}, {"fit_merge": 0}], ids=["default", "no-fit-check"])
 def test_curvature_segmenter_meets_the_benchmark_target(params):
     """Mean Rand error ≤ 0.18 on the shared benchmark meshes, no category above 0.25; the default
-    fit check (benchmarks/RESULTS.md: 0.132 without it, 0.119 with it) keeps it at most 0.13."""
+    fit check (benchmarks/RESULTS.md: 0.132 without it, 0.128 with it) keeps it at most 0.13."""
     root = shared_path("data", "psb")
     ref = json.loads((root / "reference_scores.json").read_text())
     per_cat: dict[str, list[float]] = {}
