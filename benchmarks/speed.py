@@ -99,6 +99,57 @@ def evaluate() -> list[str]:
                 f"{timings.get('setup', 0.0):.2f} | {wall:.2f} | {paper_ratio(vertices, stages)} |"
             )
             print(rows[-1], flush=True)
+        rows += warm_rows(folder)
+    return rows
+
+
+WARM = """
+import json, sys, time
+import gbc_framework
+hand = sys.argv[2] or None
+start = time.perf_counter()
+pipeline = gbc_framework.load_pipeline(seed=0, hand=hand, grasps=1 if hand else None)
+built = time.perf_counter() - start
+times = []
+for _ in range(int(sys.argv[3])):
+    start = time.perf_counter()
+    found = gbc_framework.grasp(sys.argv[1], pipeline)
+    times.append(time.perf_counter() - start)
+print(json.dumps({"built": built, "times": times, "success": bool(found.success)}))
+"""
+"""One process: the pipeline built once (``load_pipeline``), then ``grasp`` on the same mesh again
+and again, each call timed from the file's name to the result (reading the mesh included)."""
+
+
+def warm_rows(folder: Path, calls: int = 4) -> list[str]:
+    """The Python API's warm path (issue 27): what a robot loop pays per object once the imports
+    and the plugins' setup are behind it."""
+    scan = folder / "graspit_mug_loop1.ply"
+    if not scan.exists():
+        return []
+    rows = [
+        "",
+        f"The Python API's warm path: one process builds the pipeline once with `load_pipeline`, then calls "
+        f"`grasp` {calls} times on the 6,900-vertex scan (reading it each time). Seconds:",
+        "",
+        "| pipeline | `load_pipeline` (after the imports) | per object (median) | per object (each call) | grasp found |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for label, hand in (("default (no hand)", ""), ("DLR hand, `grasps=1`", "dlr")):
+        run = subprocess.run(
+            [str(HERE.parent / ".venv" / "bin" / "python"), "-c", WARM, str(scan), hand, str(calls)],
+            capture_output=True,
+            text=True,
+        )
+        if run.returncode != 0:
+            raise SystemExit(f"warm path ({label}) failed: {run.stderr.strip()[-400:]}")
+        doc = json.loads(run.stdout.strip().splitlines()[-1])
+        each = ", ".join(f"{t:.2f}" for t in doc["times"])
+        median = sorted(doc["times"])[len(doc["times"]) // 2]
+        rows.append(
+            f"| {label} | {doc['built']:.2f} | **{median:.2f}** | {each} | {'yes' if doc['success'] else 'no'} |"
+        )
+        print(rows[-1], flush=True)
     return rows
 
 
