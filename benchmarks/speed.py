@@ -132,7 +132,7 @@ def warm_rows(folder: Path, calls: int = 4) -> list[str]:
         f"The Python API's warm path: one process builds the pipeline once with `load_pipeline`, then calls "
         f"`grasp` {calls} times on the 6,900-vertex scan (reading it each time). Seconds:",
         "",
-        "| pipeline | `load_pipeline` (after the imports) | per object (median) | per object (each call) | grasp found |",
+        "| pipeline | `load_pipeline` (after the imports) | per object (median) | each call | grasp found |",
         "|---|---:|---:|---:|---|",
     ]
     for label, hand in (("default (no hand)", ""), ("DLR hand, `grasps=1`", "dlr")):
