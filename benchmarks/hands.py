@@ -70,6 +70,14 @@ def _pipeline(hand: str, seed: int):
     return _PIPELINES[hand, seed]
 
 
+def default_selector() -> str:
+    """The default pipeline's selector (the chain the table measures)."""
+    from gbc_framework.config import build_config
+    from gbc_framework.manager import PluginManager
+
+    return build_config({}, PluginManager(autoload=False)).stages["selector"].plugin.name
+
+
 def run_one(job: tuple[str, str, str, int]) -> dict:
     hand, name, path, seed = job
     from gbc_framework.meshio import load_object
@@ -183,7 +191,8 @@ def main(argv=None) -> int:
             "",
             f"`.venv/bin/python benchmarks/hands.py {' '.join(sys.argv[1:] if argv is None else argv)}` — "
             f"{len(objects)} objects ({len(GENERATED)} generated + "
-            f"{len(objects) - len(GENERATED)} from ../shared), full pipeline (curvature → superquadric → mlp → prop1 "
+            f"{len(objects) - len(GENERATED)} from ../shared), full pipeline (curvature → superquadric → "
+            f"{default_selector()} → prop1 "
             "→ rlg → ompl), "
             f"{args.workers} worker processes, one BLAS/torch thread each; seeds {', '.join(map(str, args.seeds))} "
             f"(counts are over object × seed runs; the per-object table shows seed {first}); wall {wall:.0f} s.",
