@@ -103,22 +103,20 @@ def evaluate() -> list[str]:
     return rows
 
 
-WARM = """
-import json, sys, time
-import gbc_framework
-hand = sys.argv[2] or None
-start = time.perf_counter()
-pipeline = gbc_framework.load_pipeline(seed=0, hand=hand, grasps=1 if hand else None)
-built = time.perf_counter() - start
-times = []
-for _ in range(int(sys.argv[3])):
+def warm_path(mesh: str, hand: str | None, calls: int) -> dict:
+    """One process: the pipeline built once (``load_pipeline``), then ``grasp`` on the same mesh again
+    and again, each call timed from the file's name to the result (reading the mesh included)."""
+    import gbc_framework
+
     start = time.perf_counter()
-    found = gbc_framework.grasp(sys.argv[1], pipeline)
-    times.append(time.perf_counter() - start)
-print(json.dumps({"built": built, "times": times, "success": bool(found.success)}))
-"""
-"""One process: the pipeline built once (``load_pipeline``), then ``grasp`` on the same mesh again
-and again, each call timed from the file's name to the result (reading the mesh included)."""
+    pipeline = gbc_framework.load_pipeline(seed=0, hand=hand, grasps=1 if hand else None)
+    built = time.perf_counter() - start
+    times, found = [], None
+    for _ in range(calls):
+        start = time.perf_counter()
+        found = gbc_framework.grasp(mesh, pipeline)
+        times.append(time.perf_counter() - start)
+    return {"built": built, "times": times, "success": bool(found and found.success)}
 
 
 def warm_rows(folder: Path, calls: int = 4) -> list[str]:
@@ -137,7 +135,7 @@ def warm_rows(folder: Path, calls: int = 4) -> list[str]:
     ]
     for label, hand in (("default (no hand)", ""), ("DLR hand, `grasps=1`", "dlr")):
         run = subprocess.run(
-            [str(HERE.parent / ".venv" / "bin" / "python"), "-c", WARM, str(scan), hand, str(calls)],
+            [sys.executable, __file__, "--warm-path", str(scan), hand, str(calls)],
             capture_output=True,
             text=True,
         )
@@ -156,7 +154,12 @@ def warm_rows(folder: Path, calls: int = 4) -> list[str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="replace the section in benchmarks/RESULTS.md")
+    ap.add_argument("--warm-path", nargs=3, metavar=("MESH", "HAND", "CALLS"), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.warm_path:  # the warm-path measurement, in its own fresh process (see warm_rows)
+        mesh, hand, calls = args.warm_path
+        print(json.dumps(warm_path(mesh, hand or None, int(calls))))
+        return 0
     started = time.perf_counter()
     rows = evaluate()
     about = (

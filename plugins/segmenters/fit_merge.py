@@ -50,8 +50,10 @@ def merge_by_fit(
 ) -> tuple[np.ndarray, int]:
     """Greedy merging, best-fitting union first; returns the labels (0..k−1) and the merge count.
 
-    Segments under ``kept_fraction`` of the area never merge: the segmenter kept them, though small,
-    as thin handles behind a strong crease (a bucket's wire handle barely moves a union's fit).
+    Segments under ``kept_fraction`` of the area never merge. The region merging already absorbed
+    every small segment but thin handles behind a strong crease, and a union's fit hardly sees such a
+    handle (a bucket's wire handle merged into its body). What else is that small is a crumb left
+    where labels of a resampled copy came back to the input faces.
     Every label must be one connected set of faces (the union of two adjacent ones then is too)."""
     options = options or FitOptions(deformable=False)
     labels = np.asarray(labels, dtype=np.int64).copy()
