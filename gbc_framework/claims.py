@@ -1,7 +1,8 @@
 """What the pipeline re-checks of a closure plugin's grasps, so no plugin can report a wrong one:
 each contact lies on the object's surface with an outward normal, and the force-closure verdict and
 ε come from the exact test, recomputed here whatever the plugin said. A hand plugin's alternative
-grasps are checked for their type and success before they are ranked."""
+grasps are checked for their type and success before they are ranked, and a grasp check's verdict
+must agree with what it measured."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import numpy as np
 
 from .contacts import evaluate_contacts
 from .nearest import nearest_within
-from .records import ClosureResult, ContactGrasp, HandGrasp, ObjectModel
+from .records import ClosureResult, ContactGrasp, GraspCheck, HandGrasp, ObjectModel
 from .stages import RunContext
 
 SURFACE_TOLERANCE = 0.005
@@ -91,3 +92,25 @@ def ranked_hand_grasps(hand: HandGrasp | None) -> tuple[HandGrasp, ...]:
     if hand is None:
         return ()
     return tuple(replace(g, alternatives=()) for g in (hand, *hand.alternatives))
+
+
+def checked_grasp_check(check: GraspCheck | None) -> GraspCheck | None:
+    """A check plugin's verdict, once it agrees with its own figures: a grasp that holds has a finite,
+    non-negative slip and no reason; one that fails says why; forces are finite and non-negative."""
+    if check is None:
+        return None
+    forces = np.array([float(v) for v in check.finger_forces.values()], dtype=float)
+    if not (np.isfinite(forces).all() and (forces >= 0).all()):
+        raise ValueError("the check reported finger forces that are negative, NaN or infinite")
+    if check.success:
+        if check.reason:
+            raise ValueError(f"the check says the grasp holds, but gives a reason it failed: {check.reason!r}")
+        if not (np.isfinite(check.slip) and check.slip >= 0):
+            raise ValueError(f"the check says the grasp holds, but its slip is {check.slip!r}")
+        for name in ("final_object_pose", "final_wrist_pose"):
+            pose = np.asarray(getattr(check, name))
+            if not (np.isfinite(pose).all() and np.allclose(pose[:3, :3] @ pose[:3, :3].T, np.eye(3), atol=1e-6)):
+                raise ValueError(f"the check's {name} is not a rigid transform")
+    elif not check.reason:
+        raise ValueError("the check says the grasp does not hold, but not why")
+    return check

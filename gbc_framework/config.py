@@ -169,6 +169,13 @@ def build_config(data: Any, manager: PluginManager, source: str = "<pipeline>") 
         except ValidationError as exc:
             problems.extend(format_errors(exc, ("stages", stage, "params")))
             continue
+        missing = plugin.spec.missing()
+        if missing:
+            problems.append(
+                f"stages.{stage}.plugin: {entry.plugin!r} needs {', '.join(missing)}, not installed"
+                + (f": {plugin.spec.install}" if plugin.spec.install else "")
+            )
+            continue
         if plugin.spec.check is not None:
             problems.extend(f"stages.{stage}.params.{p}" for p in plugin.spec.check(stages[stage].params, manager))
     for stage, choice in stages.items():

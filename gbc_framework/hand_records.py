@@ -1,5 +1,5 @@
 """Frozen records of the hand stages: where each finger touches, the placed hand, the approach to it,
-and a ranked hand grasp with its approach."""
+whether it holds in simulation, and a ranked hand grasp with its approach and check."""
 
 from __future__ import annotations
 
@@ -72,13 +72,44 @@ class ApproachPath:
 
 
 @dataclass(frozen=True, eq=False)
+class GraspCheck:
+    """Whether a hand grasp holds the object through a simulated lift and shake, and what was measured.
+
+    ``slip`` is how far the object's centre of mass moved in the palm's frame from the closed grasp to
+    the end (m); ``finger_forces`` the normal force each finger (and ``palm``) pressed with at the end (N).
+    The final poses are in the object's original frame."""
+
+    success: bool
+    method: str
+    slip: float
+    settle_seconds: float
+    finger_forces: Mapping[str, float]
+    reason: str = ""
+    lift: float = float("nan")
+    """How far the object rose with the hand (m)."""
+    final_object_pose: np.ndarray = field(default_factory=lambda: np.eye(4))
+    final_wrist_pose: np.ndarray = field(default_factory=lambda: np.eye(4))
+    final_joints: Mapping[str, float] = field(default_factory=dict)
+    stats: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("final_object_pose", "final_wrist_pose"):
+            object.__setattr__(self, name, frozen_array(getattr(self, name), shape_tail=(4, 4), name=name))
+
+
+@dataclass(frozen=True, eq=False)
 class GraspPlan:
-    """One ranked hand grasp with the approach planned to it (``None`` without an approach stage)."""
+    """One ranked hand grasp with the approach planned to it and its check (``None`` without those stages)."""
 
     hand: HandGrasp
     approach: ApproachPath | None
+    check: GraspCheck | None = None
 
     @property
     def ready(self) -> bool:
-        """The hand grasp succeeded and, when an approach was planned, it was found."""
-        return self.hand.success and (self.approach is None or self.approach.found)
+        """The hand grasp succeeded and, when an approach was planned and a check run, both succeeded."""
+        return (
+            self.hand.success
+            and (self.approach is None or self.approach.found)
+            and (self.check is None or self.check.success)
+        )

@@ -59,6 +59,11 @@ def gbc_approach_planners() -> Iterable["StagePlugin"]:
 
 
 @hookspec
+def gbc_grasp_checkers() -> Iterable["StagePlugin"]:
+    """Register grasp checkers (stage ``check``): yield StagePlugin records building a ``GraspChecker``."""
+
+
+@hookspec
 def gbc_hands() -> Iterable["HandModel"]:
     """Register hand models: yield HandModel records (name, loader, description)."""
 

@@ -294,6 +294,8 @@ class PluginManager:
                     "provider": p.provider,
                     "version": p.version,
                     "params": p.spec.params.model_json_schema(),
+                    "missing": list(p.spec.missing()),
+                    "install": p.spec.install,
                 }
                 for p in self.stage_plugins(stage).values()
             ]

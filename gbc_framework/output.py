@@ -141,6 +141,7 @@ def grasp_plan_dict(plan: GraspPlan, rank: int) -> dict[str, Any]:
         "approach_distance": distance,
         "retreat_direction": jsonable(-inward),
         "retreat_distance": distance,
+        "check": jsonable(plan.check),
     }
 
 
@@ -183,6 +184,7 @@ def result_dict(result: PipelineResult, seg_file: str | None = None) -> dict[str
         "hand": hand_dict(result.hand),
         "hand_grasps": [grasp_plan_dict(plan, rank) for rank, plan in enumerate(result.hand_grasps, 1)],
         "approach": jsonable(result.approach),
+        "check": jsonable(result.check),
         "timings": jsonable(result.timings),
         "provenance": jsonable(result.provenance),
         "warnings": list(result.warnings),
@@ -225,7 +227,7 @@ def read_seg_checked(path: str | Path, faces: int, role: str) -> np.ndarray:
 
 
 def summary_line(result: PipelineResult) -> str:
-    """One line saying what a run found: parts, chosen part, force closure, hand and approach, time."""
+    """One line saying what a run found: parts, chosen part, force closure, hand, approach and check, time."""
     best = result.closure.best
     n_parts = len(result.parts)
     parts = f"{n_parts} part{'s' if n_parts != 1 else ''} ({result.segmentation.method})"
@@ -241,4 +243,9 @@ def summary_line(result: PipelineResult) -> str:
         extra += f", hand {result.hand.hand}: {'ok' if result.hand.success else 'failed (' + result.hand.reason + ')'}"
     if result.approach is not None:
         extra += f", approach: {'found' if result.approach.found else 'not found (' + result.approach.reason + ')'}"
+    if result.check is not None:
+        checked = [p for p in result.hand_grasps if p.check is not None]
+        held = sum(p.check.success for p in checked)
+        verdict = "holds" if result.check.success else f"fails ({result.check.reason})"
+        extra += f", check: {verdict}, {held} of {len(checked)} hand grasps hold"
     return f"{result.object.source}: {parts}, {chosen}, {fc}{extra}, {result.timings.get('total', 0.0):.2f} s"

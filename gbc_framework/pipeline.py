@@ -1,4 +1,4 @@
-"""Runs the six stages in order on one object, timing each and calling the observer hooks.
+"""Runs the stages in order on one object, timing each and calling the observer hooks.
 
 Plugins are resolved and instantiated once, when the Pipeline is built; each stage is then a direct
 method call. A stage that raises becomes a :class:`StageError` naming the object, stage and plugin.
@@ -13,7 +13,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from .claims import checked_hand_grasp, ranked_hand_grasps, verified_closure
+from .claims import checked_grasp_check, checked_hand_grasp, ranked_hand_grasps, verified_closure
 from .config import PipelineConfig
 from .errors import GBCError, PluginError, StageError
 from .manager import PluginManager
@@ -21,6 +21,7 @@ from .parts import check_segmentation, parts_from_segmentation
 from .records import (
     ApproachPath,
     ClosureResult,
+    GraspCheck,
     GraspPlan,
     HandGrasp,
     ObjectModel,
@@ -140,6 +141,23 @@ class Pipeline:
             packages=packages,
         )
 
+    def _checked(
+        self, obj: ObjectModel, plan: GraspPlan, mu: float, warnings: list[str], timings: dict[str, float]
+    ) -> GraspPlan:
+        """The plan with the check stage's verdict (a hand grasp that failed is not checked)."""
+        if plan.hand is None or not plan.hand.success:
+            return plan
+        check = self._run_stage(
+            "check",
+            obj,
+            lambda ctx: checked_grasp_check(
+                _checked_type(self.plugins["check"].check(obj, plan, mu, ctx), GraspCheck, "check")
+            ),
+            warnings,
+            timings,
+        )
+        return GraspPlan(plan.hand, plan.approach, check)
+
     # ------------------------------------------------------------------ running
 
     def segment(self, obj: ObjectModel) -> Segmentation:
@@ -156,7 +174,7 @@ class Pipeline:
         return seg
 
     def run(self, obj: ObjectModel) -> PipelineResult:
-        """All six stages on one object."""
+        """Every stage on one object."""
         warnings: list[str] = list(obj.warnings)
         warnings.extend(self.manager.notify("gbc_before_pipeline", obj=obj, config=self.config.as_dict()))
         try:
@@ -232,14 +250,16 @@ class Pipeline:
                 )
                 for hand in hands or (None,)
             ]
-            plans.sort(key=lambda plan: plan.hand is not None and not plan.ready)  # stable: the plugin's order
-            hand, approach = plans[0].hand, plans[0].approach
+            if closure.best is not None:
+                plans = [self._checked(obj, plan, closure.best.mu, warnings, timings) for plan in plans]
+            plans.sort(key=_plan_rank)  # stable: the plugin's order among equals
+            plan = plans[0]
             found = tuple(plan for plan in plans if plan.hand is not None and plan.hand.success)
-            attempts.append((label, closure, hand, approach, found, _failure(closure, hand, approach)))
+            attempts.append((label, closure, plan, found, _failure(closure, plan)))
             if not attempts[-1][-1]:
                 break
         # the first part that worked; when none did, the selector's first choice
-        label, closure, hand, approach, hand_grasps, _ = next((a for a in attempts if not a[-1]), attempts[0])
+        label, closure, plan, hand_grasps, _ = next((a for a in attempts if not a[-1]), attempts[0])
         passed_over = tuple({"part": a[0], "reason": a[-1]} for a in attempts if a[0] != label)
         if label != sel.part_label:
             warnings.append(
@@ -259,8 +279,9 @@ class Pipeline:
             grasped_part=label,
             passed_over=passed_over,
             closure=closure,
-            hand=hand,
-            approach=approach,
+            hand=plan.hand,
+            approach=plan.approach,
+            check=plan.check,
             hand_grasps=hand_grasps,
             timings=timings,
             provenance=self.provenance(),
@@ -274,14 +295,23 @@ def _with_warnings(result: PipelineResult, extra: Iterable[str]) -> PipelineResu
     return replace(result, warnings=tuple(result.warnings) + tuple(extra))
 
 
-def _failure(closure: ClosureResult, hand: HandGrasp | None, approach: ApproachPath | None) -> str:
+def _plan_rank(plan: GraspPlan) -> tuple[bool, float]:
+    """Ready grasps first; among checked ones, the least slip first."""
+    slip = plan.check.slip if plan.check is not None and np.isfinite(plan.check.slip) else 0.0
+    return (plan.hand is not None and not plan.ready, slip)
+
+
+def _failure(closure: ClosureResult, plan: GraspPlan) -> str:
     """Why a part's attempt gave no usable grasp ("" when it did)."""
+    hand, approach, check = plan.hand, plan.approach, plan.check
     if not closure.found:
         return f"closure: {closure.reason or 'no force-closure grasp'}"
     if hand is not None and not hand.success:
         return f"hand: {hand.reason or 'no hand grasp'}"
     if approach is not None and not approach.found:
         return f"approach: {approach.reason or 'no approach path'}"
+    if check is not None and not check.success:
+        return f"check: {check.reason or 'the grasp does not hold'}"
     return ""
 
 

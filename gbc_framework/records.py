@@ -1,7 +1,7 @@
 """Frozen records passed between the stages. Units: metres, radians, seconds; arrays are read-only.
 
 Data flows one way: ObjectModel -> Segmentation -> Part/Primitive -> Selection -> ClosureResult
--> HandGrasp -> ApproachPath, all collected in a PipelineResult. The hand's records are defined in
+-> HandGrasp -> ApproachPath -> GraspCheck, all collected in a PipelineResult. The hand's records are defined in
 :mod:`.hand_records` and importable from here too.
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 import trimesh
 
 from .arrays import frozen_array
-from .hand_records import ApproachPath, FingerContact, GraspPlan, HandGrasp  # noqa: F401  (re-exported)
+from .hand_records import ApproachPath, FingerContact, GraspCheck, GraspPlan, HandGrasp  # noqa: F401  (re-exported)
 
 PRIMITIVE_KINDS: tuple[str, ...] = (
     "box",
@@ -349,8 +349,10 @@ class PipelineResult:
     passed_over: tuple[Mapping[str, Any], ...] = ()
     """Ranked parts tried before (or, when none worked, besides) it: ``{"part", "reason"}``."""
     hand_grasps: tuple[GraspPlan, ...] = ()
-    """The hand grasps on that part, ranked, each with its approach: :attr:`hand` and :attr:`approach`
-    are the first one's (empty without a hand stage, or when it found none)."""
+    """The hand grasps on that part, ranked, each with its approach and check: :attr:`hand`,
+    :attr:`approach` and :attr:`check` are the first one's (empty without a hand stage, or when it found none)."""
+    check: GraspCheck | None = None
+    """The physics check of :attr:`hand` (``None`` without a check stage)."""
 
     @property
     def selected_part(self) -> Part:
@@ -360,10 +362,12 @@ class PipelineResult:
 
     @property
     def success(self) -> bool:
-        """A force-closure grasp was found (and, when a hand/approach stage ran, it succeeded too)."""
+        """A force-closure grasp was found (and, when a hand, approach or check stage ran, it succeeded too)."""
         ok = self.closure.found
         if self.hand is not None:
             ok = ok and self.hand.success
         if self.approach is not None:
             ok = ok and self.approach.found
+        if self.check is not None:
+            ok = ok and self.check.success
         return ok

@@ -36,6 +36,17 @@ class StagePlugin:
     check: Callable[[Any, Any], Iterable[str]] | None = None
     """``check(params, manager)``: problems with validated params that need the registry (a hand
     name), each ``"field: message"``; run by ``build_config``, so ``gbc validate`` reports them."""
+    requires: tuple[str, ...] = ()
+    """Python modules the plugin imports when it runs (an optional extra); a pipeline choosing it is
+    refused while one is missing, and ``gbc plugins`` says which, with ``install``."""
+    install: str = ""
+    """How to install what ``requires`` names (``pip install 'gbc-grasping[physics]'``)."""
+
+    def missing(self) -> tuple[str, ...]:
+        """The modules of ``requires`` that cannot be imported here."""
+        import importlib.util
+
+        return tuple(m for m in self.requires if importlib.util.find_spec(m) is None)
 
 
 @dataclass(frozen=True)

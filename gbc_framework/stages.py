@@ -16,6 +16,8 @@ import numpy as np
 from .records import (
     ApproachPath,
     ClosureResult,
+    GraspCheck,
+    GraspPlan,
     HandGrasp,
     ObjectModel,
     Part,
@@ -83,6 +85,13 @@ class ApproachPlanner(Protocol):
     def plan(self, obj: ObjectModel, grasp: HandGrasp | None, ctx: RunContext) -> ApproachPath | None: ...
 
 
+@runtime_checkable
+class GraspChecker(Protocol):
+    """Tests whether a planned hand grasp holds the object (``mu``: the pipeline's friction coefficient)."""
+
+    def check(self, obj: ObjectModel, plan: GraspPlan, mu: float, ctx: RunContext) -> GraspCheck | None: ...
+
+
 @dataclass(frozen=True)
 class StageSpec:
     """One stage: its name in pipeline files, the provider hook registering its plugins (declared
@@ -102,6 +111,7 @@ STAGE_TABLE: tuple[StageSpec, ...] = (
     StageSpec("closure", "gbc_closures", ClosurePlanner, "n-finger force-closure contacts on the chosen part"),
     StageSpec("hand", "gbc_hand_placers", HandPlacer, "a hand placed to realise the contacts"),
     StageSpec("approach", "gbc_approach_planners", ApproachPlanner, "the wrist's collision-free path to the grasp"),
+    StageSpec("check", "gbc_grasp_checkers", GraspChecker, "whether each hand grasp holds through a lift and shake"),
 )
 """The pipeline's stages, in run order."""
 

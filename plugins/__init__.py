@@ -21,5 +21,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "gbc_plugins.hands.models",
     "gbc_plugins.hands.rlg",
     "gbc_plugins.hands.approach",
+    "gbc_plugins.check.none",
+    "gbc_plugins.check.mujoco_check",
     "gbc_plugins.selectors.commands",
 )

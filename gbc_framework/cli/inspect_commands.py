@@ -37,6 +37,9 @@ def run_plugins(args: argparse.Namespace, ctx: CommandContext) -> int:
         print(f"{stage}:")
         for p in plugins:
             print(f"  {p['name']:<16} {(p['provider'] + ' ' + p['version']):<{width}}  {p['description']}")
+            if p["missing"]:
+                hint = f": {p['install']}" if p["install"] else ""
+                print(f"  {'':<16} {'':<{width}}  not usable here: needs {', '.join(p['missing'])}{hint}")
     print("hands:")
     for h in info["hands"]:
         print(f"  {h['name']:<16} {(h['provider'] + ' ' + h['version']):<{width}}  {h['description']}")

@@ -18,3 +18,5 @@ stages:
     plugin: none
   approach:
     plugin: none
+  check:
+    plugin: none

@@ -55,6 +55,9 @@ class HandDescription:
     description: str = ""
     open_joints: Mapping[str, float] = field(default_factory=dict)
     mesh_dir: str = ""  # where relative mesh filenames of the URDF are resolved
+    fingertip_force: float | None = None
+    """The force (N) a fingertip can press with: the physics check caps each joint's torque at this force
+    times the joint's distance to the fingertip. ``None``: the URDF's ``<limit effort>``."""
 
 
 _TOP_KEYS = {
@@ -67,6 +70,7 @@ _TOP_KEYS = {
     "description",
     "open_joints",
     "mesh_dir",
+    "fingertip_force",
 }
 _FINGER_KEYS = {"name", "tip_link", "pad_point", "pad_normal", "pad_radius", "pad_angle"}
 
@@ -164,6 +168,9 @@ def load_description(path: str | Path) -> HandDescription:
     open_joints = data.get("open_joints") or {}
     if not isinstance(open_joints, dict):
         raise HandDescriptionError(f"{path}: open_joints: expected a mapping joint name -> value")
+    force = data.get("fingertip_force")
+    if force is not None and not (isinstance(force, (int, float)) and 0 < float(force) <= 10_000):
+        raise HandDescriptionError(f"{path}: fingertip_force: expected a force in (0, 10000] N, got {force!r}")
     desc = HandDescription(
         name=str(data["name"]),
         urdf=urdf,
@@ -175,5 +182,6 @@ def load_description(path: str | Path) -> HandDescription:
         description=str(data.get("description", "")),
         open_joints={str(k): float(v) for k, v in open_joints.items()},
         mesh_dir=str(mesh_dir),
+        fingertip_force=None if force is None else float(force),
     )
     return replace(desc, source=str(path))

@@ -56,6 +56,7 @@ class HandSpec:
     description: str = ""
     pad_radius: float = 0.008  # m, the fingertip pad sphere
     pad_angle: float = 60.0  # degrees, the pad's half-angle
+    fingertip_force: float | None = None  # N a fingertip can press with (the physics check's actuator limits)
 
 
 def rot(axis: str, deg: float) -> np.ndarray:
@@ -241,4 +242,5 @@ def describe(spec: HandSpec) -> HandDescription:
         np.asarray(spec.approach_direction, float),
         "built-in",
         spec.description,
+        fingertip_force=spec.fingertip_force,
     )

@@ -57,6 +57,7 @@ def dlr_hand() -> HandSpec:
         "DLR hand: 4 fingers, 12 DOF, coupled DIP joints",
         pad_radius=0.01,
         pad_angle=60.0,
+        fingertip_force=30.0,
     )
 
 
@@ -111,6 +112,7 @@ def rutgers_hand() -> HandSpec:
         "Rutgers hand: 5 fingers, 19 DOF",
         pad_radius=0.00794,
         pad_angle=75.0,
+        fingertip_force=10.0,
     )
 
 
@@ -160,6 +162,7 @@ def barrett_hand() -> HandSpec:
         "Barrett-like hand: 3 fingers, 4 DOF (shared spread, coupled distal joints)",
         pad_radius=0.01,
         pad_angle=60.0,
+        fingertip_force=15.0,
     )
 
 
@@ -192,6 +195,7 @@ def parallel_jaw() -> HandSpec:
         "parallel-jaw gripper: 2 fingers, 1 DOF, 85 mm opening",
         pad_radius=0.005,
         pad_angle=30.0,
+        fingertip_force=70.0,
     )
 
 

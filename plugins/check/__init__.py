@@ -1,0 +1,1 @@
+"""Grasp checkers (stage ``check``): does a hand grasp hold the object?"""
