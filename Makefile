@@ -38,7 +38,7 @@ lock:
 	$(PYTHON) -m venv build/lock-venv
 	build/lock-venv/bin/pip install --quiet 'pip-tools==7.7.0'
 	build/lock-venv/bin/pip-compile --quiet --strip-extras --no-emit-index-url --no-emit-find-links --allow-unsafe --all-build-deps \
-	    --extra test --extra dask --extra allegro --extra pointcloud --constraint constraints.txt \
+	    --extra test --extra dask --extra allegro --extra pointcloud --extra physics --constraint constraints.txt \
 	    --output-file requirements.lock pyproject.toml
 
 clean:

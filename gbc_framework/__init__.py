@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from .api import GraspResult, grasp, load_pipeline
 from .hookspecs import hookimpl
+from .recheck import RecheckResult, recheck_file
 from .registration import CommandContext, HandModel, NoParams, PluginParams, StagePlugin, Subcommand
 from .version import DISTRIBUTION, __version__
 
@@ -15,6 +16,8 @@ __all__ = [
     "GraspResult",
     "grasp",
     "load_pipeline",
+    "RecheckResult",
+    "recheck_file",
     "DISTRIBUTION",
     "__version__",
     "hookimpl",

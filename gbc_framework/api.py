@@ -17,7 +17,7 @@ from .output import result_dict
 from .overrides import load_config
 from .pipeline import Pipeline
 from .pointcloud import checked_cloud
-from .records import ContactGrasp, HandGrasp, ObjectModel, PipelineResult
+from .records import ContactGrasp, GraspCheck, HandGrasp, ObjectModel, PipelineResult
 from .units import Units
 
 MeshInput = str | Path | trimesh.Trimesh | tuple[np.ndarray, np.ndarray] | np.ndarray | trimesh.PointCloud | ObjectModel
@@ -28,7 +28,7 @@ MeshInput = str | Path | trimesh.Trimesh | tuple[np.ndarray, np.ndarray] | np.nd
 @dataclass(frozen=True)
 class GraspResult:
     """What :func:`grasp` found: ``success``, the best contact ``grasp``, the ``hand_grasps`` (best
-    first; empty without a hand stage) and the complete pipeline ``result``."""
+    first; empty without a hand stage), their ``checks`` and the complete pipeline ``result``."""
 
     result: PipelineResult
 
@@ -43,6 +43,11 @@ class GraspResult:
     @property
     def hand_grasps(self) -> tuple[HandGrasp, ...]:
         return tuple(plan.hand for plan in self.result.hand_grasps)
+
+    @property
+    def checks(self) -> tuple[GraspCheck | None, ...]:
+        """The check stage's verdict on each of :attr:`hand_grasps` (``None`` without a check stage)."""
+        return tuple(plan.check for plan in self.result.hand_grasps)
 
     def to_json(self) -> dict[str, Any]:
         """The result as ``grasp.json`` holds it (plain JSON data)."""

@@ -148,6 +148,38 @@ def _outer(data: Any, source: str) -> PipelineFile:
         raise ConfigError(source, ["(top level): nested too deeply"]) from None
 
 
+def _resolve(stage: str, entry: StageEntry, manager: PluginManager) -> tuple[StageChoice | None, list[str]]:
+    """One stage's plugin and validated params, or the problems (each with the key's path)."""
+    try:
+        plugin = manager.get(stage, entry.plugin)
+    except PluginError as exc:
+        return None, [f"stages.{stage}.plugin: {exc}"]
+    try:
+        choice = StageChoice(stage, plugin, plugin.spec.params.model_validate(dict(entry.params)))
+    except ValidationError as exc:
+        return None, format_errors(exc, ("stages", stage, "params"))
+    missing = plugin.spec.missing()
+    if missing:
+        hint = f": {plugin.spec.install}" if plugin.spec.install else ""
+        return None, [f"stages.{stage}.plugin: {entry.plugin!r} needs {', '.join(missing)}, not installed{hint}"]
+    problems = []
+    if plugin.spec.check is not None:
+        problems = [f"stages.{stage}.params.{p}" for p in plugin.spec.check(choice.params, manager)]
+    return (None if problems else choice), problems
+
+
+def stage_choice(stage: str, data: Any, manager: PluginManager, source: str) -> StageChoice:
+    """One stage's entry (``{"plugin", "params"}``) resolved alone, for a tool that runs only that stage."""
+    try:
+        entry = StageEntry.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(source, format_errors(exc, ("stages", stage))) from None
+    choice, problems = _resolve(stage, entry, manager)
+    if problems or choice is None:
+        raise ConfigError(source, problems)
+    return choice
+
+
 def build_config(data: Any, manager: PluginManager, source: str = "<pipeline>") -> PipelineConfig:
     """Validate pipeline data (parsed YAML) against the registry; fill omitted stages from the default.
     Command-line overrides are applied to the data first (:func:`.overrides.apply_overrides`)."""
@@ -158,26 +190,10 @@ def build_config(data: Any, manager: PluginManager, source: str = "<pipeline>") 
     for stage in STAGES:
         entry: StageEntry | None = getattr(user.stages, stage) or getattr(default.stages, stage)
         assert entry is not None, f"default pipeline lacks stage {stage}"
-        params = dict(entry.params)
-        try:
-            plugin = manager.get(stage, entry.plugin)
-        except PluginError as exc:
-            problems.append(f"stages.{stage}.plugin: {exc}")
-            continue
-        try:
-            stages[stage] = StageChoice(stage, plugin, plugin.spec.params.model_validate(params))
-        except ValidationError as exc:
-            problems.extend(format_errors(exc, ("stages", stage, "params")))
-            continue
-        missing = plugin.spec.missing()
-        if missing:
-            problems.append(
-                f"stages.{stage}.plugin: {entry.plugin!r} needs {', '.join(missing)}, not installed"
-                + (f": {plugin.spec.install}" if plugin.spec.install else "")
-            )
-            continue
-        if plugin.spec.check is not None:
-            problems.extend(f"stages.{stage}.params.{p}" for p in plugin.spec.check(stages[stage].params, manager))
+        choice, found = _resolve(stage, entry, manager)
+        problems.extend(found)
+        if choice is not None:
+            stages[stage] = choice
     for stage, choice in stages.items():
         for needed in choice.plugin.spec.needs:
             if needed in stages and stages[needed].plugin.name == NO_PLUGIN:

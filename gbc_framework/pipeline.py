@@ -14,7 +14,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from .claims import checked_grasp_check, checked_hand_grasp, ranked_hand_grasps, verified_closure
-from .config import PipelineConfig
+from .config import PipelineConfig, StageChoice
 from .errors import GBCError, PluginError, StageError
 from .manager import PluginManager
 from .parts import check_segmentation, parts_from_segmentation
@@ -51,6 +51,35 @@ PROVENANCE_PACKAGES = (
 )
 
 
+def build_stage_plugin(stage: str, choice: StageChoice, manager: PluginManager) -> Any:
+    """A stage's plugin instance: made by its factory, bound to the registry (a hand model, say), and
+    checked against the stage's interface; a failure names the stage and plugin."""
+    try:
+        instance = choice.plugin.spec.factory(choice.params)
+    except GBCError:
+        raise
+    except (Exception, SystemExit) as exc:
+        raise PluginError(
+            f"{stage} plugin {choice.plugin.name!r} could not be created: {type(exc).__name__}: {exc}"
+        ) from exc
+    bind = getattr(instance, "bind", None)
+    if callable(bind):  # optional: resolve what the plugin needs from the manager (hand models) once
+        try:
+            bind(manager)
+        except GBCError:
+            raise
+        except (Exception, SystemExit) as exc:
+            raise PluginError(
+                f"{stage} plugin {choice.plugin.name!r} could not be set up: {type(exc).__name__}: {exc}"
+            ) from exc
+    if not isinstance(instance, STAGE_INTERFACES[stage]):
+        raise PluginError(
+            f"{stage} plugin {choice.plugin.name!r} ({choice.plugin.provider}) does not implement "
+            f"{STAGE_INTERFACES[stage].__name__}"
+        )
+    return instance
+
+
 class Pipeline:
     """A validated pipeline with its plugins instantiated, ready to run on any number of objects."""
 
@@ -63,31 +92,7 @@ class Pipeline:
         self._setup_reported = False
         for stage in STAGES:
             started = time.perf_counter()
-            choice = config.stages[stage]
-            try:
-                instance = choice.plugin.spec.factory(choice.params)
-            except GBCError:
-                raise
-            except (Exception, SystemExit) as exc:
-                raise PluginError(
-                    f"{stage} plugin {choice.plugin.name!r} could not be created: {type(exc).__name__}: {exc}"
-                ) from exc
-            bind = getattr(instance, "bind", None)
-            if callable(bind):  # optional: resolve what the plugin needs from the manager (hand models) once
-                try:
-                    bind(manager)
-                except GBCError:
-                    raise
-                except (Exception, SystemExit) as exc:
-                    raise PluginError(
-                        f"{stage} plugin {choice.plugin.name!r} could not be set up: {type(exc).__name__}: {exc}"
-                    ) from exc
-            if not isinstance(instance, STAGE_INTERFACES[stage]):
-                raise PluginError(
-                    f"{stage} plugin {choice.plugin.name!r} ({choice.plugin.provider}) does not implement "
-                    f"{STAGE_INTERFACES[stage].__name__}"
-                )
-            self.plugins[stage] = instance
+            self.plugins[stage] = build_stage_plugin(stage, config.stages[stage], manager)
             self.setup_seconds[stage] = time.perf_counter() - started
 
     # ------------------------------------------------------------------ helpers

@@ -77,10 +77,10 @@ def test_segment_command(demo, tmp_path):
     assert len(out.read_text().splitlines()) == load_object(d / "mug.ply").face_count
 
 
-def test_plugins_json_lists_all_six_stages():
+def test_plugins_json_lists_every_stage():
     run = gbc("plugins", "--json")
     info = json.loads(run.stdout)
-    assert set(info["stages"]) == {"segmenter", "primitives", "selector", "closure", "hand", "approach"}
+    assert set(info["stages"]) == {"segmenter", "primitives", "selector", "closure", "hand", "approach", "check"}
     assert all(info["stages"][s] for s in info["stages"])
     sampling = next(p for p in info["stages"]["closure"] if p["name"] == "sampling")
     assert sampling["provider"] == "gbc-grasping" and "mu" in sampling["params"]["properties"]

@@ -13,14 +13,14 @@ from gbc_framework.config import build_config
 from gbc_framework.errors import StageError
 from gbc_framework.manager import PluginManager
 from gbc_framework.pipeline import Pipeline
-from gbc_framework.records import ApproachPath, ClosureResult, HandGrasp, Segmentation, Selection
+from gbc_framework.records import ApproachPath, ClosureResult, GraspCheck, HandGrasp, Segmentation, Selection
 from gbc_framework.stages import Segmenter
 
 HOOK_NAMES = sorted(n for n in dir(hookspecs) if n.startswith("gbc_") and callable(getattr(hookspecs, n)))
 
 
 def test_hook_list_is_complete():
-    assert len(HOOK_NAMES) == 14
+    assert len(HOOK_NAMES) == 15
 
 
 @pytest.mark.parametrize("name", HOOK_NAMES)
@@ -164,6 +164,44 @@ def test_hook_gbc_approach_planners(mug):
     result = _pipeline(FixedHand(), {"hand": {"plugin": "fixed"}, "approach": {"plugin": "straight"}}).run(mug)
     assert result.approach.found and result.approach.waypoints.shape == (3, 4, 4)
     assert result.success
+
+
+class SlipCheck:
+    """A checker that says a grasp holds when its ε is positive, and one that claims a hold it contradicts."""
+
+    @hookimpl
+    def gbc_grasp_checkers(self):
+        class ByEpsilon:
+            def __init__(self, params):
+                pass
+
+            def check(self, obj, plan, mu, ctx):
+                holds = plan.hand.force_closure
+                return GraspCheck(holds, "by-epsilon", 0.0 if holds else 0.5, 0.0, {"j": 1.0}, "" if holds else "no")
+
+        class Contradicting:
+            def __init__(self, params):
+                pass
+
+            def check(self, obj, plan, mu, ctx):
+                return GraspCheck(True, "liar", float("nan"), 0.0, {}, "")
+
+        yield StagePlugin("by-epsilon", ByEpsilon, NoParams)
+        yield StagePlugin("liar", Contradicting, NoParams)
+
+
+def test_hook_gbc_grasp_checkers(mug):
+    pm_plugins = [FixedHand(), SlipCheck()]
+    pm = PluginManager(autoload=False, plugins=pm_plugins)
+    data = {"stages": {"closure": {"plugin": "sampling", "params": {"max_seconds": 5, "stop_after": 3}}}}
+    data["stages"].update({"hand": {"plugin": "fixed"}, "check": {"plugin": "by-epsilon"}})
+    result = Pipeline(build_config(data, pm), pm).run(mug)
+    assert result.check is not None and result.check.method == "by-epsilon"
+    assert result.hand_grasps[0].check is result.check
+    assert result.success == result.check.success == result.closure.found
+    data["stages"]["check"] = {"plugin": "liar"}  # a hold with a NaN slip is refused, naming the stage
+    with pytest.raises(StageError, match="check.*liar.*slip"):
+        Pipeline(build_config(data, pm), pm).run(mug)
 
 
 class Hands:

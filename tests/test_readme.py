@@ -23,6 +23,7 @@ DOC_ORDER = (
     "selection",
     "closure",
     "hands",
+    "check",
     "hooks",
     "conventions",
     "install",

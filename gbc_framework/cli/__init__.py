@@ -18,13 +18,16 @@ from ..errors import GBCError
 from ..manager import PluginManager
 from ..registration import CommandContext, Subcommand
 from ..version import __version__
+from .check_commands import CHECK_COMMANDS
 from .common import OneLineErrorParser, add_common_flags, warn
 from .export_commands import EXPORT_COMMANDS
 from .inspect_commands import INSPECT_COMMANDS
 from .run_commands import RUN_COMMANDS
 from .view_commands import VIEW_COMMANDS
 
-CORE_COMMANDS: tuple[Subcommand, ...] = RUN_COMMANDS + VIEW_COMMANDS + EXPORT_COMMANDS + INSPECT_COMMANDS
+CORE_COMMANDS: tuple[Subcommand, ...] = (
+    RUN_COMMANDS + CHECK_COMMANDS + VIEW_COMMANDS + EXPORT_COMMANDS + INSPECT_COMMANDS
+)
 """The core's subcommands, in the order ``gbc --help`` lists them (plugins' commands follow)."""
 
 

@@ -71,6 +71,11 @@ def grasp_arguments(g: argparse.ArgumentParser) -> None:
         "hand stage rlg, approach ompl unless the pipeline names one",
     )
     g.add_argument(
+        "--check",
+        metavar="PLUGIN",
+        help="check every hand grasp with this plugin (mujoco: a simulated lift and shake; sets stages.check)",
+    )
+    g.add_argument(
         "--grasps",
         type=int,
         metavar="K",
@@ -87,7 +92,13 @@ def run_grasp(args: argparse.Namespace, ctx: CommandContext) -> int:
         ctx.manager.register(ProgressPrinter(), provider="gbc")
     pipeline = Pipeline(
         load_config(
-            args.pipeline, ctx.manager, seed=args.seed, fingers=args.fingers, hand=args.hand, grasps=args.grasps
+            args.pipeline,
+            ctx.manager,
+            seed=args.seed,
+            fingers=args.fingers,
+            hand=args.hand,
+            grasps=args.grasps,
+            stages={"check": args.check} if args.check else None,
         ),
         ctx.manager,
     )

@@ -1,6 +1,6 @@
-"""The lift-and-shake test on a compiled grasp scene: close the fingers with gravity off, turn gravity
-on, lift the wrist, shake it along each axis and rock it, then hold still; measure how far the
-object moved in the hand.
+"""The lift-and-shake test on a compiled grasp scene: close the fingers on the supported object, take
+the support away and turn gravity on, lift the wrist, shake it along each axis and rock it, then hold
+still; measure how far the object moved in the hand.
 
 The wrist follows a mocap target through a stiff weld; the finger actuators aim past the grasp
 posture (``squeeze``) so that they press with up to their force limit once they touch.
@@ -165,6 +165,7 @@ def run(
             data.ctrl[:] = q_start + _min_jerk(s / 0.75) * (q_target - q_start)
         reference = _object_in_palm(scene, data)
         forces_closed = _finger_forces(scene, data)
+        data.eq_active[scene.support] = 0  # the support goes: only the hand holds the object now
         model.opt.gravity[:] = gravity
         for _ in steps(schedule.hold):
             track("hold")

@@ -1,5 +1,6 @@
 """A MuJoCo model of one hand grasp: the hand's links, joints and collision shapes as its URDF gives
-them, welded to a wrist target the check moves, and the object as a free body made of convex pieces.
+them, welded to a wrist target the check moves, and the object as a free body made of convex pieces,
+held in place by a weld to the world (its support) until the check releases it.
 
 The hand's bodies are gravity-compensated (an arm holds them); only the object feels gravity. Hand
 shapes collide with the object only (never with each other or the wrist target). URDF mimic joints
@@ -36,6 +37,8 @@ class GraspScene:
     object_body: int
     palm_body: int
     wrist_mocap: int
+    support: int
+    """The weld holding the object where it is while the fingers close (a table would): released after."""
 
 
 def _quat(rotation: np.ndarray) -> list[float]:
@@ -166,6 +169,10 @@ def build_scene(hand, obj: ObjectBody, wrist_pose: np.ndarray, mu: float, timest
             type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"piece_{k}", contype=OBJECT_GROUP, conaffinity=HAND_GROUP
         )
         geom.friction = [mu, 0.005, 0.0001]
+    hold = spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, name1="object", name="support")
+    hold.objtype = mujoco.mjtObj.mjOBJ_BODY
+    hold.data[0:10] = [0.0] * 6 + [1.0, 0.0, 0.0, 0.0]
+    hold.data[10] = 1.0
     model = spec.compile()
 
     finger_links = {link: f for f, chain in hand.finger_links.items() for link in chain}
@@ -181,6 +188,7 @@ def build_scene(hand, obj: ObjectBody, wrist_pose: np.ndarray, mu: float, timest
         object_body=model.body("object").id,
         palm_body=model.body(hand.desc.palm_link).id,
         wrist_mocap=int(model.body_mocapid[model.body("wrist_target").id]),
+        support=model.equality("support").id,
     )
 
 
