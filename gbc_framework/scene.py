@@ -1,4 +1,4 @@
-"""The 3-D scene of a grasp result, in layers (parts, primitives, contacts, hand, path), built from a
+"""The 3-D scene of a grasp result, in layers (parts, primitives, contacts, hand, path, check), built from a
 ``grasp.json`` and the files it names; the PNG renderer, the GLB export and the HTML viewer all draw
 this one scene, so they always show the same thing."""
 
@@ -15,7 +15,7 @@ from .documents import read_document
 from .errors import GBCError
 from .units import UNIT_SCALES
 
-LAYERS = ("parts", "primitives", "contacts", "hand", "path")
+LAYERS = ("parts", "primitives", "contacts", "hand", "path", "check")
 HIGHLIGHT = (255, 140, 0)
 """The chosen part's colour (no other part gets it)."""
 PALETTE = (
@@ -38,6 +38,8 @@ CONE = (255, 152, 150)
 HAND = (190, 190, 200)
 PATH = (0, 0, 0)
 PRIMITIVE = (60, 60, 60)
+HELD, DROPPED = (60, 180, 75), (230, 25, 75)
+"""The object where the physics check left it in the hand: held, or not."""
 
 
 class SceneError(GBCError):
@@ -205,6 +207,21 @@ def load_scene(grasp_path: str | Path, mesh_path: str | Path | None = None, mana
         start = trimesh.creation.icosphere(subdivisions=1, radius=0.01 * diag)
         start.apply_translation(way[0])
         scene.layers["path"].append(_colored("pre-grasp", start, PATH))
+    check = data.get("check")
+    measured = isinstance(check, dict) and isinstance(check.get("slip"), (int, float)) and np.isfinite(check["slip"])
+    if measured and hand and check.get("final_object_pose") and check.get("final_wrist_pose"):
+        try:  # the object's end pose relative to the hand, drawn with the hand where it grasped
+            wrist, final_wrist, final_object = (
+                np.array(m, dtype=float)
+                for m in (hand["wrist_pose"], check["final_wrist_pose"], check["final_object_pose"])
+            )
+            ghost = mesh.copy()
+            ghost.apply_transform(wrist @ np.linalg.inv(final_wrist) @ final_object)
+            held = bool(check.get("success"))
+            label = "after the lift and shake: " + ("held" if held else "not held")
+            scene.layers["check"].append(_colored(label, ghost, HELD if held else DROPPED, 0.3))
+        except (ValueError, TypeError, np.linalg.LinAlgError) as exc:
+            scene.notes.append(f"check's final pose not drawn: {exc}")
     return scene
 
 

@@ -68,6 +68,7 @@ def hand_result(tmp_path_factory):
         "closure": {"plugin": "prop1", "params": {"max_seconds": 0.3}},
         "hand": {"plugin": "rlg", "params": {"hand": "dlr"}},
         "approach": {"plugin": "ompl"},
+        "check": {"plugin": "mujoco"},
     }
     result = Pipeline(build_config({"stages": stages, "seed": 3}, pm), pm).run(load_object(mesh))
     assert result.hand.success and result.approach.found

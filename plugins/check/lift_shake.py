@@ -1,6 +1,6 @@
 """The lift-and-shake test on a compiled grasp scene: close the fingers on the supported object, take
-the support away and turn gravity on, lift the wrist, shake it along each axis and rock it, then hold
-still; measure how far the object moved in the hand.
+the support away and turn gravity on, lift the wrist, shake it along each axis, rock it about two
+horizontal axes, then hold still; measure how far the object moved in the hand.
 
 The wrist follows a mocap target through a stiff weld; the finger actuators aim past the grasp
 posture (``squeeze``) so that they press with up to their force limit once they touch.
@@ -37,6 +37,8 @@ class Schedule:
     rock_degrees: float = 15.0
     rock: float = 1.0
     settle: float = 0.5
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    """The world's up in the object frame (unit): gravity pulls the other way, the lift goes this way."""
 
 
 @dataclass(frozen=True)
@@ -122,7 +124,9 @@ def run(
     mujoco.mj_forward(model, data)
     penetration = _penetration(scene, data)
     start_com = data.xipos[scene.object_body].copy()
-    gravity = model.opt.gravity.copy()
+    up = np.asarray(schedule.up, dtype=float) / np.linalg.norm(schedule.up)
+    gravity = -9.81 * up
+    across = np.linalg.svd(up[None])[2][1:]  # two unit axes perpendicular to up: the rocking axes
 
     def set_wrist(offset: np.ndarray, rotation: np.ndarray) -> None:
         data.mocap_pos[scene.wrist_mocap] = (
@@ -171,7 +175,7 @@ def run(
             track("hold")
         lift = np.zeros(3)
         for s in steps(schedule.lift):
-            lift = np.array([0.0, 0.0, schedule.lift_height * _min_jerk(s)])
+            lift = schedule.lift_height * _min_jerk(s) * up
             set_wrist(lift, identity)
             track("lift")
         omega = 2 * np.pi * schedule.shake_frequency
@@ -182,7 +186,7 @@ def run(
                 offset[axis] += amplitude * np.sin(2 * np.pi * s)
                 set_wrist(offset, identity)
                 track("shake")
-        for axis in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])):
+        for axis in across:
             for s in steps(schedule.rock):
                 angle = np.radians(schedule.rock_degrees) * np.sin(2 * np.pi * s)
                 set_wrist(lift, Rotation.from_rotvec(angle * axis).as_matrix())
@@ -203,7 +207,7 @@ def run(
     except _Dropped:
         dropped = True
     slip = float(np.linalg.norm(_object_in_palm(scene, data) - reference))
-    risen = float(data.xipos[scene.object_body][2] - start_com[2])
+    risen = float((data.xipos[scene.object_body] - start_com) @ up)
     forces = _finger_forces(scene, data)
     reason = ""
     if not forces_closed:

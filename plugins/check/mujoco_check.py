@@ -13,7 +13,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from gbc_framework import PluginParams, StagePlugin, hookimpl
 from gbc_framework.hands.loading import resolve_hand
@@ -26,6 +26,13 @@ INSTALL = "pip install 'gbc-grasping[physics]' (MuJoCo and CoACD)"
 
 
 class MujocoParams(PluginParams):
+    @field_validator("up")
+    @classmethod
+    def _direction(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not np.linalg.norm(v) > 1e-9:
+            raise ValueError("up must be a non-zero direction")
+        return v
+
     density: float = Field(500.0, gt=0.0, le=25_000.0)
     """the object's density (kg/m³): its mass is this times its volume"""
     tolerance: float = Field(0.02, gt=0.0, le=1.0)
@@ -47,6 +54,9 @@ class MujocoParams(PluginParams):
     """Hz: one period per axis"""
     rock_degrees: float = Field(15.0, ge=0.0, le=90.0)
     """the wrist rocks this far each way about x and y through the object's centre of mass"""
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    """the world's up direction in the object's frame: gravity pulls the other way and the wrist lifts
+    this way (a mesh modelled with y up: [0, 1, 0])"""
     timestep: float = Field(0.002, gt=0.0, le=0.01)
     """simulation step (s)"""
     coacd_threshold: float = Field(0.05, ge=0.01, le=1.0)
@@ -107,6 +117,7 @@ class MujocoChecker:
             shake_acceleration=p.shake_acceleration,
             shake_frequency=p.shake_frequency,
             rock_degrees=p.rock_degrees,
+            up=p.up,
         )
         outcome = run(
             scene, q_start, q_target, wrist, hand.joint_names, lambda q: hand.joint_vector(q)[0], schedule, p.tolerance
