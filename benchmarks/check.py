@@ -96,7 +96,7 @@ def run_one(job: tuple) -> dict:
                 "epsilon": plan.hand.epsilon,
                 "clearance": plan.hand.clearance,
                 "check_s": c.stats.get("seconds", float("nan")) - c.stats.get("decompose_seconds", 0.0),
-                "decompose_s": 0.0 if c.stats.get("pieces_cached") else c.stats.get("decompose_seconds", 0.0),
+                "decompose_s": c.stats.get("decompose_seconds", 0.0) if c.stats.get("pieces_from") == "coacd" else 0.0,
                 "pieces": c.stats.get("pieces", 0),
                 "mass": c.stats.get("mass_kg", float("nan")),
                 "forces": sum(c.finger_forces.values()),

@@ -37,6 +37,7 @@ def hand_summary(hand: UrdfHand) -> dict[str, Any]:
             for i, f in enumerate(hand.fingers)
         ],
         "collision_shapes": len(hand.shapes),
+        "fingertip_force_n": hand.desc.fingertip_force,
     }
 
 

@@ -22,7 +22,7 @@ from gbc_framework.stages import RunContext
 
 from .pieces import convex_pieces, object_body
 
-INSTALL = "pip install 'gbc-grasping[physics]' (MuJoCo and CoACD)"
+INSTALL = "pip install 'gbc-grasping[physics]' (MuJoCo, CoACD, fast-simplification)"
 
 
 class MujocoParams(PluginParams):
@@ -59,9 +59,9 @@ class MujocoParams(PluginParams):
     this way (a mesh modelled with y up: [0, 1, 0])"""
     timestep: float = Field(0.002, gt=0.0, le=0.01)
     """simulation step (s)"""
-    coacd_threshold: float = Field(0.05, ge=0.01, le=1.0)
+    coacd_threshold: float = Field(0.1, ge=0.01, le=1.0)
     """CoACD's concavity threshold: smaller makes more, tighter convex pieces"""
-    max_pieces: int = Field(32, ge=-1, le=512)
+    max_pieces: int = Field(16, ge=-1, le=512)
     """most convex pieces of the object (-1: no limit)"""
     cache: bool = True
     """keep the convex pieces on disk (per mesh and settings) so the next check of the object skips CoACD"""
@@ -79,14 +79,17 @@ class MujocoChecker:
         self.manager = manager
 
     def _object(self, obj: ObjectModel, seed: int):
+        """The object's body, its pieces' origin ("coacd", "cache", or "memory": an earlier grasp of
+        this object) and the seconds spent getting them now."""
         key = id(obj.mesh)
-        if key not in self._bodies:
-            p = self.params
-            started = time.perf_counter()
-            pieces, cached = convex_pieces(obj.mesh, p.coacd_threshold, p.max_pieces, seed, p.cache)
-            body = object_body(obj.mesh, pieces, p.density)
-            self._bodies = {key: (body, cached, time.perf_counter() - started)}  # one object at a time
-        return self._bodies[key]
+        if key in self._bodies:
+            return self._bodies[key], "memory", 0.0
+        p = self.params
+        started = time.perf_counter()
+        pieces, cached = convex_pieces(obj.mesh, p.coacd_threshold, p.max_pieces, seed, p.cache)
+        body = object_body(obj.mesh, pieces, p.density)
+        self._bodies = {key: body}  # one object at a time
+        return body, "cache" if cached else "coacd", time.perf_counter() - started
 
     def check(self, obj: ObjectModel, plan: GraspPlan, mu: float, ctx: RunContext) -> GraspCheck | None:
         from .lift_shake import Schedule, run  # MuJoCo is imported when a check runs, not at start-up
@@ -98,7 +101,7 @@ class MujocoChecker:
             raise RuntimeError("mujoco checker used before bind(manager): build it through gbc_framework.Pipeline")
         hand = resolve_hand(grasp.hand, self.manager)
         started = time.perf_counter()
-        body, cached, decompose_seconds = self._object(obj, ctx.seed)
+        body, origin, decompose_seconds = self._object(obj, ctx.seed)
         q_grasp = np.asarray(grasp.dofs, dtype=float)
         if q_grasp.shape != (hand.dofs,):
             return _failed(f"the grasp carries no DOF vector of the {hand.name} hand")
@@ -138,7 +141,7 @@ class MujocoChecker:
                 "phase_slip": outcome.phase_slip,
                 "mass_kg": body.mass,
                 "pieces": len(body.pieces),
-                "pieces_cached": cached,
+                "pieces_from": origin,
                 "decompose_seconds": decompose_seconds,
                 "simulated_seconds": outcome.sim_seconds,
                 "start_penetration_m": outcome.start_penetration,
@@ -176,6 +179,6 @@ def gbc_grasp_checkers():
         MujocoParams,
         "MuJoCo lift-and-shake of each hand grasp (CoACD convex pieces of the object)",
         needs=("hand",),
-        requires=("mujoco", "coacd"),
+        requires=("mujoco", "coacd", "fast_simplification"),
         install=INSTALL,
     )

@@ -21,7 +21,11 @@ from gbc_framework.errors import GBCError
 from gbc_framework.hands.reach_cache import cache_dir
 from gbc_framework.version import installed_versions
 
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2
+DECIMATED_FACES = 3000
+"""Faces CoACD works on (a larger mesh is decimated to this many first)."""
+SEARCH = {"mcts_iterations": 50, "mcts_max_depth": 2}
+"""CoACD's cut search, smaller than its defaults (150, 3): less than half the time on the scans measured."""
 
 
 @dataclass(frozen=True)
@@ -49,7 +53,8 @@ def pieces_key(mesh: trimesh.Trimesh, threshold: float, max_pieces: int, seed: i
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.vertices, dtype=np.float64).tobytes())
     h.update(np.ascontiguousarray(mesh.faces, dtype=np.int64).tobytes())
-    h.update(repr((CACHE_FORMAT, threshold, max_pieces, seed, installed_versions(("coacd",)))).encode())
+    versions = installed_versions(("coacd", "fast-simplification"))
+    h.update(repr((CACHE_FORMAT, threshold, max_pieces, seed, DECIMATED_FACES, SEARCH, versions)).encode())
     return h.hexdigest()[:24]
 
 
@@ -75,19 +80,25 @@ def _save(path: Path, pieces: list[tuple[np.ndarray, np.ndarray]]) -> None:
 def convex_pieces(
     mesh: trimesh.Trimesh, threshold: float, max_pieces: int, seed: int, use_cache: bool = True
 ) -> tuple[list[tuple[np.ndarray, np.ndarray]], bool]:
-    """Convex pieces (vertices, faces) covering the mesh, and whether they came from the cache."""
+    """Convex pieces (vertices, faces) covering the mesh, and whether they came from the cache. A mesh
+    of more than :data:`DECIMATED_FACES` faces is decimated first: CoACD's time grows with the faces
+    (85 s on a 16k-face scan, 8 s on its 3k-face decimation), and its pieces are coarser than that."""
     path = cache_dir() / "coacd" / f"{pieces_key(mesh, threshold, max_pieces, seed)}.npz"
     if use_cache and path.is_file():
         cached = _load(path)
         if cached:
             return cached, True
     coacd = _coacd()
+    source = mesh
+    if len(mesh.faces) > DECIMATED_FACES:
+        source = mesh.simplify_quadric_decimation(face_count=DECIMATED_FACES)
     parts = coacd.run_coacd(
-        coacd.Mesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)),
+        coacd.Mesh(np.asarray(source.vertices, float), np.asarray(source.faces, np.int64)),
         threshold=threshold,
         max_convex_hull=max_pieces,
         preprocess_mode="auto",
         seed=seed,
+        **SEARCH,
     )
     pieces = [(np.asarray(v, float), np.asarray(f, np.int64)) for v, f in parts if len(v) >= 4]
     if not pieces:  # a degenerate decomposition: the convex hull is still a body
