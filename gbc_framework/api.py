@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 import trimesh
@@ -59,15 +59,18 @@ def load_pipeline(
     *,
     seed: int | None = None,
     fingers: int | None = None,
-    hand: str | None = None,
+    hand: str | Mapping[str, Any] | None = None,
     grasps: int | None = None,
     manager: PluginManager | None = None,
     **stages: Any,
 ) -> Pipeline:
     """A pipeline from a pipeline file (``None``: the default pipeline), with the command line's
     overrides (``seed``, ``fingers``, ``hand``, ``grasps``) and stage choices (``selector="ranker"``,
-    ``closure={"plugin": "prop1", "params": {"mu": 0.3}}``). Plugins are built once: call
-    ``pipeline.run(obj)`` for every object."""
+    ``closure={"plugin": "prop1", "params": {"mu": 0.3}}``). ``hand`` is a hand's name, as ``--hand``
+    takes, or the hand stage's entry (``{"plugin": "rlg", "params": {...}}``). Plugins are built once:
+    call ``pipeline.run(obj)`` for every object."""
+    if isinstance(hand, Mapping):
+        stages, hand = {**stages, "hand": dict(hand)}, None
     manager = manager or PluginManager()
     return Pipeline(
         load_config(path, manager, seed=seed, fingers=fingers, hand=hand, grasps=grasps, stages=stages), manager
@@ -94,7 +97,7 @@ def grasp(
     mesh: MeshInput,
     pipeline: Pipeline | str | Path | None = None,
     *,
-    hand: str | None = None,
+    hand: str | Mapping[str, Any] | None = None,
     grasps: int | None = None,
     seed: int | None = None,
     bodies: Bodies = "largest",

@@ -155,3 +155,13 @@ def test_a_plugin_whose_module_is_missing_is_marked_and_refused(capsys):
     assert entry["missing"] == ["gbc_no_such_module"]
     with pytest.raises(ConfigError, match="needs gbc_no_such_module, not installed: pip install x"):
         build_config({"stages": {"check": {"plugin": "needs-missing"}}}, pm)
+
+
+def test_a_gripper_with_sliding_fingers_holds_the_bottle(bottle_path):
+    """Prismatic joints get drives in metres: the parallel-jaw gripper squeezes and lifts the bottle."""
+    hand = {"plugin": "rlg", "params": {"hand": "parallel_jaw", "torsion": 0.005, "grasps": 1}}
+    pipeline = load_pipeline(hand=hand, approach="ompl", check="mujoco")
+    check = grasp(bottle_path, pipeline).result.check
+    assert check is not None and check.success, check and check.reason
+    assert set(check.finger_forces) >= {"left", "right"}
+    assert max(check.stats["joint_limits"].values()) == pytest.approx(70.0)  # N: the gripper's stated force

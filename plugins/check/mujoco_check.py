@@ -93,7 +93,7 @@ class MujocoChecker:
 
     def check(self, obj: ObjectModel, plan: GraspPlan, mu: float, ctx: RunContext) -> GraspCheck | None:
         from .lift_shake import Schedule, run  # MuJoCo is imported when a check runs, not at start-up
-        from .scene import build_scene, drive_limits, set_drives
+        from .scene import build_scene, drive_limits, set_drives, sliding_dofs
 
         p = self.params
         grasp = plan.hand
@@ -108,12 +108,12 @@ class MujocoChecker:
         preshape = plan.approach.hand_joints if plan.approach is not None and plan.approach.found else {}
         start_joints = dict(preshape or grasp.open_joints)
         q_start = np.array([start_joints.get(n, float(hand.open_q[i])) for i, n in enumerate(hand.dof_joints)])
-        q_target = _squeezed(hand, q_start, q_grasp, p.squeeze)
         wrist = np.asarray(grasp.wrist_pose, dtype=float)
         scene = build_scene(hand, body, wrist, mu, p.timestep)
         limits = drive_limits(scene, hand, q_grasp, p.fingertip_force or hand.desc.fingertip_force)
-        slides = np.array([scene.model.jnt_type[scene.model.joint(n).id] == 2 for n in hand.dof_joints])
-        set_drives(scene, limits, np.where(slides, 0.1 * p.saturation, p.saturation), 0.02)
+        scale = np.where(sliding_dofs(scene, hand), 0.1, 1.0)  # metres for radians
+        q_target = _squeezed(hand, q_start, q_grasp, p.squeeze * scale)
+        set_drives(scene, limits, p.saturation * scale, 0.02)
         schedule = Schedule(
             lift_height=p.lift_height,
             lift=p.lift_seconds,
@@ -151,13 +151,14 @@ class MujocoChecker:
         )
 
 
-def _squeezed(hand, q_start: np.ndarray, q_grasp: np.ndarray, squeeze: float) -> np.ndarray:
-    """The drives' target: past the grasp posture along the closing motion, within the joint limits."""
-    step = q_grasp - q_start
-    largest = float(np.abs(step).max()) if step.size else 0.0
+def _squeezed(hand, q_start: np.ndarray, q_grasp: np.ndarray, squeeze: np.ndarray) -> np.ndarray:
+    """The drives' target: past the grasp posture along the closing motion (each DOF by its share of
+    the motion, the one that moves most by ``squeeze``), within the joint limits."""
+    share = (q_grasp - q_start) / np.where(np.abs(squeeze) > 0, squeeze, 1.0)
+    largest = float(np.abs(share).max()) if share.size else 0.0
     if largest < 1e-9:
         return q_grasp.copy()
-    return np.clip(q_grasp + squeeze * step / largest, hand.lower, hand.upper)
+    return np.clip(q_grasp + squeeze * share / largest, hand.lower, hand.upper)
 
 
 def _failed(reason: str) -> GraspCheck:

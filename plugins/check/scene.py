@@ -236,3 +236,9 @@ def set_drives(scene: GraspScene, limits: np.ndarray, saturation: np.ndarray, da
         model.actuator_biasprm[i, 1] = -kp
         model.actuator_biasprm[i, 2] = -kp * damping_time
         model.actuator_forcerange[i] = [-float(limits[i]), float(limits[i])]
+
+
+def sliding_dofs(scene: GraspScene, hand) -> np.ndarray:
+    """Which of the hand's DOFs slide (metres) rather than turn (radians)."""
+    model = scene.model
+    return np.array([model.jnt_type[model.joint(n).id] == mujoco.mjtJoint.mjJNT_SLIDE for n in hand.dof_joints])

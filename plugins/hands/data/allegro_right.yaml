@@ -7,6 +7,8 @@ mesh_dir: package://example-robot-data/robots/allegro_hand_description
 palm_link: palm_link
 approach_direction: [1, 0, 0]
 approach_point: [0.05, 0.0, 0.08]
+# Allegro Hand V4: 0.7 N·m per joint, about 7 N at a fingertip 10 cm out (the URDF's effort="15" is a placeholder)
+fingertip_force: 7.0
 fingers:
   - {name: index, tip_link: link_3.0_tip, pad_point: [0.012, 0, 0], pad_normal: [1, 0, 0], pad_radius: 0.012, pad_angle: 75}
   - {name: middle, tip_link: link_7.0_tip, pad_point: [0.012, 0, 0], pad_normal: [1, 0, 0], pad_radius: 0.012, pad_angle: 75}
