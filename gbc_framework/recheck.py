@@ -15,7 +15,7 @@ from .claims import checked_grasp_check
 from .config import NO_PLUGIN, read_yaml, stage_choice
 from .documents import read_document
 from .errors import GBCError
-from .hand_records import ApproachPath, GraspCheck, GraspPlan, HandGrasp
+from .hand_records import ApproachPath, FingerContact, GraspCheck, GraspPlan, HandGrasp
 from .manager import PluginManager
 from .meshio import load_object
 from .output import jsonable
@@ -54,6 +54,25 @@ def _joints(value: Any, where: str) -> dict[str, float]:
         raise GBCError(f"{where}: joint values must be numbers") from None
 
 
+def _contacts(value: Any, where: str) -> tuple[FingerContact, ...]:
+    if not isinstance(value, list):
+        raise GBCError(f"{where}: expected a list of finger contacts")
+    out = []
+    for i, c in enumerate(value):
+        try:
+            out.append(
+                FingerContact(
+                    str(c["finger"]),
+                    str(c.get("link", "")),
+                    np.asarray(c["point"], float),
+                    np.asarray(c["normal"], float),
+                )
+            )
+        except (KeyError, TypeError, ValueError):
+            raise GBCError(f"{where}[{i}]: expected finger, point and normal") from None
+    return tuple(out)
+
+
 def recorded_grasps(doc: Mapping[str, Any], source: str) -> RecordedGrasps:
     """The successful hand grasps of a parsed grasp.json; none is an error naming the file."""
     if doc.get("schema") != "gbc.grasp/1":
@@ -79,6 +98,7 @@ def recorded_grasps(doc: Mapping[str, Any], source: str) -> RecordedGrasps:
             base_link=str(h.get("base_link", "")),
             approach_direction=tuple(float(v) for v in h.get("approach_direction") or ()),
             epsilon=float(h.get("epsilon") or 0.0),
+            contacts=_contacts(h.get("contacts") or [], f"{where}.contacts"),
         )
         approach = None
         summary = h.get("approach")

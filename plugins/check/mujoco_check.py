@@ -1,8 +1,9 @@
 """Grasp checker ``mujoco``: does a hand grasp hold the object through a lift and shake in MuJoCo?
 
 The hand starts at the planned wrist pose in its pre-grasp posture (the approach's finger pre-shape,
-else the hand's open posture) and closes toward the grasp posture and a little past it
-(``squeeze``), with position drives capped at the hand's force limits. Gravity then comes on, the
+else the hand's open posture) and closes to the grasp posture and on past it (``squeeze``), each
+finger in the joint motion that pushes its pad into the surface (the pad's Jacobian transposed),
+with position drives capped at the hand's force limits. Gravity then comes on, the
 wrist lifts, shakes along x, y and z, rocks about x and y, and holds still
 (:mod:`.lift_shake`). The object is its convex pieces (CoACD, cached per mesh) at ``density``, with
 the pipeline's friction coefficient.
@@ -40,11 +41,12 @@ class MujocoParams(PluginParams):
     closed hand, in the palm's frame, and never moved twice as far (m)"""
     fingertip_force: float | None = Field(None, gt=0.0, le=10_000.0)
     """override the hand's fingertip force (N); none: the hand's own figure, else its URDF's joint efforts"""
-    squeeze: float = Field(0.3, ge=0.0, le=2.0)
-    """the drives aim this far past the grasp posture (rad; a tenth of it in m for sliding joints), so
-    the fingers press once they touch"""
-    saturation: float = Field(0.1, gt=0.0, le=2.0)
-    """position error (rad; a tenth of it in m for sliding joints) at which a drive reaches its force limit"""
+    squeeze: float = Field(0.1, ge=0.0, le=2.0)
+    """each finger's drives aim this far past the grasp posture (rad; a tenth of it in m for sliding
+    joints), in the joint motion that pushes its pad into the object, so the fingers press once they touch"""
+    saturation: float = Field(0.2, gt=0.0, le=2.0)
+    """position error (rad; a tenth of it in m for sliding joints) at which a drive reaches its force limit:
+    twice the squeeze, a finger stopped at the surface presses with half its limit and gives like a spring"""
     lift_height: float = Field(0.10, ge=0.0, le=2.0)
     """how far the wrist lifts (m)"""
     lift_seconds: float = Field(1.0, gt=0.0, le=60.0)
@@ -93,7 +95,7 @@ class MujocoChecker:
 
     def check(self, obj: ObjectModel, plan: GraspPlan, mu: float, ctx: RunContext) -> GraspCheck | None:
         from .lift_shake import Schedule, run  # MuJoCo is imported when a check runs, not at start-up
-        from .scene import build_scene, drive_limits, set_drives, sliding_dofs
+        from .scene import build_scene, drive_limits, pressing_direction, set_drives, sliding_dofs
 
         p = self.params
         grasp = plan.hand
@@ -112,7 +114,9 @@ class MujocoChecker:
         scene = build_scene(hand, body, wrist, mu, p.timestep)
         limits = drive_limits(scene, hand, q_grasp, p.fingertip_force or hand.desc.fingertip_force)
         scale = np.where(sliding_dofs(scene, hand), 0.1, 1.0)  # metres for radians
-        q_target = _squeezed(hand, q_start, q_grasp, p.squeeze * scale)
+        normals = {c.finger: np.asarray(c.normal, dtype=float) for c in grasp.contacts}
+        press = pressing_direction(scene, hand, q_grasp, normals)
+        q_target = np.clip(q_grasp + p.squeeze * scale * press, hand.lower, hand.upper)
         set_drives(scene, limits, p.saturation * scale, 0.02)
         schedule = Schedule(
             lift_height=p.lift_height,
@@ -149,16 +153,6 @@ class MujocoChecker:
                 "seconds": time.perf_counter() - started,
             },
         )
-
-
-def _squeezed(hand, q_start: np.ndarray, q_grasp: np.ndarray, squeeze: np.ndarray) -> np.ndarray:
-    """The drives' target: past the grasp posture along the closing motion (each DOF by its share of
-    the motion, the one that moves most by ``squeeze``), within the joint limits."""
-    share = (q_grasp - q_start) / np.where(np.abs(squeeze) > 0, squeeze, 1.0)
-    largest = float(np.abs(share).max()) if share.size else 0.0
-    if largest < 1e-9:
-        return q_grasp.copy()
-    return np.clip(q_grasp + squeeze * share / largest, hand.lower, hand.upper)
 
 
 def _failed(reason: str) -> GraspCheck:

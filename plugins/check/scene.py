@@ -242,3 +242,31 @@ def sliding_dofs(scene: GraspScene, hand) -> np.ndarray:
     """Which of the hand's DOFs slide (metres) rather than turn (radians)."""
     model = scene.model
     return np.array([model.jnt_type[model.joint(n).id] == mujoco.mjtJoint.mjJNT_SLIDE for n in hand.dof_joints])
+
+
+def pressing_direction(scene: GraspScene, hand, q: np.ndarray, contacts: dict[str, np.ndarray]) -> np.ndarray:
+    """The DOF motion (per finger, its largest component 1) that pushes each fingertip pad into the
+    object at posture ``q``: the pad's Jacobian transposed, applied to the inward surface normal of the
+    finger's contact (``contacts``: finger -> outward normal, object frame), else to the pad's normal."""
+    model = scene.model
+    data = mujoco.MjData(model)
+    for name, value in zip(hand.joint_names, hand.joint_vector(q)[0]):
+        data.qpos[model.joint(name).qposadr[0]] = value
+    mujoco.mj_forward(model, data)
+    columns = np.array([model.jnt_dofadr[model.joint(n).id] for n in hand.joint_names])
+    out = np.zeros(hand.dofs)
+    jac = np.zeros((3, model.nv))
+    for f in hand.fingers:
+        tip = model.body(f.tip_link).id
+        rotation = data.xmat[tip].reshape(3, 3)
+        pad = rotation @ f.pad_center + data.xpos[tip]
+        push = -contacts[f.name] if f.name in contacts else rotation @ f.pad_normal
+        mujoco.mj_jac(model, data, jac, None, pad, tip)
+        motion = (jac[:, columns].T @ push) @ hand.ratio  # URDF joints -> DOFs through the couplings
+        mine = np.zeros(hand.dofs)
+        own = hand.finger_dofs(f.name)
+        mine[own] = motion[own]
+        largest = float(np.abs(mine).max())
+        if largest > 1e-9:
+            out += mine / largest
+    return out
