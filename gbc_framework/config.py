@@ -26,8 +26,8 @@ NO_PLUGIN = "none"
 """The name of a stage's do-nothing plugin (no hand, no approach)."""
 FALLBACK_PARTS = 3
 FALLBACK_HELP = (
-    "parts tried, in the selector's ranking, until one gets a force-closure grasp (and hand grasp and "
-    "approach, when those stages run); 1: the first part only"
+    "parts tried, in the selector's ranking, until one gets a force-closure grasp (and hand grasp, "
+    "approach and a grasp that holds in the check, when those stages run); 1: the first part only"
 )
 
 

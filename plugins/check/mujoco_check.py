@@ -21,7 +21,7 @@ from gbc_framework.hands.loading import resolve_hand
 from gbc_framework.records import GraspCheck, GraspPlan, ObjectModel
 from gbc_framework.stages import RunContext
 
-from .pieces import convex_pieces, object_body
+from .pieces import convex_pieces, object_body, pieces_key
 
 INSTALL = "pip install 'gbc-grasping[physics]' (MuJoCo, CoACD, fast-simplification)"
 
@@ -75,7 +75,7 @@ class MujocoChecker:
     def __init__(self, params: MujocoParams):
         self.params = params
         self.manager = None
-        self._bodies: dict[int, tuple] = {}
+        self._bodies: dict[str, object] = {}
 
     def bind(self, manager) -> None:
         self.manager = manager
@@ -83,10 +83,10 @@ class MujocoChecker:
     def _object(self, obj: ObjectModel, seed: int):
         """The object's body, its pieces' origin ("coacd", "cache", or "memory": an earlier grasp of
         this object) and the seconds spent getting them now."""
-        key = id(obj.mesh)
+        p = self.params
+        key = pieces_key(obj.mesh, p.coacd_threshold, p.max_pieces, seed)
         if key in self._bodies:
             return self._bodies[key], "memory", 0.0
-        p = self.params
         started = time.perf_counter()
         pieces, cached = convex_pieces(obj.mesh, p.coacd_threshold, p.max_pieces, seed, p.cache)
         body = object_body(obj.mesh, pieces, p.density)
