@@ -142,14 +142,24 @@ def recorded_checker(doc: Mapping[str, Any], manager: PluginManager, pipeline: s
     return build_stage_plugin("check", choice, manager), choice.plugin.name
 
 
-def run_checks(obj: ObjectModel, grasps: RecordedGrasps, checker) -> list[GraspCheck | None]:
+def run_checks(obj: ObjectModel, grasps: RecordedGrasps, checker, name: str = "check") -> list[GraspCheck | None]:
     """The checker's verdict on every recorded grasp, each with the random stream the check stage
-    gets in a pipeline run of the same seed."""
+    gets in a pipeline run of the same seed; a failure names the file, the grasp and the plugin."""
     out = []
-    for plan in grasps.plans:
+    for i, plan in enumerate(grasps.plans):
         seq = np.random.SeedSequence([grasps.seed, STAGES.index("check")])
         ctx = RunContext(seed=grasps.seed, rng=np.random.default_rng(seq), stage="check")
-        out.append(checked_grasp_check(checker.check(obj, plan, grasps.mu, ctx)))
+        try:
+            verdict = checker.check(obj, plan, grasps.mu, ctx)
+            if verdict is not None and not isinstance(verdict, GraspCheck):
+                raise TypeError(f"returned {type(verdict).__name__}, expected GraspCheck or None")
+            out.append(checked_grasp_check(verdict))
+        except GBCError as exc:
+            raise GBCError(f"{grasps.source}: hand grasp {i + 1}: {exc}") from exc
+        except (Exception, SystemExit) as exc:  # a plugin's crash, in one line
+            raise GBCError(
+                f"{grasps.source}: hand grasp {i + 1}: check plugin {name!r} failed: {type(exc).__name__}: {exc}"
+            ) from exc
     return out
 
 
@@ -202,5 +212,5 @@ def recheck_file(
     mesh_path = Path(mesh) if mesh is not None else recorded_mesh(doc, path)
     units = (doc.get("object") or {}).get("units")
     obj = load_object(mesh_path, units=units if units in UNIT_SCALES else None)
-    checks = run_checks(obj, grasps, checker)
+    checks = run_checks(obj, grasps, checker, name)
     return RecheckResult(tuple(checks), with_checks(doc, checks), name, mesh_path)

@@ -165,3 +165,29 @@ def test_a_gripper_with_sliding_fingers_holds_the_bottle(bottle_path):
     assert check is not None and check.success, check and check.reason
     assert set(check.finger_forces) >= {"left", "right"}
     assert max(check.stats["joint_limits"].values()) == pytest.approx(70.0)  # N: the gripper's stated force
+
+
+class Crashing:
+    @hookimpl
+    def gbc_grasp_checkers(self):
+        class Boom:
+            def __init__(self, params):
+                pass
+
+            def check(self, obj, plan, mu, ctx):
+                raise ZeroDivisionError("boom")
+
+        yield StagePlugin("boom", Boom, NoParams, "crashes")
+
+
+def test_a_crashing_checker_is_one_error_naming_the_file_grasp_and_plugin(checked, bottle_path, tmp_path):
+    from gbc_framework.errors import GBCError
+
+    _, _, path = checked
+    pipeline = tmp_path / "boom.yaml"
+    pipeline.write_text("stages:\n  check: {plugin: boom}\n")
+    pm = PluginManager(autoload=False, plugins=[Crashing()])
+    with pytest.raises(
+        GBCError, match=r"grasp.json: hand grasp 1: check plugin 'boom' failed: ZeroDivisionError: boom"
+    ):
+        recheck_file(path, mesh=bottle_path, pipeline=pipeline, manager=pm)
