@@ -26,6 +26,7 @@ from collections import Counter  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from hands import GENERATED, HAND_PARAMS, default_selector  # noqa: E402
@@ -47,8 +48,8 @@ REAL_SIX = (
 _PIPELINES: dict = {}
 
 
-def _pipeline(hand: str, grasps: int, up: tuple, shake: float):
-    key = (hand, grasps, up, shake)
+def _pipeline(hand: str, grasps: int, up: tuple, shake: float, extra: tuple = ()):
+    key = (hand, grasps, up, shake, extra)
     if key not in _PIPELINES:
         from gbc_framework.config import build_config
         from gbc_framework.manager import PluginManager
@@ -60,7 +61,7 @@ def _pipeline(hand: str, grasps: int, up: tuple, shake: float):
                 "closure": {"plugin": "prop1", "params": {"max_seconds": 0.5}},
                 "hand": {"plugin": "rlg", "params": {"hand": hand, "grasps": grasps, **HAND_PARAMS.get(hand, {})}},
                 "approach": {"plugin": "ompl"},
-                "check": {"plugin": "mujoco", "params": {"up": list(up), "shake_acceleration": shake}},
+                "check": {"plugin": "mujoco", "params": {"up": list(up), "shake_acceleration": shake, **dict(extra)}},
             }
         }
         _PIPELINES.clear()
@@ -69,13 +70,13 @@ def _pipeline(hand: str, grasps: int, up: tuple, shake: float):
 
 
 def run_one(job: tuple) -> dict:
-    hand, name, path, up, grasps, shake = job
+    hand, name, path, up, grasps, shake, extra = job
     from gbc_framework.meshio import load_object
 
     row = {"object": name, "hand": hand, "grasps": []}
     try:
         started = time.perf_counter()
-        result = _pipeline(hand, grasps, up, shake).run(load_object(path))
+        result = _pipeline(hand, grasps, up, shake, extra).run(load_object(path))
         row["total_s"] = time.perf_counter() - started
     except Exception as exc:  # one object's failure must not lose the others
         row["error"] = f"{type(exc).__name__}: {exc}"
@@ -146,11 +147,13 @@ def main(argv=None) -> int:
     ap.add_argument("--shake", type=float, default=0.05, help="peak shake acceleration (m/s²)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", nargs="*", help="object names to run (default: all)")
+    ap.add_argument("--param", nargs="*", default=[], metavar="KEY=VALUE", help="more mujoco params (YAML values)")
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="gbc-check-"))
     found = [o for o in objects(Path(args.shared), tmp) if not args.only or o[0] in args.only]
-    jobs = [(h, n, p, up, args.grasps, args.shake) for h in args.hands for n, p, up in found]
+    extra = tuple((k, yaml.safe_load(v)) for k, _, v in (item.partition("=") for item in args.param))
+    jobs = [(h, n, p, up, args.grasps, args.shake, extra) for h in args.hands for n, p, up in found]
     started = time.perf_counter()
     with mp.get_context("spawn").Pool(args.workers) as pool:
         rows = pool.map(run_one, jobs, chunksize=1)

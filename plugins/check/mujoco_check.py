@@ -56,6 +56,9 @@ class MujocoParams(PluginParams):
     """Hz: one period per axis"""
     rock_degrees: float = Field(15.0, ge=0.0, le=90.0)
     """the wrist rocks this far each way about x and y through the object's centre of mass"""
+    torsion: float = Field(0.0, ge=0.0, le=0.05)
+    """torsional friction of the contacts (m): 0 is point contacts with friction, as the closure stage's
+    model; a soft pad resists twisting up to this length times the normal force (MuJoCo's condim 4)"""
     up: tuple[float, float, float] = (0.0, 0.0, 1.0)
     """the world's up direction in the object's frame: gravity pulls the other way and the wrist lifts
     this way (a mesh modelled with y up: [0, 1, 0])"""
@@ -111,7 +114,7 @@ class MujocoChecker:
         start_joints = dict(preshape or grasp.open_joints)
         q_start = np.array([start_joints.get(n, float(hand.open_q[i])) for i, n in enumerate(hand.dof_joints)])
         wrist = np.asarray(grasp.wrist_pose, dtype=float)
-        scene = build_scene(hand, body, wrist, mu, p.timestep)
+        scene = build_scene(hand, body, wrist, mu, p.timestep, p.torsion)
         limits = drive_limits(scene, hand, q_grasp, p.fingertip_force or hand.desc.fingertip_force)
         scale = np.where(sliding_dofs(scene, hand), 0.1, 1.0)  # metres for radians
         normals = {c.finger: np.asarray(c.normal, dtype=float) for c in grasp.contacts}

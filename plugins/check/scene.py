@@ -90,8 +90,11 @@ def _add_link_body(parent, name: str, pos, quat):
     return parent.add_body(name=name, pos=pos, quat=quat, gravcomp=1.0)
 
 
-def build_scene(hand, obj: ObjectBody, wrist_pose: np.ndarray, mu: float, timestep: float) -> GraspScene:
-    """Compile the grasp's model (actuators unlimited until :func:`set_drive_limits`)."""
+def build_scene(
+    hand, obj: ObjectBody, wrist_pose: np.ndarray, mu: float, timestep: float, torsion: float = 0.0
+) -> GraspScene:
+    """Compile the grasp's model (drives set by :func:`set_drives`); ``torsion`` > 0 gives the object's
+    contacts torsional friction (m)."""
     spec = mujoco.MjSpec()
     spec.modelname = f"gbc_check_{hand.name}"
     spec.option.timestep = timestep
@@ -168,7 +171,9 @@ def build_scene(hand, obj: ObjectBody, wrist_pose: np.ndarray, mu: float, timest
         geom = body.add_geom(
             type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"piece_{k}", contype=OBJECT_GROUP, conaffinity=HAND_GROUP
         )
-        geom.friction = [mu, 0.005, 0.0001]
+        geom.friction = [mu, torsion, 0.0001]
+        geom.condim = 4 if torsion > 0 else 3
+        geom.priority = 1  # the object's friction and contact dimension decide its contacts
     hold = spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, name1="object", name="support")
     hold.objtype = mujoco.mjtObj.mjOBJ_BODY
     hold.data[0:10] = [0.0] * 6 + [1.0, 0.0, 0.0, 0.0]
