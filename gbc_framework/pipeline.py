@@ -32,7 +32,7 @@ from .records import (
     Segmentation,
     Selection,
 )
-from .stages import STAGE_INTERFACES, STAGES, RunContext
+from .stages import STAGE_INTERFACES, STAGES, RunContext, stage_context
 from .version import DISTRIBUTION, __version__, installed_versions
 
 PROVENANCE_PACKAGES = (
@@ -100,8 +100,7 @@ class Pipeline:
     def context(self, stage: str) -> RunContext:
         """A fresh context for one stage, seeded from (seed, stage): a stage run alone with it sees
         what it sees inside :meth:`run` (benchmarks that score one stage use it)."""
-        seq = np.random.SeedSequence([self.config.seed, STAGES.index(stage)])
-        return RunContext(seed=self.config.seed, rng=np.random.default_rng(seq), stage=stage)
+        return stage_context(self.config.seed, stage)
 
     def _run_stage(
         self,

@@ -21,7 +21,7 @@ from .meshio import load_object
 from .output import jsonable
 from .pipeline import build_stage_plugin
 from .records import ObjectModel
-from .stages import STAGES, RunContext
+from .stages import stage_context
 from .units import UNIT_SCALES
 
 DEFAULT_CHECKER = "mujoco"
@@ -147,8 +147,7 @@ def run_checks(obj: ObjectModel, grasps: RecordedGrasps, checker, name: str = "c
     gets in a pipeline run of the same seed; a failure names the file, the grasp and the plugin."""
     out = []
     for i, plan in enumerate(grasps.plans):
-        seq = np.random.SeedSequence([grasps.seed, STAGES.index("check")])
-        ctx = RunContext(seed=grasps.seed, rng=np.random.default_rng(seq), stage="check")
+        ctx = stage_context(grasps.seed, "check")
         try:
             verdict = checker.check(obj, plan, grasps.mu, ctx)
             if verdict is not None and not isinstance(verdict, GraspCheck):

@@ -120,3 +120,10 @@ STAGE_INTERFACES: dict[str, type] = {s.name: s.interface for s in STAGE_TABLE}
 """Stage name -> the Protocol its plugins implement."""
 PROVIDER_HOOKS: dict[str, str] = {s.name: s.hook for s in STAGE_TABLE}
 """Stage name -> the provider hook that registers its plugins."""
+
+
+def stage_context(seed: int, stage: str) -> RunContext:
+    """A stage's context for a run of ``seed``: its generator is seeded from (seed, stage), so swapping
+    one stage never changes another's draws, and a stage run alone sees what it sees in a whole run."""
+    seq = np.random.SeedSequence([seed, STAGES.index(stage)])
+    return RunContext(seed=seed, rng=np.random.default_rng(seq), stage=stage)

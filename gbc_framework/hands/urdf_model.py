@@ -30,7 +30,8 @@ class CollisionShape:
     centre: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
-def _origin(el: ET.Element | None) -> np.ndarray:
+def origin_matrix(el: ET.Element | None) -> np.ndarray:
+    """The 4×4 pose of a URDF ``<origin xyz= rpy=>`` element (identity when there is none)."""
     m = np.eye(4)
     if el is None:
         return m
@@ -80,6 +81,8 @@ class UrdfHand:
                 f"{where}: pytorch-kinematics cannot build the URDF: {type(exc).__name__}: {exc}"
             ) from exc
         self.joint_names: list[str] = list(self.chain.get_joint_parameter_names())
+        self.joint_elements: dict[str, ET.Element] = joints
+        """Every URDF ``<joint>`` element by name (fixed ones too), for tools that rebuild the tree."""
         self._child_to_joint = {el.find("child").get("link"): el for el in joints.values()}
         self.joint_info = {}  # child link -> (link, row in joint_names, unit axis in the child frame, revolute?)
         for name, el in joints.items():
@@ -207,7 +210,7 @@ class UrdfHand:
                 if geo is None or len(geo) == 0:
                     raise HandDescriptionError(f"{where}: <link name={name!r}>: <{c.tag}> without <geometry>")
                 g = geo[0]
-                local = _origin(c.find("origin"))
+                local = origin_matrix(c.find("origin"))
                 try:
                     if g.tag == "box":
                         size = np.array([float(v) for v in g.get("size").split()])

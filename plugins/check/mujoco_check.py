@@ -91,7 +91,7 @@ class MujocoChecker:
         if key in self._bodies:
             return self._bodies[key], "memory", 0.0
         started = time.perf_counter()
-        pieces, cached = convex_pieces(obj.mesh, p.coacd_threshold, p.max_pieces, seed, p.cache)
+        pieces, cached = convex_pieces(obj.mesh, p.coacd_threshold, p.max_pieces, seed, p.cache, key)
         body = object_body(obj.mesh, pieces, p.density)
         self._bodies = {key: body}  # one object at a time
         return body, "cache" if cached else "coacd", time.perf_counter() - started

@@ -78,12 +78,13 @@ def _save(path: Path, pieces: list[tuple[np.ndarray, np.ndarray]]) -> None:
 
 
 def convex_pieces(
-    mesh: trimesh.Trimesh, threshold: float, max_pieces: int, seed: int, use_cache: bool = True
+    mesh: trimesh.Trimesh, threshold: float, max_pieces: int, seed: int, use_cache: bool = True, key: str = ""
 ) -> tuple[list[tuple[np.ndarray, np.ndarray]], bool]:
     """Convex pieces (vertices, faces) covering the mesh, and whether they came from the cache. A mesh
     of more than :data:`DECIMATED_FACES` faces is decimated first: CoACD's time grows with the faces
-    (85 s on a 16k-face scan, 8 s on its 3k-face decimation), and its pieces are coarser than that."""
-    path = cache_dir() / "coacd" / f"{pieces_key(mesh, threshold, max_pieces, seed)}.npz"
+    (85 s on a 16k-face scan, 8 s on its 3k-face decimation), and its pieces are coarser than that.
+    ``key``: :func:`pieces_key` of these arguments, when the caller has it already."""
+    path = cache_dir() / "coacd" / f"{key or pieces_key(mesh, threshold, max_pieces, seed)}.npz"
     if use_cache and path.is_file():
         cached = _load(path)
         if cached:

@@ -17,6 +17,8 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from gbc_framework.hands.urdf_model import origin_matrix
+
 from .pieces import ObjectBody
 
 HAND_DENSITY = 1000.0
@@ -47,11 +49,8 @@ def _quat(rotation: np.ndarray) -> list[float]:
 
 
 def _origin(el: ET.Element | None) -> tuple[list[float], list[float]]:
-    if el is None:
-        return [0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]
-    xyz = [float(v) for v in el.get("xyz", "0 0 0").split()]
-    rpy = [float(v) for v in el.get("rpy", "0 0 0").split()]
-    return xyz, _quat(Rotation.from_euler("xyz", rpy).as_matrix())
+    m = origin_matrix(el)
+    return m[:3, 3].tolist(), _quat(m[:3, :3])
 
 
 def _hand_geoms(spec: mujoco.MjSpec, body, link: str, hand, mu: float) -> None:
@@ -77,13 +76,9 @@ def _hand_geoms(spec: mujoco.MjSpec, body, link: str, hand, mu: float) -> None:
             geom.size = [float(g.radius), float(g.halfLength), 0.0]
         else:  # a mesh: the convex hull coal uses too
             name = f"hand_mesh_{len(spec.meshes)}"
-            spec.add_mesh(name=name, uservert=_bvh_vertices(g).ravel().tolist())
+            spec.add_mesh(name=name, uservert=np.asarray(g.vertices(), dtype=float).ravel().tolist())
             geom.type = mujoco.mjtGeom.mjGEOM_MESH
             geom.meshname = name
-
-
-def _bvh_vertices(bvh) -> np.ndarray:
-    return np.array([bvh.vertices(i) for i in range(bvh.num_vertices)], dtype=float)
 
 
 def _add_link_body(parent, name: str, pos, quat):
@@ -106,9 +101,8 @@ def build_scene(
     spec.compiler.boundmass = 0.005  # links without shapes (a finger's base) still need some inertia
     spec.compiler.boundinertia = 1e-7
     world = spec.worldbody
-    root = ET.fromstring(hand.desc.urdf)
     children: dict[str, list[ET.Element]] = {}
-    for j in root.findall("joint"):
+    for j in hand.joint_elements.values():
         children.setdefault(j.find("parent").get("link"), []).append(j)
 
     target = world.add_body(name="wrist_target", mocap=True, pos=wrist_pose[:3, 3].tolist())
@@ -201,12 +195,8 @@ def drive_limits(scene: GraspScene, hand, q: np.ndarray, fingertip_force: float 
     """Each DOF's force limit (N·m, or N for a slide): ``fingertip_force`` times the largest distance
     from the joint's axis to a pad it moves, at posture ``q``; without a force, the URDF's ``effort``."""
     if fingertip_force is None:
-        root = ET.fromstring(hand.desc.urdf)
-        efforts = {}
-        for j in root.findall("joint"):
-            limit = j.find("limit")
-            efforts[j.get("name")] = float(limit.get("effort", 10.0)) if limit is not None else 10.0
-        return np.array([efforts.get(n, 10.0) for n in hand.dof_joints])
+        limits = [hand.joint_elements[n].find("limit") for n in hand.dof_joints]
+        return np.array([float(el.get("effort", 10.0)) if el is not None else 10.0 for el in limits])
     model = scene.model
     data = mujoco.MjData(model)
     for name, value in zip(hand.joint_names, hand.joint_vector(q)[0]):
