@@ -150,6 +150,14 @@ def source_key() -> str:
     return hashlib.sha1(b"".join(f.read_bytes() for f in files)).hexdigest()
 
 
+def catalogue_key() -> str:
+    """What the segmented catalogue depends on besides the stages: its templates and meshing."""
+    selectors = HERE.parent / "plugins" / "selectors"
+    return hashlib.sha1(
+        b"".join((selectors / f).read_bytes() for f in ("catalogue.py", "catalogue_objects.py"))
+    ).hexdigest()
+
+
 def choices_of(model, feats) -> list[int]:
     return [f.labels[int(np.argmax(model.scores(f.features)))] for f in feats]
 
@@ -164,7 +172,7 @@ def main(argv=None) -> int:
     items = read_labels(args.labels)
     key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
     real = cached("real", key, lambda: segment_all(items, SEEDS, args.workers))
-    catalogue = cached("catalogue", source_key(), lambda: segment_catalogue_all(args.workers))
+    catalogue = cached("catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(args.workers))
     real_feats, extra_feats = featurise(real, SHIPPED), featurise(catalogue, SHIPPED)
     families = Counter(i.family for i in items)
     head = [

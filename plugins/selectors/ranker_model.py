@@ -17,7 +17,7 @@ from scipy.optimize import minimize
 
 from gbc_framework.errors import GBCError
 
-from .part_features import NAMES, PART_FEATURE_VERSION, PART_FEATURES
+from .part_features import NAMES, PART_FEATURE_VERSION
 
 WEIGHTS_FILE = "ranker_selector.npz"
 
@@ -104,10 +104,9 @@ def _score(layer: Sequence[np.ndarray], x: np.ndarray) -> np.ndarray:
     return np.tanh(x @ w1 + b1) @ w2
 
 
-def _unpack(theta: np.ndarray, hidden: int) -> tuple[np.ndarray, ...]:
+def _unpack(theta: np.ndarray, hidden: int, f: int) -> tuple[np.ndarray, ...]:
     if hidden == 0:
         return (theta,)
-    f = PART_FEATURES
     w1 = theta[: f * hidden].reshape(f, hidden)
     b1 = theta[f * hidden : f * hidden + hidden]
     w2 = theta[f * hidden + hidden :]
@@ -123,7 +122,7 @@ def fit_ranker(
     seed: int = 0,
     weights: Sequence[float] | None = None,
 ) -> RankerWeights:
-    """Fit on objects: ``groups[k]`` (n_k, PART_FEATURES) features of object k's parts, ``targets[k]``
+    """Fit on objects: ``groups[k]`` (n_k, features) features of object k's parts, ``targets[k]``
     (n_k,) its parts' vote shares (summing to 1), ``weights[k]`` its weight in the loss."""
     x_all = np.concatenate(groups)
     mean = x_all.mean(axis=0)
@@ -133,7 +132,8 @@ def fit_ranker(
     w = w / w.sum()
     # all objects in one padded block: rows = objects, columns = parts (masked)
     width = max(len(x) for x in xs)
-    block = np.zeros((len(xs), width, PART_FEATURES))
+    n_features = x_all.shape[1]
+    block = np.zeros((len(xs), width, n_features))
     mask = np.zeros((len(xs), width), dtype=bool)
     q = np.zeros((len(xs), width))
     for k, (x, t) in enumerate(zip(xs, targets)):
@@ -142,7 +142,7 @@ def fit_ranker(
         q[k, : len(x)] = t
 
     def loss(theta: np.ndarray) -> tuple[float, np.ndarray]:
-        layer = _unpack(theta, hidden)
+        layer = _unpack(theta, hidden, n_features)
         if hidden == 0:
             s = block @ layer[0]
         else:
@@ -166,13 +166,13 @@ def fit_ranker(
             grad = np.concatenate([g_w1.ravel(), g_b1, g_w2])
         return value, grad + l2 * theta / len(xs)
 
-    size = PART_FEATURES if hidden == 0 else PART_FEATURES * hidden + 2 * hidden
+    size = n_features if hidden == 0 else n_features * hidden + 2 * hidden
     rng = np.random.default_rng(seed)
     layers = []
     for _ in range(members):
         theta0 = np.zeros(size) if hidden == 0 else rng.normal(0.0, 0.3, size)
         res = minimize(loss, theta0, jac=True, method="L-BFGS-B", options={"maxiter": 500})
-        layers.append(_unpack(res.x, hidden))
+        layers.append(_unpack(res.x, hidden, n_features))
         if hidden == 0:
             break  # convex: every member is the same
     return RankerWeights(
