@@ -2,7 +2,7 @@
 each hand, on generated example objects and on the real objects of ../shared (when present).
 
     .venv/bin/python benchmarks/hands.py [--shared ../shared/data/objects] [--hands dlr rutgers] \
-        [--seeds 0 1 2] [--write]
+        [--seeds 0 1 2] [--grasps 1] [--write]
 
 Writes the paper's Tables III/IV without pictures (object, hand, fingers, ε, collision-free, times)
 and a success summary to benchmarks/RESULTS.md with --write. Success: a collision-free force-closure
@@ -52,8 +52,8 @@ HAND_PARAMS = {"parallel_jaw": {"torsion": 0.005}}
 _PIPELINES: dict = {}
 
 
-def _pipeline(hand: str, seed: int):
-    if (hand, seed) not in _PIPELINES:
+def _pipeline(hand: str, seed: int, grasps: int):
+    if (hand, seed, grasps) not in _PIPELINES:
         from gbc_framework.config import build_config
         from gbc_framework.manager import PluginManager
         from gbc_framework.pipeline import Pipeline
@@ -62,12 +62,12 @@ def _pipeline(hand: str, seed: int):
         cfg = {
             "stages": {
                 "closure": {"plugin": "prop1", "params": {"max_seconds": 0.5}},
-                "hand": {"plugin": "rlg", "params": {"hand": hand, **HAND_PARAMS.get(hand, {})}},
+                "hand": {"plugin": "rlg", "params": {"hand": hand, "grasps": grasps, **HAND_PARAMS.get(hand, {})}},
                 "approach": {"plugin": "ompl"},
             }
         }
-        _PIPELINES[hand, seed] = Pipeline(build_config({**cfg, "seed": seed}, pm), pm)
-    return _PIPELINES[hand, seed]
+        _PIPELINES[hand, seed, grasps] = Pipeline(build_config({**cfg, "seed": seed}, pm), pm)
+    return _PIPELINES[hand, seed, grasps]
 
 
 def default_selector() -> str:
@@ -78,13 +78,13 @@ def default_selector() -> str:
     return build_config({}, PluginManager(autoload=False)).stages["selector"].plugin.name
 
 
-def run_one(job: tuple[str, str, str, int]) -> dict:
-    hand, name, path, seed = job
+def run_one(job: tuple[str, str, str, int, int]) -> dict:
+    hand, name, path, seed, grasps = job
     from gbc_framework.meshio import load_object
 
     row = {"object": name, "hand": hand, "seed": seed}
     try:
-        pipeline = _pipeline(hand, seed)
+        pipeline = _pipeline(hand, seed, grasps)
         start = time.perf_counter()
         result = pipeline.run(load_object(path))
         row["total_s"] = time.perf_counter() - start
@@ -120,6 +120,13 @@ def main(argv=None) -> int:
         help="pipeline seeds: every object is run once per seed (a randomized search: one seed moves results by ±2 "
         "objects)",
     )
+    ap.add_argument(
+        "--grasps",
+        type=int,
+        default=1,
+        help="hand grasps the placer finds per run (rlg's own default is 5; 1 keeps the table comparable with the "
+        "first runs and a third as long)",
+    )
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args(argv)
     from gbc_framework.examples import EXAMPLES, make_example
@@ -136,7 +143,7 @@ def main(argv=None) -> int:
     shared = Path(args.shared)
     if shared.is_dir():
         objects += [(p.stem, str(p)) for p in sorted(shared.glob("*.ply"))]
-    jobs = [(h, n, p, seed) for h in args.hands for n, p in objects for seed in args.seeds]
+    jobs = [(h, n, p, seed, args.grasps) for h in args.hands for n, p in objects for seed in args.seeds]
     start = time.perf_counter()
     with mp.get_context("spawn").Pool(args.workers) as pool:
         rows = pool.map(run_one, jobs, chunksize=1)
@@ -193,7 +200,7 @@ def main(argv=None) -> int:
             f"{len(objects)} objects ({len(GENERATED)} generated + "
             f"{len(objects) - len(GENERATED)} from ../shared), full pipeline (curvature → superquadric → "
             f"{default_selector()} → prop1 "
-            "→ rlg → ompl), "
+            f"→ rlg → ompl), {args.grasps} hand grasp(s) per run, "
             f"{args.workers} worker processes, one BLAS/torch thread each; seeds {', '.join(map(str, args.seeds))} "
             f"(counts are over object × seed runs; the per-object table shows seed {first}); wall {wall:.0f} s.",
             "",

@@ -69,6 +69,29 @@ def test_the_listwise_model_learns_a_rule_and_generalises_to_new_objects():
         assert w.probabilities(test_x[0]).sum() == pytest.approx(1.0)
 
 
+def test_the_model_fits_any_number_of_features():
+    """Feature variants (benchmarks/selection_tried.py) train with extra columns: the layers follow the data."""
+    rng = np.random.default_rng(1)
+    feats = [rng.normal(size=(3, PART_FEATURES + 2)) for _ in range(40)]
+    targets = [np.eye(3)[int(np.argmax(x[:, -1]))] for x in feats]
+    w = fit_ranker(feats, targets, hidden=4, l2=0.1, members=2)
+    assert w.layers[0][0].shape == (PART_FEATURES + 2, 4)
+    assert np.mean([np.argmax(w.scores(x)) == np.argmax(t) for x, t in zip(feats, targets)]) > 0.9
+
+
+def test_templates_outside_the_catalogue_are_segmented_and_labelled_like_it():
+    """segment_catalogue_all(templates=...) (the tried extra templates) votes for the template's grasp part."""
+    from gbc_plugins.selectors.catalogue import TEMPLATES
+    from gbc_plugins.selectors.labelled import segment_catalogue, segment_catalogue_all
+
+    mug = TEMPLATES["mug"]
+    (seg,) = segment_catalogue_all(variants=1, templates=(mug,))
+    assert seg.item.family == "mug" and seg.item.source == "catalogue"
+    assert max(seg.votes) == 7.0 and ("handle",) in [seg.covers[k] for k in np.flatnonzero(seg.votes)]
+    same = segment_catalogue(0, 0)  # the catalogue's own first template is the mug: the same object
+    assert np.array_equal(same.face_labels, seg.face_labels)
+
+
 def test_training_is_deterministic_and_weights_round_trip(tmp_path):
     rng = np.random.default_rng(1)
     data = [

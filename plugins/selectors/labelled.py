@@ -24,7 +24,7 @@ from gbc_framework.pipeline import Pipeline
 from gbc_framework.records import ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
 
-from .catalogue import CATALOGUE
+from .catalogue import CATALOGUE, Template
 from .catalogue_objects import place_parts, placed_mesh
 from .realistic import default_stages, face_parts
 
@@ -148,11 +148,13 @@ def segment_all(
     return _map(_segment_job, [(item, seed, pipeline_config) for item in items for seed in seeds], workers)
 
 
-def segment_catalogue(template_index: int, variant: int, seed: int = 0) -> SegmentedObject:
-    """A catalogue object (:mod:`.catalogue`) meshed, segmented and fitted by the default stages;
-    a part earns 7 votes when it lies mostly on one of the template's grasp parts, else 0."""
+def segment_catalogue(
+    template_index: int, variant: int, seed: int = 0, templates: Sequence[Template] = CATALOGUE
+) -> SegmentedObject:
+    """A catalogue object (:mod:`.catalogue`, or ``templates``) meshed, segmented and fitted by the
+    default stages; a part earns 7 votes when it lies mostly on one of the template's grasp parts."""
 
-    template = CATALOGUE[template_index]
+    template = templates[template_index]
     rng = np.random.default_rng([seed, template_index, variant])
     placed = place_parts(template, rng)
     obj = object_from_mesh(placed_mesh(placed, 40, 64), source=f"catalogue/{template.name}-{variant}", bodies="all")
@@ -183,13 +185,16 @@ def segment_catalogue(template_index: int, variant: int, seed: int = 0) -> Segme
     return SegmentedObject(item, seed, obj, np.asarray(seg.face_labels), parts, prims, np.array(votes), tuple(covers))
 
 
-def _catalogue_job(job: tuple[int, int, int]) -> SegmentedObject:
+def _catalogue_job(job: tuple) -> SegmentedObject:
     return segment_catalogue(*job)
 
 
-def segment_catalogue_all(workers: int = 1, variants: int = 3, seed: int = 0) -> list[SegmentedObject]:
+def segment_catalogue_all(
+    workers: int = 1, variants: int = 3, seed: int = 0, templates: Sequence[Template] = CATALOGUE
+) -> list[SegmentedObject]:
     """:func:`segment_catalogue` for every template and ``variants`` variants of each."""
-    return _map(_catalogue_job, [(t, v, seed) for t in range(len(CATALOGUE)) for v in range(variants)], workers)
+    jobs = [(t, v, seed, tuple(templates)) for t in range(len(templates)) for v in range(variants)]
+    return _map(_catalogue_job, jobs, workers)
 
 
 def _map(fn, jobs: list, workers: int) -> list:

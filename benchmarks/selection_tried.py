@@ -1,0 +1,361 @@
+"""Variants of the ``ranker`` that were tried and not shipped (issue 21), under the grouped
+cross-validation of ``selection_cv.py``: more catalogue templates, extra features, more members,
+bagging, other training seeds. The log of what did not work, reproducible.
+
+    .venv/bin/python benchmarks/selection_tried.py ../shared/data/objects/labels.json \
+        ../shared/data/objects2/labels.json [--write]
+
+The segments are selection_cv.py's (cached in build/selection-cv/); the extra templates below are
+segmented like the catalogue and cached there too. Each variant is trained with training seeds 0
+and 1 (the members' random starts): the spread between them is the noise a variant must beat.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from collections import Counter  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Callable  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from gbc_plugins.selectors.catalogue import PartSpec, Template  # noqa: E402
+from gbc_plugins.selectors.labelled import read_labels, segment_all, segment_catalogue_all  # noqa: E402
+from gbc_plugins.selectors.part_features import FINGER_GRIP, HAND_WIDTH, NAMES  # noqa: E402
+from gbc_plugins.selectors.ranker_model import RankerWeights, fit_ranker, load_weights  # noqa: E402
+from gbc_plugins.selectors.ranker_training import (  # noqa: E402
+    SHIPPED,
+    Featurised,
+    TrainingSettings,
+    featurise,
+    train_from_featurised,
+)
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from results_file import publish  # noqa: E402
+from selection_cv import (  # noqa: E402
+    BASELINES,
+    SEEDS,
+    baseline_choices,
+    cached,
+    catalogue_key,
+    folds,
+    pct,
+    source_key,
+    tally,
+)
+
+SCHEMES = ("family-5fold", "leave-one-family-out", "leave-one-source-out")
+TRAINING_SEEDS = (0, 1)
+
+
+def _p(name: str, kind: str, a1, a3, a2=None, attach: str = "main") -> PartSpec:
+    return PartSpec(name, kind, a1, a2, a3, attach)
+
+
+EXTRA_TEMPLATES: tuple[Template, ...] = (
+    Template(
+        "knob",
+        (
+            _p("plate", "cylinder", (0.02, 0.03), (0.002, 0.004)),
+            _p("stem", "cylinder", (0.004, 0.007), (0.006, 0.012), attach="top"),
+            _p("knob", "sphere", (0.01, 0.018), (0.008, 0.014), attach="top"),
+        ),
+        ("knob",),
+    ),
+    Template(
+        "lidded_teapot",
+        (
+            _p("body", "sphere", (0.07, 0.09), (0.06, 0.08)),
+            _p("handle", "bent_cylinder", (0.006, 0.01), (0.05, 0.07), attach="side"),
+            _p("spout", "tapered_cylinder", (0.008, 0.012), (0.04, 0.06), attach="opposite"),
+            _p("lid", "cylinder", (0.03, 0.045), (0.005, 0.01), attach="top"),
+            _p("lid_knob", "sphere", (0.008, 0.012), (0.006, 0.01), attach="top"),
+        ),
+        ("handle",),
+    ),
+    Template(
+        "toy_car",
+        (
+            _p("body", "box", (0.04, 0.06), (0.015, 0.025), a2=(0.02, 0.03)),
+            _p("wheel", "cylinder", (0.01, 0.015), (0.004, 0.008), attach="side"),
+            _p("wheel2", "cylinder", (0.01, 0.015), (0.004, 0.008), attach="opposite"),
+        ),
+        ("body",),
+    ),
+    Template(
+        "padlock",
+        (
+            _p("body", "box", (0.02, 0.03), (0.02, 0.03), a2=(0.008, 0.013)),
+            _p("shackle", "bent_cylinder", (0.003, 0.005), (0.025, 0.04), attach="top"),
+        ),
+        ("body",),
+    ),
+    Template(
+        "drill",
+        (
+            _p("body", "cylinder", (0.025, 0.035), (0.07, 0.1)),
+            _p("grip", "box", (0.015, 0.02), (0.045, 0.06), a2=(0.012, 0.016), attach="side"),
+            _p("chuck", "tapered_cylinder", (0.01, 0.015), (0.015, 0.025), attach="top"),
+        ),
+        ("grip",),
+    ),
+    Template(
+        "casserole",
+        (
+            _p("body", "cylinder", (0.08, 0.11), (0.04, 0.06)),
+            _p("handle", "bent_box", (0.006, 0.01), (0.02, 0.03), a2=(0.004, 0.006), attach="side"),
+            _p("handle2", "bent_box", (0.006, 0.01), (0.02, 0.03), a2=(0.004, 0.006), attach="opposite"),
+            _p("lid_knob", "sphere", (0.012, 0.018), (0.01, 0.015), attach="top"),
+        ),
+        ("handle", "handle2"),
+    ),
+    Template(
+        "hair_dryer",
+        (
+            _p("body", "cylinder", (0.03, 0.04), (0.07, 0.1)),
+            _p("handle", "cylinder", (0.013, 0.018), (0.05, 0.07), attach="side"),
+            _p("nozzle", "tapered_cylinder", (0.02, 0.03), (0.02, 0.03), attach="top"),
+        ),
+        ("handle",),
+    ),
+    Template(
+        "wrench",
+        (
+            _p("handle", "box", (0.007, 0.01), (0.06, 0.09), a2=(0.003, 0.005)),
+            _p("jaw", "bent_box", (0.006, 0.009), (0.012, 0.02), a2=(0.003, 0.005), attach="top"),
+        ),
+        ("handle",),
+    ),
+    Template(
+        "mallet",
+        (
+            _p("handle", "cylinder", (0.01, 0.014), (0.1, 0.14)),
+            _p("head", "cylinder", (0.025, 0.035), (0.04, 0.06), attach="across"),
+        ),
+        ("handle",),
+    ),
+    Template(
+        "handsaw",
+        (
+            _p("blade", "box", (0.04, 0.06), (0.12, 0.2), a2=(0.0005, 0.001)),
+            _p("handle", "box", (0.012, 0.018), (0.04, 0.055), a2=(0.01, 0.014), attach="bottom"),
+        ),
+        ("handle",),
+    ),
+    Template(
+        "rolling_pin",
+        (
+            _p("roller", "cylinder", (0.02, 0.03), (0.1, 0.15)),
+            _p("grip", "cylinder", (0.008, 0.012), (0.03, 0.045), attach="top"),
+            _p("grip2", "cylinder", (0.008, 0.012), (0.03, 0.045), attach="bottom"),
+        ),
+        ("grip", "grip2"),
+    ),
+    Template(
+        "iron",
+        (
+            _p("body", "tapered_box", (0.05, 0.06), (0.02, 0.03), a2=(0.03, 0.04)),
+            _p("handle", "bent_cylinder", (0.01, 0.014), (0.05, 0.07), attach="top"),
+        ),
+        ("handle",),
+    ),
+    Template(
+        "rattle",
+        (
+            _p("handle", "cylinder", (0.006, 0.009), (0.04, 0.06)),
+            _p("ball", "sphere", (0.02, 0.03), (0.02, 0.03), attach="top"),
+        ),
+        ("handle",),
+    ),
+    Template(
+        "microphone",
+        (
+            _p("handle", "tapered_cylinder", (0.015, 0.02), (0.07, 0.09)),
+            _p("head", "sphere", (0.022, 0.028), (0.022, 0.028), attach="top"),
+        ),
+        ("handle",),
+    ),
+)
+"""Templates for families the development objects lack (several named by issue 21's failures)."""
+NAMED_FAMILIES = ("knob", "lidded_teapot", "toy_car", "padlock", "drill")
+"""The extra templates for the families issue 21's failures name."""
+
+COLUMN = {n: k for k, n in enumerate(NAMES)}
+Transform = Callable[[np.ndarray], np.ndarray]
+
+
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    return 1.0 / (1.0 + np.exp(-z))
+
+
+def _window(x: np.ndarray, lo: float, hi: float, width: float = 0.15) -> np.ndarray:
+    """≈ 1 for lo < x < hi, ≈ 0 outside (smooth in log x)."""
+    return _sigmoid((np.log(x) - np.log(lo)) / width) * _sigmoid((np.log(hi) - np.log(x)) / width)
+
+
+def relative_sizes(x: np.ndarray) -> np.ndarray:
+    """Each part's log length, width and thickness against the object's largest (0 for the largest)."""
+    cols = [COLUMN[c] for c in ("log_width", "log_thickness", "log_length")]
+    return x[:, cols] - x[:, cols].max(axis=0)
+
+
+def power_grasp_fit(x: np.ndarray) -> np.ndarray:
+    """≈ 1 when a hand could wrap the part: cross-section 1.5–7 cm by 1–7 cm, at least 6 cm long."""
+    length = HAND_WIDTH * np.exp(x[:, COLUMN["log_length"]])
+    width = 2 * FINGER_GRIP * np.exp(x[:, COLUMN["log_width"]])
+    thickness = 2 * FINGER_GRIP * np.exp(x[:, COLUMN["log_thickness"]])
+    fit = _window(width, 0.015, 0.07) * _window(thickness, 0.01, 0.07) * _sigmoid(np.log(length / 0.06) / 0.15)
+    return fit[:, None]
+
+
+def with_columns(feats: list[Featurised], extra: Transform | None) -> list[Featurised]:
+    if extra is None:
+        return feats
+    return [dataclasses.replace(f, features=np.column_stack([f.features, extra(f.features)])) for f in feats]
+
+
+def bagged(data: list[Featurised], settings: TrainingSettings, members: int) -> RankerWeights:
+    """Members trained on bootstrap resamples of the real families and of the templates (the
+    standardisation is the same for all: resampling only reweights the loss)."""
+    usable = [d for d in data if d.votes.sum() > 0]
+    real = [d for d in usable if d.source != "catalogue"]
+    synthetic = [d for d in usable if d.source == "catalogue"]
+    families, templates = sorted({d.family for d in real}), sorted({d.family for d in synthetic})
+    per_family = Counter(d.family for d in real)
+    groups = [d.features for d in real + synthetic]
+    targets = [d.votes / d.votes.sum() for d in real + synthetic]
+    rng = np.random.default_rng(settings.seed)
+    layers, first = [], None
+    for m in range(members):
+        drawn, drawn_t = Counter(rng.choice(families, len(families))), Counter(rng.choice(templates, len(templates)))
+        w_real = np.array([drawn[d.family] / per_family[d.family] for d in real], dtype=float)
+        w_syn = np.array([drawn_t[d.family] for d in synthetic], dtype=float)
+        weights = np.r_[w_real / w_real.sum(), settings.catalogue_weight * w_syn / w_syn.sum()] + 1e-9
+        model = fit_ranker(groups, targets, settings.hidden, settings.l2, 1, settings.seed * 1000 + m, weights)
+        first = first or model
+        layers.extend(model.layers)
+    return RankerWeights(first.mean, first.scale, tuple(layers), {})
+
+
+@dataclasses.dataclass(frozen=True)
+class Variant:
+    name: str
+    extra_templates: tuple[str, ...] = ()
+    columns: Transform | None = None
+    settings: TrainingSettings = SHIPPED
+    bagged_members: int = 0
+
+
+VARIANTS = (
+    Variant("shipped settings"),
+    Variant("+ all 14 extra templates (48 in all)", extra_templates=tuple(t.name for t in EXTRA_TEMPLATES)),
+    Variant("+ 5 templates of the families issue 21 names", extra_templates=NAMED_FAMILIES),
+    Variant("+ the knob template only", extra_templates=("knob",)),
+    Variant("+ sizes relative to the object's largest part", columns=relative_sizes),
+    Variant("+ a power-grasp fit of the part's size", columns=power_grasp_fit),
+    Variant("10 members", settings=dataclasses.replace(SHIPPED, members=10)),
+    Variant("10 members, L2 3", settings=dataclasses.replace(SHIPPED, members=10, l2=3.0)),
+    Variant("bagged: 10 members on bootstrap resamples of the families", bagged_members=10),
+)
+
+
+def choices(real, real_feats, extra_feats, variant: Variant, settings: TrainingSettings, scheme: str) -> list[int]:
+    out = [None] * len(real)
+    for test in folds(real, scheme):
+        train = [f for f, t in zip(real_feats, test) if not t] + list(extra_feats)
+        model = (
+            bagged(train, settings, variant.bagged_members)
+            if variant.bagged_members
+            else train_from_featurised(train, settings)
+        )
+        for k in np.flatnonzero(test):
+            out[k] = real_feats[k].labels[int(np.argmax(model.scores(real_feats[k].features)))]
+    return out
+
+
+def unseen_templates_table(extra, extra_feats: list[Featurised]) -> list[str]:
+    """The shipped ranker and the baselines on the extra templates' objects (which none of them saw):
+    per template, the variants on which the chosen part is one the template says people grasp."""
+    shipped = load_weights()
+    picked = {"`ranker` (shipped)": [f.labels[int(np.argmax(shipped.scores(f.features)))] for f in extra_feats]}
+    picked.update({f"`{name}`": baseline_choices(extra, name) for name in BASELINES})
+    lines = [
+        "",
+        "The shipped ranker and the baselines on the extra templates' objects (3 variants each, none of them trained "
+        "on these templates): variants on which the chosen segment lies mostly on the part people grasp.",
+        "",
+        "| template | " + " | ".join(picked) + " |",
+        "|---|" + "---:|" * len(picked),
+    ]
+    right = {
+        name: [s.votes[[p.label for p in s.parts].index(label)] > 0 for s, label in zip(extra, labels)]
+        for name, labels in picked.items()
+    }
+    for template in EXTRA_TEMPLATES:
+        rows = [k for k, s in enumerate(extra) if s.item.family == template.name]
+        lines.append(
+            f"| {template.name} | "
+            + " | ".join(f"{sum(ok[k] for k in rows)}/{len(rows)}" for ok in right.values())
+            + " |"
+        )
+    lines.append("| all | " + " | ".join(f"{sum(ok)}/{len(ok)}" for ok in right.values()) + " |")
+    return lines
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("labels", nargs="+", type=Path)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--write", action="store_true", help="write the table into benchmarks/RESULTS.md")
+    args = ap.parse_args(argv)
+    start = time.perf_counter()
+    items = read_labels(args.labels)
+    key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
+    real = cached("real", key, lambda: segment_all(items, SEEDS, args.workers))
+    catalogue = cached("catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(args.workers))
+    extra = cached(
+        "extra-templates",
+        source_key() + catalogue_key() + Path(__file__).read_text(),
+        lambda: segment_catalogue_all(args.workers, templates=EXTRA_TEMPLATES),
+    )
+    real_base, catalogue_base, extra_base = (featurise(s, SHIPPED) for s in (real, catalogue, extra))
+    lines = [
+        f"{len(items)} real objects × pipeline seeds {', '.join(map(str, SEEDS))}, as in the headline table; "
+        f"each cell is AO / CO most people / CO at least one in object-seeds (of 147 / 30 / 30), for training seeds "
+        f"{' and '.join(map(str, TRAINING_SEEDS))}.",
+        "",
+        "| variant | " + " | ".join(SCHEMES) + " |",
+        "|---|" + "---:|" * len(SCHEMES),
+    ]
+    for variant in VARIANTS:
+        r = with_columns(real_base, variant.columns)
+        c = with_columns(
+            catalogue_base + [f for f in extra_base if f.family in variant.extra_templates], variant.columns
+        )
+        cells = []
+        for scheme in SCHEMES:
+            runs = []
+            for seed in TRAINING_SEEDS:
+                t = tally(real, choices(real, r, c, variant, dataclasses.replace(variant.settings, seed=seed), scheme))
+                runs.append(f"{t['AO'][0]}/{t['MP'][0]}/{t['ALO'][0]}")
+            cells.append(", ".join(runs))
+        lines.append(f"| {variant.name} | " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    lines += unseen_templates_table(extra, extra_base)
+    shipped_row = tally(real, choices(real, real_base, catalogue_base, VARIANTS[0], SHIPPED, SCHEMES[0]))
+    lines += ["", f"The shipped settings' headline: AO {pct(shipped_row['AO'])}. ({time.perf_counter() - start:.0f} s)"]
+    command = f"Command: `.venv/bin/python benchmarks/selection_tried.py {' '.join(map(str, args.labels))} --write`."
+    publish("selection-tried", "\n".join(lines) + "\n", args.write, command)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
