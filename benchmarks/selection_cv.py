@@ -105,14 +105,45 @@ def folds(segs, scheme: str) -> list[np.ndarray]:
 
 def cross_validate(real, real_feats, extra_feats, settings: TrainingSettings, scheme: str) -> list[int]:
     """Each real object's choice by a model trained without its fold."""
-    choices = [None] * len(real)
+    return cross_validate_confidence(real, real_feats, extra_feats, settings, scheme)[0]
+
+
+def cross_validate_confidence(
+    real, real_feats, extra_feats, settings: TrainingSettings, scheme: str
+) -> tuple[list[int], list[float]]:
+    """Each real object's choice, and the probability the model gives it, by a model trained without its fold."""
+    choices, confidence = [None] * len(real), [0.0] * len(real)
     for test in folds(real, scheme):
         train = [f for f, t in zip(real_feats, test) if not t] + list(extra_feats)
         model = train_from_featurised(train, settings)
         for k in np.flatnonzero(test):
             f = real_feats[k]
-            choices[k] = f.labels[int(np.argmax(model.scores(f.features)))]
-    return choices
+            prob = model.probabilities(f.features)
+            choices[k] = f.labels[int(np.argmax(prob))]
+            confidence[k] = float(prob.max())
+    return choices, confidence
+
+
+CONFIDENCE_BINS = (0.0, 0.5, 0.8, 0.95, 1.0 + 1e-9)
+"""Bins of the chosen part's probability in the calibration table."""
+
+
+def calibration_lines(real, choices: list[int], confidence: list[float]) -> list[str]:
+    """How often the cross-validated choice is right (AO, or CO most people) per bin of its probability."""
+    lines = [
+        "",
+        "Calibration (family-5fold): how often the choice is right, by the probability the ranker gives it "
+        "(AO objects: AO; CO objects: most people), objects × seeds:",
+        "",
+        "| probability of the chosen part | object-seeds | right |",
+        "|---|---:|---:|",
+    ]
+    ok = [verdict(s, c)["AO" if s.item.entry["class"] == "AO" else "MP"] for s, c in zip(real, choices)]
+    for lo, hi in zip(CONFIDENCE_BINS[:-1], CONFIDENCE_BINS[1:]):
+        rows = [k for k, p in enumerate(confidence) if lo <= p < hi]
+        right = sum(ok[k] for k in rows)
+        lines.append(f"| {lo:.2f} to {min(hi, 1.0):.2f} | {len(rows)} | {pct((right, len(rows)))} |")
+    return lines
 
 
 def pct(cell: tuple[int, int]) -> str:
@@ -193,8 +224,10 @@ def main(argv=None) -> int:
             real, baseline_choices(real, name)
         )
     headline, by_family = None, {"`mlp`": baseline_choices(real, "mlp")}
+    calibration: list[str] = []
     for scheme in ("family-5fold", "leave-one-family-out", "leave-one-source-out"):
-        choices = cross_validate(real, real_feats, extra_feats, SHIPPED, scheme)
+        choices, confidence = cross_validate_confidence(real, real_feats, extra_feats, SHIPPED, scheme)
+        calibration = calibration or calibration_lines(real, choices, confidence)
         rows[f"**`ranker`, {scheme}**"] = tally(real, choices)
         headline = headline or rows[f"**`ranker`, {scheme}**"]
         by_family.setdefault("`ranker` (family-5fold)", choices)
@@ -223,6 +256,7 @@ def main(argv=None) -> int:
             f"/{len(members)}"
         )
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
+    lines += calibration
     lines += [
         "",
         "Training settings tried (grouped 5-fold by family; AO, MP, ALO):",
