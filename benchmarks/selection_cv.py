@@ -189,6 +189,14 @@ def catalogue_key() -> str:
     ).hexdigest()
 
 
+def segmented(items, workers: int) -> tuple[list, list]:
+    """The real objects (every pipeline seed) and the catalogue, segmented and fitted (cached)."""
+    key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
+    real = cached("real", key, lambda: segment_all(items, SEEDS, workers))
+    catalogue = cached("catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(workers))
+    return real, catalogue
+
+
 def choices_of(model, feats) -> list[int]:
     return [f.labels[int(np.argmax(model.scores(f.features)))] for f in feats]
 
@@ -201,9 +209,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     start = time.perf_counter()
     items = read_labels(args.labels)
-    key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
-    real = cached("real", key, lambda: segment_all(items, SEEDS, args.workers))
-    catalogue = cached("catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(args.workers))
+    real, catalogue = segmented(items, args.workers)
     real_feats, extra_feats = featurise(real, SHIPPED), featurise(catalogue, SHIPPED)
     families = Counter(i.family for i in items)
     head = [

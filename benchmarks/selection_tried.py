@@ -27,7 +27,7 @@ from typing import Callable  # noqa: E402
 import numpy as np  # noqa: E402
 
 from gbc_plugins.selectors.catalogue import PartSpec, Template  # noqa: E402
-from gbc_plugins.selectors.labelled import read_labels, segment_all, segment_catalogue_all  # noqa: E402
+from gbc_plugins.selectors.labelled import read_labels, segment_catalogue_all  # noqa: E402
 from gbc_plugins.selectors.part_features import FINGER_GRIP, HAND_WIDTH, NAMES  # noqa: E402
 from gbc_plugins.selectors.ranker_model import RankerWeights, fit_ranker, load_weights  # noqa: E402
 from gbc_plugins.selectors.ranker_training import (  # noqa: E402
@@ -48,6 +48,7 @@ from selection_cv import (  # noqa: E402
     catalogue_key,
     folds,
     pct,
+    segmented,
     source_key,
     tally,
 )
@@ -318,9 +319,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     start = time.perf_counter()
     items = read_labels(args.labels)
-    key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
-    real = cached("real", key, lambda: segment_all(items, SEEDS, args.workers))
-    catalogue = cached("catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(args.workers))
+    real, catalogue = segmented(items, args.workers)
     extra = cached(
         "extra-templates",
         source_key() + catalogue_key() + Path(__file__).read_text(),
