@@ -14,7 +14,15 @@ from gbc_framework.parts import parts_from_segmentation
 from gbc_framework.stages import RunContext
 from gbc_plugins.primitives.superquadric import SuperquadricFitter, SuperquadricParams
 from gbc_plugins.segmenters.curvature import CurvatureParams, CurvatureSegmenter
-from gbc_plugins.selectors.labelled import family_of, part_votes, read_labels, segment_labelled
+from gbc_plugins.selectors.catalogue import TEMPLATES
+from gbc_plugins.selectors.labelled import (
+    family_of,
+    part_votes,
+    read_labels,
+    segment_catalogue,
+    segment_catalogue_all,
+    segment_labelled,
+)
 from gbc_plugins.selectors.part_features import NAMES, PART_FEATURES, attachment
 from gbc_plugins.selectors.ranker import RankerParams, RankerSelector
 from gbc_plugins.selectors.ranker_model import fit_ranker, load_weights
@@ -81,9 +89,6 @@ def test_the_model_fits_any_number_of_features():
 
 def test_templates_outside_the_catalogue_are_segmented_and_labelled_like_it():
     """segment_catalogue_all(templates=...) (the tried extra templates) votes for the template's grasp part."""
-    from gbc_plugins.selectors.catalogue import TEMPLATES
-    from gbc_plugins.selectors.labelled import segment_catalogue, segment_catalogue_all
-
     mug = TEMPLATES["mug"]
     (seg,) = segment_catalogue_all(variants=1, templates=(mug,))
     assert seg.item.family == "mug" and seg.item.source == "catalogue"
