@@ -61,6 +61,11 @@ def verdict(seg, label: int) -> dict[str, bool]:
     return score(seg.item.entry, list(seg.covers[[p.label for p in seg.parts].index(label)]))
 
 
+def right(seg, label: int) -> bool:
+    """Whether choosing part ``label`` counts: AO for an AO object, most people's part for a CO one."""
+    return verdict(seg, label)["AO" if seg.item.entry["class"] == "AO" else "MP"]
+
+
 def tally(segs, choices) -> dict[str, tuple[int, int]]:
     """(successes, trials) of AO, MP, ALO."""
     out = {"AO": [0, 0], "MP": [0, 0], "ALO": [0, 0]}
@@ -103,19 +108,21 @@ def folds(segs, scheme: str) -> list[np.ndarray]:
     return [np.array([key(s) == g for s in segs]) for g in sorted({key(s) for s in segs})]
 
 
-def cross_validate(real, real_feats, extra_feats, settings: TrainingSettings, scheme: str) -> list[int]:
+def cross_validate(
+    real, real_feats, extra_feats, settings: TrainingSettings, scheme: str, train=train_from_featurised
+) -> list[int]:
     """Each real object's choice by a model trained without its fold."""
-    return cross_validate_confidence(real, real_feats, extra_feats, settings, scheme)[0]
+    return cross_validate_confidence(real, real_feats, extra_feats, settings, scheme, train)[0]
 
 
 def cross_validate_confidence(
-    real, real_feats, extra_feats, settings: TrainingSettings, scheme: str
+    real, real_feats, extra_feats, settings: TrainingSettings, scheme: str, train=train_from_featurised
 ) -> tuple[list[int], list[float]]:
-    """Each real object's choice, and the probability the model gives it, by a model trained without its fold."""
+    """Each real object's choice, and the probability the model gives it, by a model trained without
+    its fold; ``train(data, settings)`` fits the model (the shipped training by default)."""
     choices, confidence = [None] * len(real), [0.0] * len(real)
     for test in folds(real, scheme):
-        train = [f for f, t in zip(real_feats, test) if not t] + list(extra_feats)
-        model = train_from_featurised(train, settings)
+        model = train([f for f, t in zip(real_feats, test) if not t] + list(extra_feats), settings)
         for k in np.flatnonzero(test):
             f = real_feats[k]
             prob = model.probabilities(f.features)
@@ -138,11 +145,11 @@ def calibration_lines(real, choices: list[int], confidence: list[float]) -> list
         "| probability of the chosen part | object-seeds | right |",
         "|---|---:|---:|",
     ]
-    ok = [verdict(s, c)["AO" if s.item.entry["class"] == "AO" else "MP"] for s, c in zip(real, choices)]
+    ok = [right(s, c) for s, c in zip(real, choices)]
     for lo, hi in zip(CONFIDENCE_BINS[:-1], CONFIDENCE_BINS[1:]):
         rows = [k for k, p in enumerate(confidence) if lo <= p < hi]
-        right = sum(ok[k] for k in rows)
-        lines.append(f"| {lo:.2f} to {min(hi, 1.0):.2f} | {len(rows)} | {pct((right, len(rows)))} |")
+        hits = sum(ok[k] for k in rows)
+        lines.append(f"| {lo:.2f} to {min(hi, 1.0):.2f} | {len(rows)} | {pct((hits, len(rows)))} |")
     return lines
 
 
@@ -230,10 +237,10 @@ def main(argv=None) -> int:
             real, baseline_choices(real, name)
         )
     headline, by_family = None, {"`mlp`": baseline_choices(real, "mlp")}
-    calibration: list[str] = []
     for scheme in ("family-5fold", "leave-one-family-out", "leave-one-source-out"):
         choices, confidence = cross_validate_confidence(real, real_feats, extra_feats, SHIPPED, scheme)
-        calibration = calibration or calibration_lines(real, choices, confidence)
+        if scheme == "family-5fold":
+            calibration = calibration_lines(real, choices, confidence)
         rows[f"**`ranker`, {scheme}**"] = tally(real, choices)
         headline = headline or rows[f"**`ranker`, {scheme}**"]
         by_family.setdefault("`ranker` (family-5fold)", choices)
@@ -253,9 +260,7 @@ def main(argv=None) -> int:
         members = [k for k, s in enumerate(real) if s.item.family == family]
         cells = []
         for choices in by_family.values():
-            ok = sum(
-                verdict(real[k], choices[k])["AO" if real[k].item.entry["class"] == "AO" else "MP"] for k in members
-            )
+            ok = sum(right(real[k], choices[k]) for k in members)
             cells.append(f"{ok}/{len(members)}")
         cells.append(
             f"{sum(real[k].votes.max() == max(p['votes'] for p in real[k].item.entry['parts']) for k in members)}"

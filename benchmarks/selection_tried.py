@@ -36,6 +36,7 @@ from gbc_plugins.selectors.ranker_training import (  # noqa: E402
     TrainingSettings,
     featurise,
     train_from_featurised,
+    training_set,
 )
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -46,7 +47,7 @@ from selection_cv import (  # noqa: E402
     baseline_choices,
     cached,
     catalogue_key,
-    folds,
+    cross_validate,
     pct,
     segmented,
     source_key,
@@ -224,23 +225,21 @@ def with_columns(feats: list[Featurised], extra: Transform | None) -> list[Featu
 
 
 def bagged(data: list[Featurised], settings: TrainingSettings, members: int) -> RankerWeights:
-    """Members trained on bootstrap resamples of the real families and of the templates (the
-    standardisation is the same for all: resampling only reweights the loss)."""
-    usable = [d for d in data if d.votes.sum() > 0]
-    real = [d for d in usable if d.source != "catalogue"]
-    synthetic = [d for d in usable if d.source == "catalogue"]
-    families, templates = sorted({d.family for d in real}), sorted({d.family for d in synthetic})
-    per_family = Counter(d.family for d in real)
-    groups = [d.features for d in real + synthetic]
-    targets = [d.votes / d.votes.sum() for d in real + synthetic]
+    """Members trained on bootstrap resamples of the real families and of the templates: each draw
+    reweights the shipped training's loss (the standardisation is the same for every member)."""
+    t = training_set(data, settings)
     rng = np.random.default_rng(settings.seed)
     layers, first = [], None
     for m in range(members):
-        drawn, drawn_t = Counter(rng.choice(families, len(families))), Counter(rng.choice(templates, len(templates)))
-        w_real = np.array([drawn[d.family] / per_family[d.family] for d in real], dtype=float)
-        w_syn = np.array([drawn_t[d.family] for d in synthetic], dtype=float)
-        weights = np.r_[w_real / w_real.sum(), settings.catalogue_weight * w_syn / w_syn.sum()] + 1e-9
-        model = fit_ranker(groups, targets, settings.hidden, settings.l2, 1, settings.seed * 1000 + m, weights)
+        counts = np.zeros(len(t.families))
+        for part in (~t.synthetic, t.synthetic):
+            names = sorted({f for f, p in zip(t.families, part) if p})
+            drawn = Counter(rng.choice(names, len(names)))
+            counts[part] = [drawn[f] for f, p in zip(t.families, part) if p]
+        weights = t.weights * counts
+        for part in (~t.synthetic, t.synthetic):  # each part keeps its total weight
+            weights[part] *= t.weights[part].sum() / max(weights[part].sum(), 1e-12)
+        model = fit_ranker(t.groups, t.targets, settings.hidden, settings.l2, 1, settings.seed * 1000 + m, weights)
         first = first or model
         layers.extend(model.layers)
     return RankerWeights(first.mean, first.scale, tuple(layers), {})
@@ -268,18 +267,11 @@ VARIANTS = (
 )
 
 
-def choices(real, real_feats, extra_feats, variant: Variant, settings: TrainingSettings, scheme: str) -> list[int]:
-    out = [None] * len(real)
-    for test in folds(real, scheme):
-        train = [f for f, t in zip(real_feats, test) if not t] + list(extra_feats)
-        model = (
-            bagged(train, settings, variant.bagged_members)
-            if variant.bagged_members
-            else train_from_featurised(train, settings)
-        )
-        for k in np.flatnonzero(test):
-            out[k] = real_feats[k].labels[int(np.argmax(model.scores(real_feats[k].features)))]
-    return out
+def trainer(variant: Variant):
+    """``train(data, settings)`` for the variant (cross_validate's hook)."""
+    if variant.bagged_members:
+        return lambda data, settings: bagged(data, settings, variant.bagged_members)
+    return train_from_featurised
 
 
 def unseen_templates_table(extra, extra_feats: list[Featurised]) -> list[str]:
@@ -334,6 +326,7 @@ def main(argv=None) -> int:
         "| variant | " + " | ".join(SCHEMES) + " |",
         "|---|" + "---:|" * len(SCHEMES),
     ]
+    headline = None  # the first cell: the shipped settings, family-5fold, training seed 0
     for variant in VARIANTS:
         r = with_columns(real_base, variant.columns)
         c = with_columns(
@@ -343,14 +336,15 @@ def main(argv=None) -> int:
         for scheme in SCHEMES:
             runs = []
             for seed in TRAINING_SEEDS:
-                t = tally(real, choices(real, r, c, variant, dataclasses.replace(variant.settings, seed=seed), scheme))
+                settings = dataclasses.replace(variant.settings, seed=seed)
+                t = tally(real, cross_validate(real, r, c, settings, scheme, trainer(variant)))
+                headline = headline or t
                 runs.append(f"{t['AO'][0]}/{t['MP'][0]}/{t['ALO'][0]}")
             cells.append(", ".join(runs))
         lines.append(f"| {variant.name} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
     lines += unseen_templates_table(extra, extra_base)
-    shipped_row = tally(real, choices(real, real_base, catalogue_base, VARIANTS[0], SHIPPED, SCHEMES[0]))
-    lines += ["", f"The shipped settings' headline: AO {pct(shipped_row['AO'])}. ({time.perf_counter() - start:.0f} s)"]
+    lines += ["", f"The shipped settings' headline: AO {pct(headline['AO'])}. ({time.perf_counter() - start:.0f} s)"]
     command = f"Command: `.venv/bin/python benchmarks/selection_tried.py {' '.join(map(str, args.labels))} --write`."
     publish("selection-tried", "\n".join(lines) + "\n", args.write, command)
     return 0

@@ -67,8 +67,21 @@ def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> li
     return out
 
 
-def train_from_featurised(data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
-    """Fit on the objects some competing part of which earns votes; weights per TrainingSettings."""
+@dataclass(frozen=True, eq=False)
+class TrainingSet:
+    """What the model is fitted on: per object, its parts' features, vote shares, weight in the loss
+    and family; real objects first, then the catalogue's."""
+
+    groups: list[np.ndarray]
+    targets: list[np.ndarray]
+    weights: np.ndarray
+    families: list[str]
+    synthetic: np.ndarray
+
+
+def training_set(data: Sequence[Featurised], settings: TrainingSettings) -> TrainingSet:
+    """The objects some competing part of which earns votes, weighted per TrainingSettings: the real
+    ones sum to 1 (each family alike when balanced), the catalogue's to ``catalogue_weight``."""
     usable = [d for d in data if d.votes.sum() > 0]
     real = [d for d in usable if d.source != "catalogue"]
     synthetic = [d for d in usable if d.source == "catalogue"]
@@ -76,10 +89,19 @@ def train_from_featurised(data: Sequence[Featurised], settings: TrainingSettings
     w_real = np.array([1.0 / per_family[d.family] if settings.balance_families else 1.0 for d in real])
     w_real = w_real / max(w_real.sum(), 1e-12)
     w_syn = np.full(len(synthetic), settings.catalogue_weight / max(len(synthetic), 1))
-    groups = [d.features for d in real + synthetic]
-    targets = [d.votes / d.votes.sum() for d in real + synthetic]
-    weights = np.r_[w_real, w_syn]
-    return fit_ranker(groups, targets, settings.hidden, settings.l2, settings.members, settings.seed, weights)
+    return TrainingSet(
+        [d.features for d in real + synthetic],
+        [d.votes / d.votes.sum() for d in real + synthetic],
+        np.r_[w_real, w_syn],
+        [d.family for d in real + synthetic],
+        np.r_[np.zeros(len(real), dtype=bool), np.ones(len(synthetic), dtype=bool)],
+    )
+
+
+def train_from_featurised(data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
+    """Fit on the objects some competing part of which earns votes; weights per TrainingSettings."""
+    t = training_set(data, settings)
+    return fit_ranker(t.groups, t.targets, settings.hidden, settings.l2, settings.members, settings.seed, t.weights)
 
 
 SHIPPED = TrainingSettings(hidden=4, members=3, l2=1.0, catalogue_weight=1.0)
