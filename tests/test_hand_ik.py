@@ -1,4 +1,4 @@
-"""Batched fingertip IK with pytorch-kinematics Jacobians and coupled DOFs."""
+"""Batched fingertip IK with geometric Jacobians and coupled DOFs."""
 
 from __future__ import annotations
 

@@ -1,11 +1,11 @@
 """Hands given by Denavit–Hartenberg tables (:class:`HandSpec`), as published kinematic figures give
 them, turned into the URDF model every hand goes through.
 
-A :class:`HandSpec` is turned into URDF text (:func:`hand_urdf`) that pytorch-kinematics loads;
+A :class:`HandSpec` is turned into URDF text (:func:`hand_urdf`) that :class:`.UrdfHand` loads;
 joint k of a finger has ``origin = Post_{k-1} · Rz(offset_k)``, axis z, where
 ``Post_k = Tz(d_k) · Tx(a_k) · Rx(alpha_k)`` and ``Post_{-1}`` is the finger's base transform. A URDF
-joint's value is ``ratio · q[dof]``: couplings (the DLR DIP joint) are driven by :func:`joint_values`,
-since pytorch-kinematics ignores ``<mimic>``. Units: metres and radians.
+joint's value is ``ratio · q[dof]``: couplings (the DLR DIP joint) are driven by :func:`joint_values`.
+Units: metres and radians.
 """
 
 from __future__ import annotations
@@ -205,7 +205,7 @@ def joint_values(spec: HandSpec, q: np.ndarray) -> dict[str, float]:
 
 
 class HandKinematics:
-    """Fingertips of a DH hand through its URDF model (batched pytorch-kinematics FK, one thread)."""
+    """Fingertips of a DH hand through its URDF model (batched forward kinematics)."""
 
     def __init__(self, spec: HandSpec):
         self.spec = spec

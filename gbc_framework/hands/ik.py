@@ -1,6 +1,6 @@
 """Batched fingertip inverse kinematics: damped least squares on each finger's DOFs, with the
-finger's Jacobian from pytorch-kinematics and couplings folded in (J_dof = J_joints · ratios),
-joint limits enforced by projection after every step. Position only (the fingertip point).
+finger's geometric Jacobian from the joint axes of one forward-kinematics pass and couplings folded
+in (J_dof = J_joints · ratios), joint limits enforced by projection after every step.
 """
 
 from __future__ import annotations
@@ -27,33 +27,22 @@ class FingerIK:
     ``"tip"`` (the tip link's origin, the published fingertip)."""
 
     def __init__(self, hand, finger: str, point: str = "tip"):
-        import pytorch_kinematics as pk
-        import torch
-
-        torch.set_num_threads(1)
         if isinstance(hand, HandSpec):
             hand = UrdfHand(describe(hand))
         self.hand = hand
         self.finger = next(f for f in hand.fingers if f.name == finger)
-        self.chain = pk.SerialChain(
-            pk.build_chain_from_urdf(hand.desc.urdf), self.finger.tip_link, hand.desc.palm_link
-        ).to(dtype=torch.float64)
-        names = self.chain.get_joint_parameter_names()
-        rows = [hand.joint_names.index(n) for n in names]
         self.dofs = hand.finger_dofs(finger)
-        self.ratio = hand.ratio[rows][:, self.dofs]
-        self.offset = hand.offset[rows]
         self.lower, self.upper = hand.lower[self.dofs], hand.upper[self.dofs]
-        local = self.finger.pad_center if point == "pad" else np.zeros(3)
-        self._local = torch.tensor(local, dtype=torch.float64)
+        self._local = self.finger.pad_center if point == "pad" else np.zeros(3)
+        self._jacobian = FingerJacobian(hand, self.finger)
 
     def tip(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fingertip points (B, 3) and their Jacobians w.r.t. the finger's DOFs (B, 3, n)."""
-        import torch
-
-        th = torch.tensor(np.atleast_2d(q) @ self.ratio.T + self.offset, dtype=torch.float64)
-        jac, m = self.chain.jacobian(th, locations=self._local.expand(th.shape[0], 3), ret_eef_pose=True)
-        return m.numpy()[:, :3, 3], jac.numpy()[:, :3, :] @ self.ratio  # the pose returned is the tool point's
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        full = np.tile(self.hand.open_q, (len(q), 1))
+        full[:, self.dofs] = q
+        point, _, jac = self._jacobian(full, self._local)
+        return point, jac[:, :3, self.dofs]
 
     def solve(
         self,
@@ -133,6 +122,38 @@ def _exp_so3(w: np.ndarray) -> np.ndarray:
     return Rotation.from_rotvec(w.reshape(-1, 3)).as_matrix().reshape(w.shape[:-1] + (3, 3))
 
 
+class FingerJacobian:
+    """A point fixed in a finger's tip link: its position, the tip link's rotation and the geometric
+    Jacobian (B, 6, dofs) w.r.t. every DOF of the hand, in the palm frame, from one forward pass."""
+
+    def __init__(self, hand: UrdfHand, finger):
+        self.hand, self.finger = hand, finger
+        joints = [hand.joint_info[link] for link in reversed(hand.finger_links[finger.name]) if link in hand.joint_info]
+        self.links = [j[0] for j in joints]
+        self.axes = np.array([j[2] for j in joints]).reshape(-1, 3)
+        self.revolute = np.array([j[3] for j in joints], dtype=bool)
+        self.ratio = hand.ratio[[j[1] for j in joints]].reshape(len(joints), hand.dofs)
+
+    def frames_needed(self) -> list[str]:
+        return self.links + [self.finger.tip_link]
+
+    def __call__(
+        self, q: np.ndarray, local: np.ndarray, frames: dict[str, np.ndarray] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(point (B, 3), tip rotation (B, 3, 3), Jacobian (B, 6, dofs)) for DOF vectors (B, dofs)."""
+        m = frames if frames is not None else self.hand.frames(q, self.frames_needed())
+        tip = m[self.finger.tip_link]
+        point = tip[:, :3, :3] @ local + tip[:, :3, 3]
+        if not self.links:
+            return point, tip[:, :3, :3], np.zeros((len(point), 6, self.hand.dofs))
+        joint_frames = np.stack([m[link] for link in self.links])  # (J, B, 4, 4)
+        z = np.einsum("jbik,jk->jbi", joint_frames[:, :, :3, :3], self.axes)  # joint axes (J, B, 3)
+        lin = np.where(self.revolute[:, None, None], np.cross(z, point[None] - joint_frames[:, :, :3, 3]), z)
+        ang = np.where(self.revolute[:, None, None], z, 0.0)
+        cols = np.concatenate([lin, ang], axis=2)  # (J, B, 6)
+        return point, tip[:, :3, :3], np.einsum("jbc,jd->bcd", cols, self.ratio)
+
+
 class HandIK:
     """Closes the loop of several fingers on their contacts at once (the RLG step): damped least
     squares over every DOF of the hand plus a small wrist correction (translation and rotation),
@@ -141,54 +162,19 @@ class HandIK:
     the surface normal). Couplings and DOFs shared between fingers are handled by construction."""
 
     def __init__(self, hand, fingers: list[str]):
-        import torch
-
-        torch.set_num_threads(1)
         self.hand = hand
         self.fingers = [next(f for f in hand.fingers if f.name == name) for name in fingers]
-        self.joints = []  # per finger: (child link, joint row, axis in the child frame, revolute?) from palm to tip
-        for f in self.fingers:
-            chain = []
-            for link in reversed(hand.finger_links[f.name]):
-                joint = hand.joint_info.get(link)
-                if joint is not None:
-                    chain.append(joint)
-            self.joints.append(chain)
-        self._links = sorted(
-            {j[0] for chain in self.joints for j in chain} | {f.tip_link for f in self.fingers} | {hand.desc.palm_link}
-        )
-        self._indices = hand.chain.get_frame_indices(*self._links)
-        # per finger, its joints as arrays: link positions in self._links, axes, revolute mask, ratio rows
-        self._per_finger = []
-        for chain in self.joints:
-            links = np.array([self._links.index(j[0]) for j in chain], dtype=np.int64)
-            axes = np.array([j[2] for j in chain]).reshape(-1, 3)
-            revolute = np.array([j[3] for j in chain], dtype=bool)
-            ratio = hand.ratio[[j[1] for j in chain]].reshape(len(chain), hand.dofs)
-            self._per_finger.append((links, axes, revolute, ratio))
+        self._jacobians = [FingerJacobian(hand, f) for f in self.fingers]
+        self._links = sorted({n for j in self._jacobians for n in j.frames_needed()})
 
     def _fingers(self, q: np.ndarray):
         """Per finger: pad centres (B, 3), pad normals (B, 3), Jacobians (B, 6, dofs) in the palm frame,
         from one forward-kinematics pass of the whole hand (geometric Jacobian of each joint axis)."""
-        import torch
-
-        th = torch.tensor(self.hand.joint_vector(q), dtype=torch.float64)
-        frames = self.hand.chain.forward_kinematics(th, frame_indices=self._indices)
-        m = np.stack([frames[n].get_matrix().numpy() for n in self._links])  # (L, B, 4, 4)
-        palm = m[self._links.index(self.hand.desc.palm_link)]
-        if not np.allclose(palm, np.eye(4)):
-            m = np.linalg.inv(palm)[None] @ m
+        frames = self.hand.frames(q, self._links)
         out = []
-        for f, (links, axes, revolute, ratio) in zip(self.fingers, self._per_finger):
-            tip = m[self._links.index(f.tip_link)]
-            pc = tip[:, :3, :3] @ f.pad_center + tip[:, :3, 3]
-            pn = tip[:, :3, :3] @ f.pad_normal
-            frames_j = m[links]  # (J, B, 4, 4)
-            z = np.einsum("jbik,jk->jbi", frames_j[:, :, :3, :3], axes)  # joint axes (J, B, 3)
-            lin = np.where(revolute[:, None, None], np.cross(z, pc[None] - frames_j[:, :, :3, 3]), z)
-            ang = np.where(revolute[:, None, None], z, 0.0)
-            cols = np.concatenate([lin, ang], axis=2)  # (J, B, 6)
-            out.append((pc, pn, np.einsum("jbc,jd->bcd", cols, ratio)))
+        for f, jacobian in zip(self.fingers, self._jacobians):
+            pc, rot, jac = jacobian(q, f.pad_center, frames)
+            out.append((pc, rot @ f.pad_normal, jac))
         return out
 
     def solve(

@@ -1,5 +1,5 @@
 """Hands by name or description file -> a checked hand model, built once per process (URDF parse,
-pytorch-kinematics chains)."""
+kinematic tree, collision shapes)."""
 
 from __future__ import annotations
 

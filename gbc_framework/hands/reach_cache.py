@@ -20,8 +20,9 @@ from ..version import __version__, installed_versions
 from .urdf_model import UrdfHand
 from .workspace import ReachGrid, ReachMap, reach_maps
 
-CACHE_FORMAT = 1
-VERSIONED = ("numpy", "scipy", "torch", "pytorch-kinematics")
+CACHE_FORMAT = 2
+"""2: forward kinematics in numpy (:mod:`.kinematics`), which differs from pytorch-kinematics' in the last digits."""
+VERSIONED = ("numpy", "scipy")
 """Packages whose versions are part of the key: FK and sampling may differ in the last digits across them."""
 
 

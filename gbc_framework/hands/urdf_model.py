@@ -1,6 +1,6 @@
-"""A hand loaded from URDF text and its description: DOFs (couplings from ``<mimic>``, driven by our
-code since pytorch-kinematics ignores them), batched forward kinematics of every link with
-pytorch-kinematics, and the collision shapes of each link (from ``<collision>``) as coal geometry.
+"""A hand loaded from URDF text and its description: DOFs (couplings from ``<mimic>``), batched
+forward kinematics of every link (:mod:`.kinematics`, numpy), and the collision shapes of each link
+(from ``<collision>``) as coal geometry.
 """
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .description import FingerDescription, HandDescription, HandDescriptionError
+from .kinematics import KinematicsError, KinematicTree, joint_axis, origin_matrix
 
 ACTUATED = ("revolute", "prismatic", "continuous")
 
@@ -30,26 +30,10 @@ class CollisionShape:
     centre: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
-def origin_matrix(el: ET.Element | None) -> np.ndarray:
-    """The 4×4 pose of a URDF ``<origin xyz= rpy=>`` element (identity when there is none)."""
-    m = np.eye(4)
-    if el is None:
-        return m
-    xyz = [float(v) for v in el.get("xyz", "0 0 0").split()]
-    rpy = [float(v) for v in el.get("rpy", "0 0 0").split()]
-    m[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()
-    m[:3, 3] = xyz
-    return m
-
-
 class UrdfHand:
-    """Kinematics and collision geometry of one hand (float64, one torch thread)."""
+    """Kinematics and collision geometry of one hand."""
 
     def __init__(self, desc: HandDescription):
-        import pytorch_kinematics as pk
-        import torch
-
-        torch.set_num_threads(1)
         self.desc = desc
         self.name = desc.name
         where = desc.source
@@ -73,26 +57,27 @@ class UrdfHand:
         for link in [desc.palm_link] + [f.tip_link for f in desc.fingers]:
             if link not in self.links:
                 raise HandDescriptionError(f"{where}: link {link!r} named in the hand description is not in the URDF")
-        self.shapes = self._collision_shapes(where)  # before pytorch-kinematics: our messages name the element
+        self.shapes = self._collision_shapes(where)
         try:
-            self.chain = pk.build_chain_from_urdf(desc.urdf).to(dtype=torch.float64)
-        except Exception as exc:  # pk raises assorted errors on malformed files
+            self.kinematics = KinematicTree.from_urdf(root)
+        except KinematicsError as exc:
+            raise HandDescriptionError(f"{where}: URDF: {exc}") from exc
+        unreachable = sorted(
+            ({desc.palm_link} | {f.tip_link for f in desc.fingers} | {s.link for s in self.shapes})
+            - set(self.kinematics.links)
+        )
+        if unreachable:
             raise HandDescriptionError(
-                f"{where}: pytorch-kinematics cannot build the URDF: {type(exc).__name__}: {exc}"
-            ) from exc
-        self.joint_names: list[str] = list(self.chain.get_joint_parameter_names())
+                f"{where}: link {unreachable[0]!r} is not joined to the URDF's root link {self.kinematics.links[0]!r}"
+            )
+        self.joint_names: list[str] = list(self.kinematics.joint_names)
         self.joint_elements: dict[str, ET.Element] = joints
         """Every URDF ``<joint>`` element by name (fixed ones too), for tools that rebuild the tree."""
         self._child_to_joint = {el.find("child").get("link"): el for el in joints.values()}
         self.joint_info = {}  # child link -> (link, row in joint_names, unit axis in the child frame, revolute?)
         for name, el in joints.items():
             if el.get("type") in ACTUATED and name in self.joint_names:
-                axis_el = el.find("axis")
-                axis = np.array(
-                    [float(v) for v in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()]
-                )
-                if not np.linalg.norm(axis) > 0:
-                    raise HandDescriptionError(f"{where}: <joint name={name!r}>: zero <axis>")
+                axis = joint_axis(el)
                 child = el.find("child").get("link")
                 self.joint_info[child] = (
                     child,
@@ -252,7 +237,7 @@ class UrdfHand:
     # ------------------------------------------------------------------ kinematics
 
     def joint_vector(self, q: np.ndarray) -> np.ndarray:
-        """URDF joint values (B, J) in pytorch-kinematics order from DOF vectors (B, dofs)."""
+        """URDF joint values (B, J) in :attr:`joint_names` order from DOF vectors (B, dofs)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         if q.shape[1] != self.dofs:
             raise ValueError(f"{self.name} hand has {self.dofs} DOF, got {q.shape[1]}")
@@ -264,11 +249,11 @@ class UrdfHand:
 
     def link_poses(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """Poses (B, 4, 4) in the palm frame of the palm, fingertip and collision links."""
-        import torch
+        return self.frames(q, self._frame_names)
 
-        th = torch.tensor(self.joint_vector(q), dtype=torch.float64)
-        frames = self.chain.forward_kinematics(th)
-        out = {n: frames[n].get_matrix().numpy() for n in self._frame_names}
+    def frames(self, q: np.ndarray, links) -> dict[str, np.ndarray]:
+        """Poses (B, 4, 4) in the palm frame of these links for DOF vectors (B, dofs)."""
+        out = self.kinematics.forward(self.joint_vector(q), sorted(set(links) | {self.desc.palm_link}))
         palm = out[self.desc.palm_link]
         if not np.allclose(palm, np.eye(4)):
             inv = np.linalg.inv(palm)

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from gbc_framework.hands.urdf_model import origin_matrix
+from gbc_framework.hands.kinematics import origin_matrix
 
 from .pieces import ObjectBody
 

@@ -1,0 +1,149 @@
+"""Forward kinematics of a URDF joint tree in numpy: the pose of every link in the root link's frame
+for a batch of joint vectors. Torch-free, so a hand stage does not pay torch's import; tests check
+it against pytorch-kinematics on every built-in hand.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+FIXED, REVOLUTE, PRISMATIC = 0, 1, 2
+JOINT_KINDS = {"fixed": FIXED, "revolute": REVOLUTE, "continuous": REVOLUTE, "prismatic": PRISMATIC}
+
+
+class KinematicsError(ValueError):
+    """A URDF whose joints do not form one tree of supported joints."""
+
+
+def origin_matrix(el: ET.Element | None) -> np.ndarray:
+    """The 4×4 pose of a URDF ``<origin xyz= rpy=>`` element (identity when there is none)."""
+    m = np.eye(4)
+    if el is None:
+        return m
+    xyz = [float(v) for v in el.get("xyz", "0 0 0").split()]
+    rpy = [float(v) for v in el.get("rpy", "0 0 0").split()]
+    m[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()
+    m[:3, 3] = xyz
+    return m
+
+
+def joint_axis(el: ET.Element) -> np.ndarray:
+    """A joint's ``<axis xyz=>`` (the URDF default, x, when absent), not normalised."""
+    axis_el = el.find("axis")
+    return np.array([float(v) for v in (axis_el.get("xyz", "1 0 0") if axis_el is not None else "1 0 0").split()])
+
+
+@dataclass(frozen=True)
+class KinematicTree:
+    """Links in depth-first order from the root (a parent always before its children), each with its
+    parent, the joint origin that places it, its joint's unit axis and kind, and its column in the
+    joint vector (-1 for a fixed joint). Joint columns follow the same depth-first order."""
+
+    links: tuple[str, ...]
+    parent: tuple[int, ...]
+    origin: np.ndarray  # (L, 4, 4)
+    axis: np.ndarray  # (L, 3)
+    kind: tuple[int, ...]
+    column: tuple[int, ...]
+    joint_names: tuple[str, ...]
+
+    @classmethod
+    def from_urdf(cls, root: ET.Element) -> "KinematicTree":
+        """The tree of a parsed ``<robot>`` element; raises KinematicsError naming the joint at fault."""
+        children: dict[str, list[ET.Element]] = {}
+        child_links = set()
+        for el in root.findall("joint"):
+            name, kind = el.get("name"), el.get("type")
+            if kind not in JOINT_KINDS:
+                raise KinematicsError(f"<joint name={name!r}>: unsupported type {kind!r}")
+            child = el.find("child").get("link")
+            if child in child_links:
+                raise KinematicsError(f"<joint name={name!r}>: link {child!r} has two parent joints")
+            child_links.add(child)
+            children.setdefault(el.find("parent").get("link"), []).append(el)
+        link_names = [el.get("name") for el in root.findall("link")]
+        # the root is the parent of the first joint that is nobody's child, as pytorch-kinematics has it
+        roots = [el.find("parent").get("link") for el in root.findall("joint")]
+        roots = [n for n in roots if n not in child_links] or [n for n in link_names if n not in child_links]
+        if not roots:
+            raise KinematicsError("the joints form a loop: no root link")
+        links, parent, origin, axis, kind, column, joint_names = (
+            [roots[0]],
+            [-1],
+            [np.eye(4)],
+            [np.zeros(3)],
+            [0],
+            [-1],
+            [],
+        )
+
+        def visit(link: str, index: int, depth: int) -> None:
+            if depth > len(link_names):
+                raise KinematicsError("the joints form a loop")
+            for el in children.get(link, ()):
+                k = JOINT_KINDS[el.get("type")]
+                a = joint_axis(el)
+                if k != FIXED and not np.linalg.norm(a) > 0:
+                    raise KinematicsError(f"<joint name={el.get('name')!r}>: zero <axis>")
+                links.append(el.find("child").get("link"))
+                parent.append(index)
+                origin.append(origin_matrix(el.find("origin")))
+                axis.append(a / np.linalg.norm(a) if k != FIXED else np.zeros(3))
+                kind.append(k)
+                column.append(len(joint_names) if k != FIXED else -1)
+                if k != FIXED:
+                    joint_names.append(el.get("name"))
+                visit(links[-1], len(links) - 1, depth + 1)
+
+        visit(roots[0], 0, 0)
+        return cls(
+            tuple(links),
+            tuple(parent),
+            np.array(origin),
+            np.array(axis),
+            tuple(kind),
+            tuple(column),
+            tuple(joint_names),
+        )
+
+    def forward(self, joints: np.ndarray, wanted: Sequence[str] | None = None) -> dict[str, np.ndarray]:
+        """Poses (B, 4, 4) in the root frame of the ``wanted`` links (all by default) for joint
+        vectors (B, J) in :attr:`joint_names` order."""
+        q = np.atleast_2d(np.asarray(joints, dtype=float))
+        if q.shape[1] != len(self.joint_names):
+            raise ValueError(f"{len(self.joint_names)} joint values expected, got {q.shape[1]}")
+        index = {n: i for i, n in enumerate(self.links)}
+        wanted = self.links if wanted is None else wanted
+        needed = set()
+        for name in wanted:
+            i = index[name]
+            while i >= 0 and i not in needed:
+                needed.add(i)
+                i = self.parent[i]
+        b = len(q)
+        poses: dict[int, np.ndarray] = {}
+        for i in sorted(needed):  # depth-first order: a parent's pose is there before its children's
+            local = np.broadcast_to(self.origin[i], (b, 4, 4))
+            if self.kind[i] != FIXED:
+                local = local @ joint_motion(self.axis[i], q[:, self.column[i]], self.kind[i])
+            poses[i] = local if self.parent[i] < 0 else poses[self.parent[i]] @ local
+        return {name: np.array(poses[index[name]]) for name in wanted}
+
+
+def joint_motion(axis: np.ndarray, values: np.ndarray, kind: int) -> np.ndarray:
+    """(B, 4, 4) motions of one joint: a rotation about ``axis`` by each value (Rodrigues), or a
+    translation along it."""
+    out = np.tile(np.eye(4), (len(values), 1, 1))
+    if kind == PRISMATIC:
+        out[:, :3, 3] = values[:, None] * axis
+        return out
+    x, y, z = axis
+    cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    s, c = np.sin(values)[:, None, None], (1.0 - np.cos(values))[:, None, None]
+    out[:, :3, :3] += s * cross + c * (cross @ cross)
+    return out
