@@ -6,7 +6,7 @@ import numpy as np
 
 from gbc_framework.hands import reach_cache
 from gbc_framework.hands.loading import resolve_hand
-from gbc_framework.hands.workspace import reach_maps
+from gbc_framework.hands.workspace import finger_workspaces, meeting_point, reach_maps
 
 
 def _same(a, b):
@@ -51,3 +51,23 @@ def test_a_cache_folder_that_cannot_be_written_is_not_used(manager, tmp_path, mo
     monkeypatch.setenv("GBC_CACHE_DIR", str(blocker / "cache"))
     hand = resolve_hand("parallel_jaw", manager)
     _same(reach_cache.cached_reach_maps(hand, 2000, 1), reach_maps(hand, 2000, 1))
+
+
+def test_cached_workspaces_and_meeting_points_are_the_computed_ones(manager, tmp_path, monkeypatch):
+    monkeypatch.setenv("GBC_CACHE_DIR", str(tmp_path))
+    hand = resolve_hand("barrett", manager)
+    orders = [["finger1", "finger2", "thumb"], ["finger1", "thumb"]]
+    first = reach_cache.cached_hand_reach(hand, orders, 2000, 1)  # computed, then stored
+    (stored,) = tmp_path.glob("derived-barrett-*.json")
+    second = reach_cache.cached_hand_reach(hand, orders, 2000, 1)  # read back
+    fresh_ws, fresh_maps = finger_workspaces(hand), reach_maps(hand, 2000, 1)
+    for reach in (first, second):
+        assert reach.workspaces.fingers == fresh_ws.fingers and reach.workspaces.aperture == fresh_ws.aperture
+        assert np.array_equal(reach.workspaces.centres, fresh_ws.centres)
+        assert np.array_equal(reach.workspaces.radii, fresh_ws.radii)
+        for order in orders:
+            assert np.array_equal(reach.meeting[tuple(order)], meeting_point(fresh_maps, order))
+    stored.write_text("{not json")
+    again = reach_cache.cached_hand_reach(hand, orders[:1], 2000, 1)
+    assert np.array_equal(again.workspaces.centres, fresh_ws.centres) and list(again.meeting) == [tuple(orders[0])]
+    assert stored.read_text().startswith("{")

@@ -1,5 +1,6 @@
-"""A disk cache of the hands' sampled reach (:func:`.workspace.reach_maps`): the same hand, sample
-count, seed and package versions give the same maps, so a run with a hand does not sample them again.
+"""A disk cache of the hands' sampled reach (:func:`.workspace.reach_maps`, the workspace spheres and
+the finger sets' meeting points): the same hand, sample count, seed and package versions give the
+same figures, so a run with a hand does not sample them again.
 
 The cache folder is ``$GBC_CACHE_DIR``, else ``$XDG_CACHE_HOME/gbc``, else ``~/.cache/gbc``. A file
 that cannot be read is recomputed and replaced; a folder that cannot be written is not used."""
@@ -9,7 +10,9 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -18,7 +21,7 @@ from ..destinations import atomic_write
 from ..errors import GBCError
 from ..version import __version__, installed_versions
 from .urdf_model import UrdfHand
-from .workspace import ReachGrid, ReachMap, reach_maps
+from .workspace import ReachGrid, ReachMap, Workspaces, finger_workspaces, meeting_point, reach_maps
 
 CACHE_FORMAT = 2
 """2: forward kinematics in numpy (:mod:`.kinematics`), which differs from pytorch-kinematics' in the last digits."""
@@ -103,3 +106,56 @@ def cached_reach_maps(hand: UrdfHand, samples: int = 50000, seed: int = 1) -> di
     except (OSError, GBCError):  # a read-only home: the cache is an optimisation, never a failure
         pass
     return maps
+
+
+@dataclass(frozen=True)
+class HandReach:
+    """What the ``rlg`` placer samples once per hand: the fingers' workspace spheres, their reach maps,
+    and where each finger set's tips close (:func:`.workspace.meeting_point`)."""
+
+    workspaces: Workspaces
+    maps: dict[str, ReachMap]
+    meeting: dict[tuple[str, ...], np.ndarray]
+
+
+def cached_hand_reach(
+    hand: UrdfHand, orders: Sequence[Sequence[str]], samples: int = 50000, seed: int = 1
+) -> HandReach:
+    """The reach maps (:func:`cached_reach_maps`), and the workspaces and meeting points, which are read
+    from a small JSON file next to the maps when it holds them (else computed and stored)."""
+    maps = cached_reach_maps(hand, samples, seed)
+    path = cache_dir() / f"derived-{hand.name}-{cache_key(hand, samples, seed)}.json"
+    try:
+        stored = json.loads(path.read_text()) if path.is_file() else {}
+        ws = stored.get("workspaces")
+        workspaces = Workspaces(
+            tuple(ws["fingers"]), np.array(ws["centres"]), np.array(ws["radii"]), ws["aperture"], ws["pad_radius"]
+        )
+        meeting = {tuple(k.split(",")): np.array(v) for k, v in stored["meeting"].items()}
+        if list(workspaces.fingers) != [f.name for f in hand.fingers] or workspaces.centres.shape != (
+            len(hand.fingers),
+            3,
+        ):
+            raise ValueError("another hand's figures")
+    except Exception:  # missing, truncated or foreign: computed again below and replaced
+        workspaces, meeting = finger_workspaces(hand), {}
+    missing = [tuple(o) for o in orders if tuple(o) not in meeting]
+    for order in missing:
+        meeting[order] = meeting_point(maps, list(order))
+    if missing or not path.is_file():
+        data = {
+            "workspaces": {
+                "fingers": list(workspaces.fingers),
+                "centres": workspaces.centres.tolist(),
+                "radii": workspaces.radii.tolist(),
+                "aperture": float(workspaces.aperture),
+                "pad_radius": float(workspaces.pad_radius),
+            },
+            "meeting": {",".join(k): v.tolist() for k, v in meeting.items()},
+        }
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write(path, lambda tmp: tmp.write_text(json.dumps(data)))
+        except (OSError, GBCError):  # a read-only home: the cache is an optimisation, never a failure
+            pass
+    return HandReach(workspaces, maps, {tuple(o): meeting[tuple(o)] for o in orders})

@@ -14,7 +14,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from gbc_framework.hands.collision import HandCollider
-from gbc_framework.hands.workspace import meeting_point
 from gbc_framework.wrench import tangent_frames
 
 RANK_POINTS = 512
@@ -62,12 +61,14 @@ def fibonacci_directions(count: int) -> np.ndarray:
 class PalmPoses:
     """Palm-pose generation and ranking for one hand (resolved once, at ``bind``)."""
 
-    def __init__(self, hand, params, workspaces, maps, orders: list[list[str]]):
+    def __init__(
+        self, hand, params, workspaces, maps, meeting: dict[tuple[str, ...], np.ndarray], orders: list[list[str]]
+    ):
         self.hand = hand
         self.params = params
         self.workspaces = workspaces
         self.maps = maps
-        self.meeting = {tuple(o): meeting_point(maps, o) for o in orders}  # where each finger set's tips close
+        self.meeting = meeting  # where each finger set's tips close
         self.centres = [
             np.asarray(hand.desc.approach_point, float),
             self.meeting[tuple(orders[0])],

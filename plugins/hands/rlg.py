@@ -34,8 +34,7 @@ from gbc_framework.errors import ConfigError
 from gbc_framework.hands.collision import HandCollider
 from gbc_framework.hands.ik import HandIK
 from gbc_framework.hands.loading import resolve_hand
-from gbc_framework.hands.reach_cache import cached_reach_maps
-from gbc_framework.hands.workspace import finger_workspaces
+from gbc_framework.hands.reach_cache import cached_hand_reach
 from gbc_framework.records import ClosureResult, HandGrasp, ObjectModel, Part
 from gbc_framework.stages import RunContext
 from gbc_framework.wrench import (
@@ -75,9 +74,9 @@ class RlgPlacer:
         ):  # fallbacks: one finger fewer each (the last non-thumb one stays open)
             self.orders.append(self.orders[-1][:-2] + self.orders[-1][-1:])
         self.iks = {tuple(o): HandIK(self.hand, o) for o in self.orders}
-        self.workspaces = finger_workspaces(self.hand)
-        self.maps = cached_reach_maps(self.hand)
-        self.palm_poses = PalmPoses(self.hand, self.params, self.workspaces, self.maps, self.orders)
+        reach = cached_hand_reach(self.hand, self.orders)
+        self.workspaces, self.maps = reach.workspaces, reach.maps
+        self.palm_poses = PalmPoses(self.hand, self.params, self.workspaces, self.maps, reach.meeting, self.orders)
         self.bound = BoundHand(self.params, self.hand, self.finger, self.iks, self.maps)
 
     # ------------------------------------------------------------------ helpers
