@@ -32,8 +32,19 @@ from gbc_framework.config import build_config  # noqa: E402
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.stages import RunContext  # noqa: E402
 from gbc_plugins.selectors.labelled import read_labels, segment_all, segment_catalogue_all  # noqa: E402
-from gbc_plugins.selectors.ranker_model import WEIGHTS_FILE, load_weights  # noqa: E402
-from gbc_plugins.selectors.ranker_training import SHIPPED, TrainingSettings, featurise, train_from_featurised  # noqa: E402
+from gbc_plugins.selectors.ranker_model import (  # noqa: E402
+    WEIGHTS_FILE,
+    listwise_loss,  # noqa: E402
+    load_weights,
+)
+from gbc_plugins.selectors.ranker_training import (  # noqa: E402
+    SHIPPED,
+    TrainingSettings,
+    family_folds,
+    featurise,
+    train_calibrated,
+    train_from_featurised,
+)
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results_file import publish  # noqa: E402
@@ -96,60 +107,81 @@ def baseline_choices(segs, name: str) -> list[int]:
 def folds(segs, scheme: str) -> list[np.ndarray]:
     """Boolean test masks over ``segs`` (every seed of an object in the same fold)."""
     if scheme == "family-5fold":
-        families = sorted({s.item.family for s in segs}, key=lambda f: (-sum(t.item.family == f for t in segs), f))
-        bins: list[list[str]] = [[] for _ in range(5)]
-        load = [0] * 5
-        for f in families:  # largest family first into the lightest fold
-            k = int(np.argmin(load))
-            bins[k].append(f)
-            load[k] += sum(t.item.family == f for t in segs)
-        return [np.array([s.item.family in b for s in segs]) for b in bins if b]
+        return family_folds([s.item.family for s in segs], 5)
     key = {"leave-one-family-out": lambda s: s.item.family, "leave-one-source-out": lambda s: s.item.source}[scheme]
     return [np.array([key(s) == g for s in segs]) for g in sorted({key(s) for s in segs})]
+
+
+def fold_models(
+    real, real_feats, extra_feats, settings: TrainingSettings, scheme: str, train=train_from_featurised
+) -> list[tuple[np.ndarray, object]]:
+    """(test mask, model trained without that fold) per fold; ``train(data, settings)`` fits the model
+    (the shipped training by default)."""
+    return [
+        (test, train([f for f, t in zip(real_feats, test) if not t] + list(extra_feats), settings))
+        for test in folds(real, scheme)
+    ]
 
 
 def cross_validate(
     real, real_feats, extra_feats, settings: TrainingSettings, scheme: str, train=train_from_featurised
 ) -> list[int]:
     """Each real object's choice by a model trained without its fold."""
-    return cross_validate_confidence(real, real_feats, extra_feats, settings, scheme, train)[0]
-
-
-def cross_validate_confidence(
-    real, real_feats, extra_feats, settings: TrainingSettings, scheme: str, train=train_from_featurised
-) -> tuple[list[int], list[float]]:
-    """Each real object's choice, and the probability the model gives it, by a model trained without
-    its fold; ``train(data, settings)`` fits the model (the shipped training by default)."""
-    choices, confidence = [None] * len(real), [0.0] * len(real)
-    for test in folds(real, scheme):
-        model = train([f for f, t in zip(real_feats, test) if not t] + list(extra_feats), settings)
+    choices = [None] * len(real)
+    for test, model in fold_models(real, real_feats, extra_feats, settings, scheme, train):
         for k in np.flatnonzero(test):
-            f = real_feats[k]
-            prob = model.probabilities(f.features)
-            choices[k] = f.labels[int(np.argmax(prob))]
-            confidence[k] = float(prob.max())
-    return choices, confidence
+            choices[k] = real_feats[k].labels[int(np.argmax(model.scores(real_feats[k].features)))]
+    return choices
 
 
 CONFIDENCE_BINS = (0.0, 0.5, 0.8, 0.95, 1.0 + 1e-9)
 """Bins of the chosen part's probability in the calibration table."""
 
 
-def calibration_lines(real, choices: list[int], confidence: list[float]) -> list[str]:
-    """How often the cross-validated choice is right (AO, or CO most people) per bin of its probability."""
+def calibration_lines(real, real_feats, extra_feats) -> list[str]:
+    """How often the cross-validated choice (family-5fold) is right (AO, or CO most people) per bin of
+    the probability the ranker gives it: the raw softmax, and the shipped training's calibrated one
+    (its temperature fitted on the training folds' own held-out families: nested)."""
+    columns, loss = {}, {}
+    for name, train in (("raw softmax", train_from_featurised), ("calibrated", train_calibrated)):
+        choices, confidence, temperatures, scored = [None] * len(real), [0.0] * len(real), [], []
+        for test, model in fold_models(real, real_feats, extra_feats, SHIPPED, "family-5fold", train):
+            temperatures.append(model.temperature)
+            for k in np.flatnonzero(test):
+                prob = model.probabilities(real_feats[k].features)
+                choices[k], confidence[k] = real_feats[k].labels[int(np.argmax(prob))], float(prob.max())
+                if real_feats[k].votes.sum() > 0:
+                    scored.append((model.scores(real_feats[k].features) / model.temperature, real_feats[k].votes))
+        columns[name] = (choices, confidence, temperatures)
+        loss[name] = listwise_loss(
+            [s for s, _ in scored], [v / v.sum() for _, v in scored], np.full(len(scored), 1 / len(scored)), 1.0
+        )
     lines = [
         "",
         "Calibration (family-5fold): how often the choice is right, by the probability the ranker gives it "
-        "(AO objects: AO; CO objects: most people), objects × seeds:",
+        "(AO objects: AO; CO objects: most people), objects × seeds. The choices are the same in both columns "
+        "(a temperature does not change the ranking); 'calibrated' divides the scores by a temperature fitted, "
+        "in each training fold, on that fold's own held-out families, as `gbc train-ranker` does for the shipped "
+        "weights:",
         "",
-        "| probability of the chosen part | object-seeds | right |",
-        "|---|---:|---:|",
+        "| probability of the chosen part | " + " | ".join(f"{n}: object-seeds | {n}: right" for n in columns) + " |",
+        "|---|" + "---:|---:|" * len(columns),
     ]
-    ok = [right(s, c) for s, c in zip(real, choices)]
     for lo, hi in zip(CONFIDENCE_BINS[:-1], CONFIDENCE_BINS[1:]):
-        rows = [k for k, p in enumerate(confidence) if lo <= p < hi]
-        hits = sum(ok[k] for k in rows)
-        lines.append(f"| {lo:.2f} to {min(hi, 1.0):.2f} | {len(rows)} | {pct((hits, len(rows)))} |")
+        cells = []
+        for choices, confidence, _ in columns.values():
+            rows = [k for k, p in enumerate(confidence) if lo <= p < hi]
+            hits = sum(right(real[k], choices[k]) for k in rows)
+            cells += [str(len(rows)), pct((hits, len(rows))) if rows else "—"]
+        lines.append(f"| {lo:.2f} to {min(hi, 1.0):.2f} | " + " | ".join(cells) + " |")
+    for name, (choices, confidence, temperatures) in columns.items():
+        hits = sum(right(s, c) for s, c in zip(real, choices))
+        lines.append(
+            f"| {name}: mean probability / share right / cross-entropy against the votes | "
+            f"{np.mean(confidence):.2f} | {100 * hits / len(real):.0f} % | {loss[name]:.3f} | "
+            + ("temperatures " + ", ".join(f"{t:.2f}" for t in temperatures) if name == "calibrated" else "")
+            + " |"
+        )
     return lines
 
 
@@ -238,13 +270,11 @@ def main(argv=None) -> int:
         )
     headline, by_family = None, {"`mlp`": baseline_choices(real, "mlp")}
     for scheme in ("family-5fold", "leave-one-family-out", "leave-one-source-out"):
-        choices, confidence = cross_validate_confidence(real, real_feats, extra_feats, SHIPPED, scheme)
-        if scheme == "family-5fold":
-            calibration = calibration_lines(real, choices, confidence)
+        choices = cross_validate(real, real_feats, extra_feats, SHIPPED, scheme)
         rows[f"**`ranker`, {scheme}**"] = tally(real, choices)
         headline = headline or rows[f"**`ranker`, {scheme}**"]
         by_family.setdefault("`ranker` (family-5fold)", choices)
-    model = train_from_featurised(list(real_feats) + list(extra_feats), SHIPPED)
+    model = train_calibrated(list(real_feats) + list(extra_feats), SHIPPED)
     rows["`ranker`, training set (every real object: not evidence)"] = tally(real, choices_of(model, real_feats))
     lines = head + ["| selector | AO | CO most people | CO at least one |", "|---|---:|---:|---:|"]
     lines += [f"| {name} | {pct(r['AO'])} | {pct(r['MP'])} | {pct(r['ALO'])} |" for name, r in rows.items()]
@@ -267,7 +297,7 @@ def main(argv=None) -> int:
             f"/{len(members)}"
         )
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
-    lines += calibration
+    lines += calibration_lines(real, real_feats, extra_feats)
     lines += [
         "",
         "Training settings tried (grouped 5-fold by family; AO, MP, ALO):",
@@ -287,6 +317,7 @@ def main(argv=None) -> int:
         len(shipped.layers) == len(model.layers)
         and all(np.array_equal(a, b) for la, lb in zip(shipped.layers, model.layers) for a, b in zip(la, lb))
         and np.array_equal(shipped.mean, model.mean)
+        and shipped.temperature == model.temperature
     )
     lines += [
         "",

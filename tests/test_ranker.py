@@ -25,8 +25,15 @@ from gbc_plugins.selectors.labelled import (
 )
 from gbc_plugins.selectors.part_features import NAMES, PART_FEATURES, attachment
 from gbc_plugins.selectors.ranker import RankerParams, RankerSelector
-from gbc_plugins.selectors.ranker_model import fit_ranker, load_weights
-from gbc_plugins.selectors.ranker_training import Featurised, TrainingSettings, train_from_featurised
+from gbc_plugins.selectors.ranker_model import fit_ranker, fit_temperature, load_weights, softmax
+from gbc_plugins.selectors.ranker_training import (
+    Featurised,
+    TrainingSettings,
+    family_folds,
+    held_out_scores,
+    train_calibrated,
+    train_from_featurised,
+)
 
 
 def _segmented(mesh, name):
@@ -117,7 +124,65 @@ def test_training_is_deterministic_and_weights_round_trip(tmp_path):
     a.save(path)
     back = load_weights(path)
     np.testing.assert_array_equal(back.scores(data[0].features), a.scores(data[0].features))
-    assert back.meta["hidden"] == 4
+    assert back.meta["hidden"] == 4 and back.temperature == 1.0
+    a.with_temperature(1.7).save(path)
+    assert load_weights(path).temperature == 1.7
+    with np.load(path) as z:  # a file from before the calibration has no temperature: the raw softmax
+        np.savez(path, **{k: z[k] for k in z.files if k != "temperature"})
+    assert load_weights(path).temperature == 1.0
+
+
+def test_the_temperature_recovers_how_overconfident_scores_are():
+    """Vote shares drawn as softmax(score / 2.5): the fitted temperature is 2.5, whatever the weights."""
+    rng = np.random.default_rng(2)
+    scores = [rng.normal(0.0, 3.0, int(rng.integers(2, 6))) for _ in range(200)]
+    targets = [softmax(s / 2.5) for s in scores]
+    assert fit_temperature(scores, targets, np.full(200, 1 / 200)) == pytest.approx(2.5, rel=1e-3)
+    assert fit_temperature(scores, targets, rng.uniform(0.1, 1.0, 200)) == pytest.approx(2.5, rel=1e-3)
+
+
+def _featurised(n: int, families: int, rng, noise: float = 0.0) -> list[Featurised]:
+    """Objects whose grasped part has the largest feature 0 (when ``noise`` lets it be seen)."""
+    out = []
+    for k in range(n):
+        x = rng.normal(size=(3, PART_FEATURES))
+        votes = np.zeros(3)
+        votes[int(np.argmax(x[:, 0] + noise * rng.normal(size=3)))] = 7.0
+        out.append(Featurised(f"o{k}", f"fam{k % families}", "src", (0, 1, 2), x, votes))
+    return out
+
+
+def test_family_folds_never_split_a_family_and_cover_every_object():
+    families = ["mug"] * 7 + ["knife"] * 3 + ["pan"] * 2 + ["cup"] * 2 + ["bowl"] + ["jug"]
+    masks = family_folds(families, 5)
+    assert len(masks) == 5 and np.array_equal(np.sum(masks, axis=0), np.ones(len(families)))
+    for m in masks:
+        assert all(
+            not (m[i] and not m[j])
+            for i in range(len(families))
+            for j in range(len(families))
+            if families[i] == families[j]
+        )
+
+
+def test_calibration_keeps_the_ranking_and_softens_an_overconfident_model():
+    """Noisy labels: the raw softmax is overconfident on held-out families, so the temperature is
+    above 1; the choices are those of the uncalibrated model; held-out scores come from models that
+    never saw the object's family."""
+    rng = np.random.default_rng(3)
+    data = _featurised(60, 6, rng, noise=1.0)
+    settings = TrainingSettings(hidden=4, members=1, l2=0.01)
+    raw, calibrated = train_from_featurised(data, settings), train_calibrated(data, settings)
+    assert calibrated.temperature > 1.2
+    for d in data:
+        assert np.argmax(raw.probabilities(d.features)) == np.argmax(calibrated.probabilities(d.features))
+        assert calibrated.probabilities(d.features).max() <= raw.probabilities(d.features).max() + 1e-12
+    held = held_out_scores(data, settings)
+    (first_fold, *_) = family_folds([d.family for d in data], 5)
+    unseen = train_from_featurised([d for d, t in zip(data, first_fold) if not t], settings)
+    k = int(np.flatnonzero(first_fold)[0])
+    np.testing.assert_array_equal(held[k], unseen.scores(data[k].features))
+    assert train_calibrated(_featurised(20, 1, rng), settings).temperature == 1.0  # one family: nothing held out
 
 
 def test_weights_of_another_feature_version_are_refused_naming_the_file(tmp_path):

@@ -131,6 +131,7 @@ def run_train_ranker(args: argparse.Namespace, ctx: CommandContext) -> int:
         f"training objects: best part chosen on {meta['training_right']}/{meta['training_answerable']} that have one "
         "(not a measure of generalisation: benchmarks/selection_cv.py cross-validates)"
     )
+    print(f"softmax temperature {meta['temperature']:.3f} (fitted on families held out of the training)")
     print(f"-> {out}")
     return 0
 

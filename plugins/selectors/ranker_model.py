@@ -1,5 +1,6 @@
 """The ``ranker`` selector's model: a score per part from its features (a small tanh MLP, or linear),
-turned into the probability that people grasp it by a softmax over the object's parts.
+turned into the probability that people grasp it by a softmax over the object's parts, at a
+temperature fitted on held-out families (:func:`fit_temperature`) so the probabilities are calibrated.
 
 Trained listwise on labelled objects: the loss is the cross-entropy between the softmax and the
 share of votes each part earns (:mod:`.labelled`), with an L2 penalty, minimised by L-BFGS. Pure
@@ -13,7 +14,7 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import minimize, minimize_scalar
 
 from gbc_framework.errors import GBCError
 
@@ -24,12 +25,14 @@ WEIGHTS_FILE = "ranker_selector.npz"
 
 @dataclass(frozen=True, eq=False)
 class RankerWeights:
-    """Standardisation and the members' layers; ``hidden`` 0 is a linear score."""
+    """Standardisation, the members' layers (``hidden`` 0 is a linear score) and the softmax's
+    temperature (1: the raw scores; the ranking does not depend on it)."""
 
     mean: np.ndarray
     scale: np.ndarray
     layers: tuple[tuple[np.ndarray, ...], ...]
     meta: dict = field(default_factory=dict)
+    temperature: float = 1.0
 
     def scores(self, features: np.ndarray) -> np.ndarray:
         """(n,) score of each part (the members' mean); higher is more graspable."""
@@ -38,7 +41,10 @@ class RankerWeights:
 
     def probabilities(self, features: np.ndarray) -> np.ndarray:
         """(n,) probability that each of an object's parts is the one people grasp."""
-        return softmax(self.scores(features))
+        return softmax(self.scores(features) / self.temperature)
+
+    def with_temperature(self, temperature: float) -> "RankerWeights":
+        return RankerWeights(self.mean, self.scale, self.layers, self.meta, float(temperature))
 
     def save(self, path: str | Path) -> None:
         arrays = {
@@ -47,6 +53,7 @@ class RankerWeights:
             "version": np.array(PART_FEATURE_VERSION),
             "names": np.array(NAMES),
             "members": np.array(len(self.layers)),
+            "temperature": np.array(self.temperature),
         }
         for m, layer in enumerate(self.layers):
             for k, a in enumerate(layer):
@@ -81,15 +88,39 @@ def load_weights(path: str | Path | None = None) -> RankerWeights:
             k += 1
         layers.append(tuple(layer))
     meta = {k[5:]: v.item() if v.ndim == 0 else v.tolist() for k, v in data.items() if k.startswith("meta_")}
+    temperature = float(data.get("temperature", 1.0))  # files before the calibration: the raw softmax
     if not all(
         np.isfinite(np.asarray(a, dtype=float)).all()
         for a in (data["mean"], data["scale"], *(a for layer in layers for a in layer))
-    ):
+    ) or not (np.isfinite(temperature) and temperature > 0):
         raise GBCError(
             f"{path}: the ranker weights hold NaN or infinite values (a corrupt file or a diverged training): "
             "retrain with 'gbc train-ranker'"
         )
-    return RankerWeights(data["mean"], data["scale"], tuple(layers), meta)
+    return RankerWeights(data["mean"], data["scale"], tuple(layers), meta, temperature)
+
+
+def listwise_loss(scores: Sequence[np.ndarray], targets: Sequence[np.ndarray], weights: np.ndarray, t: float) -> float:
+    """Weighted cross-entropy between each object's vote shares and the softmax of its scores / t."""
+    total = 0.0
+    for s, q, w in zip(scores, targets, weights):
+        z = np.asarray(s, dtype=float) / t
+        log_p = z - z.max() - np.log(np.exp(z - z.max()).sum())
+        total -= w * float(q @ log_p)
+    return total
+
+
+def fit_temperature(scores: Sequence[np.ndarray], targets: Sequence[np.ndarray], weights: Sequence[float]) -> float:
+    """The temperature (0.05 to 20) that makes softmax(score / t) best match the vote shares of
+    objects whose scores come from a model that did not see them (held-out families)."""
+    w = np.asarray(weights, dtype=float)
+    res = minimize_scalar(
+        lambda log_t: listwise_loss(scores, targets, w, float(np.exp(log_t))),
+        bounds=(np.log(0.05), np.log(20.0)),
+        method="bounded",
+        options={"xatol": 1e-4},
+    )
+    return float(np.exp(res.x))
 
 
 def softmax(s: np.ndarray) -> np.ndarray:

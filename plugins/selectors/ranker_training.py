@@ -1,5 +1,6 @@
 """Training of the ``ranker`` selector: labelled objects (real ones and the segmented catalogue, see
-:mod:`.labelled`) → per-part features and vote shares → :func:`.ranker_model.fit_ranker`."""
+:mod:`.labelled`) → per-part features and vote shares → :func:`.ranker_model.fit_ranker`, then the
+softmax temperature from families held out of the training (:func:`train_calibrated`)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from gbc_framework.errors import GBCError
 from .labelled import SegmentedObject, read_labels, segment_all, segment_catalogue_all
 from .mlp import MLPParams, MLPSelector
 from .ranker import competing_features
-from .ranker_model import RankerWeights, fit_ranker
+from .ranker_model import RankerWeights, fit_ranker, fit_temperature
 
 
 @dataclass(frozen=True)
@@ -104,6 +105,45 @@ def train_from_featurised(data: Sequence[Featurised], settings: TrainingSettings
     return fit_ranker(t.groups, t.targets, settings.hidden, settings.l2, settings.members, settings.seed, t.weights)
 
 
+def family_folds(families: Sequence[str], k: int = 5) -> list[np.ndarray]:
+    """Boolean test masks of a grouped k-fold in which a family never straddles two folds: the
+    largest family first into the lightest fold."""
+    count = Counter(families)
+    bins: list[list[str]] = [[] for _ in range(k)]
+    load = [0] * k
+    for family in sorted(count, key=lambda f: (-count[f], f)):
+        i = int(np.argmin(load))
+        bins[i].append(family)
+        load[i] += count[family]
+    return [np.array([f in b for f in families]) for b in bins if b]
+
+
+def held_out_scores(data: Sequence[Featurised], settings: TrainingSettings, folds: int = 5) -> list[np.ndarray]:
+    """The scores of every real object some part of which earns votes (in ``data``'s order), each by
+    a model trained without its family's fold; the catalogue is in every fold's training."""
+    real = [d for d in data if d.source != "catalogue" and d.votes.sum() > 0]
+    others = [d for d in data if d.source == "catalogue" or d.votes.sum() == 0]
+    scores: list[np.ndarray] = [np.empty(0)] * len(real)
+    for test in family_folds([d.family for d in real], folds):
+        model = train_from_featurised([d for d, t in zip(real, test) if not t] + others, settings)
+        for i in np.flatnonzero(test):
+            scores[i] = model.scores(real[i].features)
+    return scores
+
+
+def train_calibrated(data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
+    """:func:`train_from_featurised`, with the softmax temperature that calibrates the held-out
+    families' probabilities (:func:`held_out_scores`; weighted as in training). A single family
+    leaves nothing to hold out: temperature 1."""
+    model = train_from_featurised(data, settings)
+    real = [d for d in data if d.source != "catalogue" and d.votes.sum() > 0]
+    if len({d.family for d in real}) < 2:
+        return model
+    weights = training_set(real, settings).weights
+    targets = [d.votes / d.votes.sum() for d in real]
+    return model.with_temperature(fit_temperature(held_out_scores(data, settings), targets, weights))
+
+
 SHIPPED = TrainingSettings(hidden=4, members=3, l2=1.0, catalogue_weight=1.0)
 """The settings of the shipped weights (chosen by grouped cross-validation: benchmarks/RESULTS.md)."""
 PIPELINE_SEEDS = (0, 1, 2)
@@ -124,7 +164,7 @@ def train_ranker(
         raise GBCError(f"{', '.join(map(str, label_files))}: no usable labelled objects")
     real = featurise(segment_all(items, seeds, workers), settings)
     catalogue = featurise(segment_catalogue_all(workers, catalogue_variants), settings) if catalogue_variants else []
-    weights = train_from_featurised(real + catalogue, settings)
+    weights = train_calibrated(real + catalogue, settings)
     right = sum(d.votes[int(np.argmax(weights.scores(d.features)))] == d.votes.max() > 0 for d in real)
     answerable = sum(d.votes.max() > 0 for d in real)
     meta = {
@@ -135,5 +175,6 @@ def train_ranker(
         "training_right": int(right),
         "training_answerable": int(answerable),
         "sources": sorted({i.source for i in items}),
+        "temperature": weights.temperature,
     }
-    return RankerWeights(weights.mean, weights.scale, weights.layers, meta), meta
+    return RankerWeights(weights.mean, weights.scale, weights.layers, meta, weights.temperature), meta
