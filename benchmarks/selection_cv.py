@@ -174,14 +174,20 @@ def calibration_lines(real, real_feats, extra_feats) -> list[str]:
             hits = sum(right(real[k], choices[k]) for k in rows)
             cells += [str(len(rows)), pct((hits, len(rows))) if rows else "—"]
         lines.append(f"| {lo:.2f} to {min(hi, 1.0):.2f} | " + " | ".join(cells) + " |")
-    for name, (choices, confidence, temperatures) in columns.items():
+    summary = []
+    for name, (choices, confidence, _) in columns.items():
         hits = sum(right(s, c) for s, c in zip(real, choices))
-        lines.append(
-            f"| {name}: mean probability / share right / cross-entropy against the votes | "
-            f"{np.mean(confidence):.2f} | {100 * hits / len(real):.0f} % | {loss[name]:.3f} | "
-            + ("temperatures " + ", ".join(f"{t:.2f}" for t in temperatures) if name == "calibrated" else "")
-            + " |"
+        summary.append(
+            f"{name}: mean probability {np.mean(confidence):.2f} against {100 * hits / len(real):.0f} % right, "
+            f"cross-entropy against the votes {loss[name]:.3f}"
         )
+    lines += [
+        "",
+        "; ".join(summary)
+        + " (lower is better). Temperatures fitted in the five training folds: "
+        + ", ".join(f"{t:.2f}" for t in columns["calibrated"][2])
+        + f"; in the shipped weights (every object): {load_weights().temperature:.2f}.",
+    ]
     return lines
 
 
