@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 from pydantic import Field
-from scipy.cluster.vq import kmeans2
 from scipy.sparse import coo_matrix, diags, identity
 from scipy.sparse.linalg import eigsh
 
@@ -75,6 +74,8 @@ def spectral_labels(mesh, prm: SpectralParams, rng: np.random.Generator) -> tupl
     parts = prm.parts or int(np.argmax(np.diff(values[: prm.max_parts + 1])[1:]) + 2)
     embed = vectors[:, :parts]
     embed = embed / np.maximum(np.linalg.norm(embed, axis=1, keepdims=True), 1e-12)
+    from scipy.cluster.vq import kmeans2  # here: scipy.cluster costs 20 ms of every command's start-up
+
     _, patch_labels = kmeans2(embed, parts, minit="++", seed=int(rng.integers(2**31)))
     labels = patch_labels[patch]
     labels = connected_labels(mesh, labels.astype(np.int64))

@@ -20,8 +20,6 @@ from . import pair_model, ranker_model
 from .catalogue import TEMPLATES, catalogue_table
 from .catalogue_objects import object_mesh
 from .fragments import FRAGMENT_RATE
-from .mlp_training import train
-from .ranker_training import train_ranker
 
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off", ".glb")
 CLOUD_SUFFIXES = (".xyz", ".npy", ".ply")
@@ -76,6 +74,8 @@ def run_train_selector(args: argparse.Namespace, ctx: CommandContext) -> int:
     if not 0.0 <= args.fragments <= 1.0:
         raise GBCError(f"train-selector: --fragments must be a probability between 0 and 1 (got {args.fragments})")
     options = ("seed", "variants", "epochs", "realistic", "members", "workers", "fragments")
+    from .mlp_training import train  # the training modules load only for their commands
+
     weights, figures = train(**{name: getattr(args, name) for name in options})
     atomic_write(out, weights.save)
     print(
@@ -121,6 +121,8 @@ def run_train_ranker(args: argparse.Namespace, ctx: CommandContext) -> int:
         raise GBCError(f"train-ranker: --catalogue-variants must be 0 or more (got {args.catalogue_variants})")
     out = check_file(Path(args.output) if args.output else ranker_model.default_weights_path())
     start = time.perf_counter()
+    from .ranker_training import train_ranker
+
     weights, meta = train_ranker(args.labels, catalogue_variants=args.catalogue_variants, workers=args.workers)
     atomic_write(out, weights.save)
     print(
