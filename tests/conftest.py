@@ -4,6 +4,7 @@ reach-map cache goes to a fresh folder of the session, never the user's."""
 
 from __future__ import annotations
 
+import importlib.metadata as metadata
 import os
 import tempfile
 from pathlib import Path
@@ -29,6 +30,15 @@ def shared_path(*parts: str) -> Path:
     if not p.exists():
         pytest.skip(f"{p} not available")
     return p
+
+
+def installed(distribution: str) -> bool:
+    """Whether a distribution (an optional extra's package) is installed."""
+    try:
+        metadata.distribution(distribution)
+        return True
+    except metadata.PackageNotFoundError:
+        return False
 
 
 @pytest.fixture

@@ -3,11 +3,10 @@ the optional Allegro hand from example-robot-data."""
 
 from __future__ import annotations
 
-import importlib.metadata as metadata
-
 import numpy as np
 import pytest
 import trimesh
+from conftest import installed
 
 from gbc_framework.hands.description import HandDescriptionError, load_description
 from gbc_framework.hands.loading import load_hand
@@ -145,15 +144,7 @@ def test_missing_urdf_file_is_named(tmp_path):
         load_hand(path)
 
 
-def _has(dist: str) -> bool:
-    try:
-        metadata.distribution(dist)
-        return True
-    except metadata.PackageNotFoundError:
-        return False
-
-
-@pytest.mark.skipif(not _has("example-robot-data"), reason="optional extra: pip install -e '.[allegro]'")
+@pytest.mark.skipif(not installed("example-robot-data"), reason="optional extra: pip install -e '.[allegro]'")
 def test_allegro_hand_loads_from_example_robot_data(manager):
     hand = UrdfHand(manager.hand("allegro").spec.load())
     assert hand.dofs == 16 and [f.name for f in hand.fingers] == ["index", "middle", "ring", "thumb"]

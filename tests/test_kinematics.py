@@ -4,11 +4,11 @@ built-in hand and the optional Allegro URDF; the geometric Jacobians against fin
 from __future__ import annotations
 
 import dataclasses
-import importlib.metadata as metadata
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from conftest import installed
 
 from gbc_framework.hands.description import HandDescriptionError
 from gbc_framework.hands.ik import FingerJacobian
@@ -18,16 +18,8 @@ from gbc_framework.hands.urdf_model import UrdfHand
 BUILTIN = ("dlr", "rutgers", "barrett", "parallel_jaw")
 
 
-def _has(dist: str) -> bool:
-    try:
-        metadata.distribution(dist)
-        return True
-    except metadata.PackageNotFoundError:
-        return False
-
-
 def _hands(manager):
-    names = list(BUILTIN) + (["allegro"] if _has("example-robot-data") else [])
+    names = list(BUILTIN) + (["allegro"] if installed("example-robot-data") else [])
     return [UrdfHand(manager.hand(n).spec.load()) for n in names]
 
 
