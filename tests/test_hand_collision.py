@@ -34,3 +34,16 @@ def test_every_link_has_a_collision_box_placed_after_its_dh_transform():
     # the index proximal box reaches back 88 mm from the end of its 100.35 mm link
     name, half, place = next(b for b in boxes if b[0] == "index_link1")
     assert np.isclose(place[0, 3], (100.35 + (-88.0 + 10.3) / 2) * 1e-3)
+
+
+def test_the_object_collider_is_shared_while_the_mesh_is_unchanged():
+    """The hand stage and each grasp's approach check against one BVH; a mesh edited in place gets a new one."""
+    mesh = trimesh.creation.icosphere(subdivisions=3, radius=0.05)
+    first = ObjectCollider.of(mesh)
+    assert ObjectCollider.of(mesh) is first
+    mesh.vertices += [0.1, 0.0, 0.0]  # moved in place: the old BVH would be wrong
+    moved = ObjectCollider.of(mesh)
+    assert moved is not first
+    half = np.full((1, 3), 0.005)
+    assert moved.check_boxes(["at the moved centre"], half, np.stack([_pose(0.1 + 0.052)])).colliding.tolist() == [True]
+    assert ObjectCollider.of(trimesh.creation.icosphere(subdivisions=3, radius=0.05)) is not moved

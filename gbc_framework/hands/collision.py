@@ -28,6 +28,16 @@ class LinkCheck:
 class ObjectCollider:
     """The object as a coal BVH, built once; boxes are checked against it."""
 
+    @classmethod
+    def of(cls, mesh: trimesh.Trimesh) -> "ObjectCollider":
+        """The collider of this mesh, shared by the stages of one run (the hand stage and the approach
+        of each grasp): the last one built is reused while the mesh is the same object with the same
+        content (trimesh's content hash, so a mesh edited in place gets a new BVH)."""
+        key = (id(mesh), hash(mesh))
+        if _LAST_OBJECT[0] != key:
+            _LAST_OBJECT[:] = [key, cls(mesh)]
+        return _LAST_OBJECT[1]
+
     def __init__(self, mesh: trimesh.Trimesh):
         import coal
 
@@ -62,6 +72,10 @@ class ObjectCollider:
             colliding |= inside
             distance[inside] = 0.0
         return LinkCheck(tuple(names), colliding, distance)
+
+
+_LAST_OBJECT: list = [None, None]
+"""(key, collider) of the last object built: a BVH of a 100k-face scan takes 0.2 s to build."""
 
 
 @dataclass(frozen=True)
@@ -100,7 +114,7 @@ class HandCollider:
 
         self._coal = coal
         self.hand = hand
-        self.object = ObjectCollider(mesh)
+        self.object = ObjectCollider.of(mesh)
         self.plane = (
             None if support_height is None else coal.Halfspace(np.array([0.0, 0.0, 1.0]), float(support_height))
         )

@@ -6,7 +6,7 @@ it against pytorch-kinematics on every built-in hand.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -51,6 +51,7 @@ class KinematicTree:
     kind: tuple[int, ...]
     column: tuple[int, ...]
     joint_names: tuple[str, ...]
+    _plans: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def from_urdf(cls, root: ET.Element) -> "KinematicTree":
@@ -117,33 +118,87 @@ class KinematicTree:
         q = np.atleast_2d(np.asarray(joints, dtype=float))
         if q.shape[1] != len(self.joint_names):
             raise ValueError(f"{len(self.joint_names)} joint values expected, got {q.shape[1]}")
-        index = {n: i for i, n in enumerate(self.links)}
-        wanted = self.links if wanted is None else wanted
-        needed = set()
+        wanted = self.links if wanted is None else tuple(wanted)
+        plan = self._plan(wanted)
+        b = len(q)
+        local = np.broadcast_to(self.origin[plan.links], (b, len(plan.links), 4, 4)).copy()
+        if len(plan.revolute):  # Rodrigues for every revolute joint at once: R = I + sin θ K + (1 − cos θ) K²
+            theta = q[:, plan.revolute_columns][..., None, None]
+            rot = np.eye(3) + np.sin(theta) * plan.skew + (1.0 - np.cos(theta)) * plan.skew2
+            local[:, plan.revolute, :3, :3] = plan.revolute_origin @ rot
+        if len(plan.prismatic):
+            shift = q[:, plan.prismatic_columns][..., None] * plan.prismatic_axis
+            translation = local[:, :, :3, 3]  # a view: one advanced index keeps the axes in place
+            translation[:, plan.prismatic] += np.einsum("pij,bpj->bpi", plan.prismatic_origin, shift)
+        poses = np.empty_like(local)
+        for level, parents in plan.levels:  # a level's parents are all in the levels before it
+            poses[:, level] = local[:, level] if parents is None else poses[:, parents] @ local[:, level]
+        return {name: poses[:, plan.position[name]].copy() for name in wanted}
+
+    def _plan(self, wanted: tuple[str, ...]) -> "_ForwardPlan":
+        plan = self._plans.get(wanted)
+        if plan is None:
+            plan = self._plans[wanted] = _ForwardPlan.of(self, wanted)
+        return plan
+
+
+@dataclass(frozen=True)
+class _ForwardPlan:
+    """What :meth:`KinematicTree.forward` needs for one set of wanted links: the links on their paths
+    to the root, grouped by depth, and the joints' constant factors."""
+
+    links: np.ndarray  # tree indices of the needed links
+    position: dict[str, int]  # a wanted link's position in ``links``
+    levels: tuple[tuple[np.ndarray, np.ndarray | None], ...]  # (positions, their parents' positions) by depth
+    revolute: np.ndarray
+    revolute_columns: np.ndarray
+    revolute_origin: np.ndarray  # (r, 3, 3)
+    skew: np.ndarray  # (r, 3, 3): the cross-product matrix K of each revolute axis
+    skew2: np.ndarray  # K²
+    prismatic: np.ndarray
+    prismatic_columns: np.ndarray
+    prismatic_origin: np.ndarray
+    prismatic_axis: np.ndarray
+
+    @classmethod
+    def of(cls, tree: KinematicTree, wanted: tuple[str, ...]) -> "_ForwardPlan":
+        index = {n: i for i, n in enumerate(tree.links)}
+        needed: set[int] = set()
         for name in wanted:
             i = index[name]
             while i >= 0 and i not in needed:
                 needed.add(i)
-                i = self.parent[i]
-        b = len(q)
-        poses: dict[int, np.ndarray] = {}
-        for i in sorted(needed):  # depth-first order: a parent's pose is there before its children's
-            local = np.broadcast_to(self.origin[i], (b, 4, 4))
-            if self.kind[i] != FIXED:
-                local = local @ joint_motion(self.axis[i], q[:, self.column[i]], self.kind[i])
-            poses[i] = local if self.parent[i] < 0 else poses[self.parent[i]] @ local
-        return {name: np.array(poses[index[name]]) for name in wanted}
+                i = tree.parent[i]
+        links = np.array(sorted(needed), dtype=np.int64)
+        at = {int(i): k for k, i in enumerate(links)}
+        depth = {}
+        for i in links.tolist():  # depth-first order: a parent comes before its children
+            depth[i] = 0 if tree.parent[i] < 0 else depth[tree.parent[i]] + 1
+        levels = []
+        for d in range(max(depth.values()) + 1):
+            members = [i for i in links.tolist() if depth[i] == d]
+            positions = np.array([at[i] for i in members], dtype=np.int64)
+            parents = None if d == 0 else np.array([at[tree.parent[i]] for i in members], dtype=np.int64)
+            levels.append((positions, parents))
+        rev = [i for i in links.tolist() if tree.kind[i] == REVOLUTE]
+        pri = [i for i in links.tolist() if tree.kind[i] == PRISMATIC]
+        skew = np.array([_cross_matrix(tree.axis[i]) for i in rev]).reshape(-1, 3, 3)
+        return cls(
+            links,
+            {name: at[index[name]] for name in wanted},
+            tuple(levels),
+            np.array([at[i] for i in rev], dtype=np.int64),
+            np.array([tree.column[i] for i in rev], dtype=np.int64),
+            tree.origin[rev, :3, :3].reshape(-1, 3, 3),
+            skew,
+            skew @ skew,
+            np.array([at[i] for i in pri], dtype=np.int64),
+            np.array([tree.column[i] for i in pri], dtype=np.int64),
+            tree.origin[pri, :3, :3].reshape(-1, 3, 3),
+            tree.axis[pri].reshape(-1, 3),
+        )
 
 
-def joint_motion(axis: np.ndarray, values: np.ndarray, kind: int) -> np.ndarray:
-    """(B, 4, 4) motions of one joint: a rotation about ``axis`` by each value (Rodrigues), or a
-    translation along it."""
-    out = np.tile(np.eye(4), (len(values), 1, 1))
-    if kind == PRISMATIC:
-        out[:, :3, 3] = values[:, None] * axis
-        return out
+def _cross_matrix(axis: np.ndarray) -> np.ndarray:
     x, y, z = axis
-    cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    s, c = np.sin(values)[:, None, None], (1.0 - np.cos(values))[:, None, None]
-    out[:, :3, :3] += s * cross + c * (cross @ cross)
-    return out
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])

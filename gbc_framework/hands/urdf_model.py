@@ -255,7 +255,7 @@ class UrdfHand:
         """Poses (B, 4, 4) in the palm frame of these links for DOF vectors (B, dofs)."""
         out = self.kinematics.forward(self.joint_vector(q), sorted(set(links) | {self.desc.palm_link}))
         palm = out[self.desc.palm_link]
-        if not np.allclose(palm, np.eye(4)):
+        if self.kinematics.links[0] != self.desc.palm_link and not np.allclose(palm, np.eye(4)):  # the root is at I
             inv = np.linalg.inv(palm)
             out = {n: inv @ m for n, m in out.items()}
         return out
