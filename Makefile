@@ -15,7 +15,11 @@ $(BIN)/gbc: pyproject.toml requirements.lock
 	$(BIN)/pip install --quiet --no-deps --no-build-isolation -e .
 	@touch $(BIN)/gbc
 
+# GBC's own modules compiled ahead: an editable install leaves that to the first import, which never
+# happens where PYTHONDONTWRITEBYTECODE is set (this project's machines), and every command then
+# compiles them again (0.1 s of each start-up). Up-to-date files are skipped.
 setup: $(BIN)/gbc
+	@$(BIN)/python -m compileall -q gbc_framework plugins
 
 demo: setup
 	$(BIN)/gbc example mug -o $(DEMO)/mug.ply
