@@ -3,8 +3,9 @@ the `gbc grasp` command's wall time, and the paper's Table II beside them.
 
     .venv/bin/python benchmarks/speed.py [--write]
 
-Every row is one `gbc grasp MESH --seed 0` in a fresh process, run alone, so its wall time includes
-the imports; the stage times are `grasp.json`'s `timings`. Run it on an idle machine.
+Every row is `gbc grasp MESH --seed 0` in a fresh process, run alone ``--repeat`` times (3), so its
+wall time includes the imports; the row shows the run of median wall time, with its stage times
+(`grasp.json`'s `timings`). Run it on an idle machine.
 """
 
 from __future__ import annotations
@@ -83,20 +84,24 @@ def paper_ratio(vertices: int, stages: float) -> str:
     return f"{stages / seconds:.2f} (vs {size:,} v)"
 
 
-def evaluate() -> list[str]:
+def evaluate(repeat: int) -> list[str]:
     rows = [
-        "| object | vertices | " + " | ".join(STAGES) + " | stages total | setup | wall | ÷ paper's Table II |",
-        "|---|---:|" + "---:|" * (len(STAGES) + 4),
+        "| object | vertices | "
+        + " | ".join(STAGES)
+        + " | stages total | setup | wall | walls of the runs | ÷ paper's Table II |",
+        "|---|---:|" + "---:|" * (len(STAGES) + 5),
     ]
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for i, (label, path, extra) in enumerate(meshes(folder)):
-            timings, wall, vertices = measure(path, extra, folder / f"out{i}")
+            runs = sorted((measure(path, extra, folder / f"out{i}") for _ in range(repeat)), key=lambda r: r[1])
+            timings, wall, vertices = runs[len(runs) // 2]  # the run of median wall time, every column from it
             stages = sum(timings.get(s, 0.0) for s in STAGES)
             cells = [f"{timings[s]:.2f}" if s in timings else "–" for s in STAGES]
             rows.append(
                 f"| {label} | {vertices:,} | " + " | ".join(cells) + f" | **{stages:.2f}** | "
-                f"{timings.get('setup', 0.0):.2f} | {wall:.2f} | {paper_ratio(vertices, stages)} |"
+                f"{timings.get('setup', 0.0):.2f} | {wall:.2f} | {', '.join(f'{r[1]:.2f}' for r in runs)} | "
+                f"{paper_ratio(vertices, stages)} |"
             )
             print(rows[-1], flush=True)
         rows += warm_rows(folder)
@@ -154,6 +159,7 @@ def warm_rows(folder: Path, calls: int = 4) -> list[str]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="replace the section in benchmarks/RESULTS.md")
+    ap.add_argument("--repeat", type=int, default=3, metavar="N", help="runs per row; the median run is shown")
     ap.add_argument("--warm-path", nargs=3, metavar=("MESH", "HAND", "CALLS"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.warm_path:  # the warm-path measurement, in its own fresh process (see warm_rows)
@@ -161,13 +167,17 @@ def main() -> int:
         print(json.dumps(warm_path(mesh, hand or None, int(calls))))
         return 0
     started = time.perf_counter()
-    rows = evaluate()
+    rows = evaluate(max(args.repeat, 1))
     about = (
         "The hand rows read the reach maps from the cache (the first DLR run of a machine samples them: "
         "about 2 s more). The paper's Table II: 629 vertices in 2.59 s, 7,360 in 8.87 s, 183,534 in 4.46 min, "
         "on 2009 hardware; the last column divides our stages total by the paper's time for the nearest size."
     )
-    command = "Command: `.venv/bin/python benchmarks/speed.py --write` (2 cores, one process at a time; seconds)."
+    command = (
+        "Command: `.venv/bin/python benchmarks/speed.py --write` (2 cores, one process at a time; seconds). "
+        f"Each row is the run of median wall time among {max(args.repeat, 1)} (every column from that run); "
+        "the walls of all runs are listed."
+    )
     publish_timed("speed", "## Speed (issue 27)", [command, "", about, ""], rows, started, args.write)
     return 0
 
