@@ -202,7 +202,8 @@ TRIED = (
     ("linear, catalogue weight 1", TrainingSettings(catalogue_weight=1.0)),
     ("linear, catalogue weight 1, L2 10", TrainingSettings(catalogue_weight=1.0, l2=10.0)),
     ("linear, families not balanced", TrainingSettings(catalogue_weight=1.0, balance_families=False)),
-    ("4 tanh units × 3 members, catalogue weight 1", SHIPPED),
+    ("4 tanh units × 3 members, catalogue weight 1", TrainingSettings(hidden=4, members=3, catalogue_weight=1.0)),
+    ("4 tanh units × 10 members, catalogue weight 1", SHIPPED),
     (
         "8 tanh units × 3 members, L2 3, catalogue weight 1",
         TrainingSettings(hidden=8, members=3, l2=3.0, catalogue_weight=1.0),

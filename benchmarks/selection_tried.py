@@ -18,6 +18,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import dataclasses  # noqa: E402
+import itertools  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
@@ -261,7 +262,7 @@ VARIANTS = (
     Variant("+ the knob template only", extra_templates=("knob",)),
     Variant("+ sizes relative to the object's largest part", columns=relative_sizes),
     Variant("+ a power-grasp fit of the part's size", columns=power_grasp_fit),
-    Variant("10 members", settings=dataclasses.replace(SHIPPED, members=10)),
+    Variant("3 members (shipped in sessions 16 to 18)", settings=dataclasses.replace(SHIPPED, members=3)),
     Variant("10 members, L2 3", settings=dataclasses.replace(SHIPPED, members=10, l2=3.0)),
     Variant("bagged: 10 members on bootstrap resamples of the families", bagged_members=10),
 )
@@ -300,6 +301,37 @@ def unseen_templates_table(extra, extra_feats: list[Featurised]) -> list[str]:
             + " |"
         )
     lines.append("| all | " + " | ".join(f"{sum(ok)}/{len(ok)}" for ok in right.values()) + " |")
+    return lines
+
+
+STABILITY_SEEDS = (0, 1, 2, 3)
+
+
+def stability_table(real, real_feats, catalogue_feats) -> list[str]:
+    """How much the cross-validated choices depend on the training seed, with 3 members and with the
+    shipped 10: AO per seed, and the share of object-seeds two seeds choose differently (mean, max)."""
+    lines = [
+        "",
+        f"Dependence on the training seed (seeds {', '.join(map(str, STABILITY_SEEDS))}): AO per seed, and the "
+        "share of object-seeds on which two seeds' models choose differently (mean and largest over the pairs).",
+        "",
+        "| members | scheme | AO per seed | choices that differ between two seeds |",
+        "|---:|---|---|---:|",
+    ]
+    for members in (3, SHIPPED.members):
+        for scheme in ("family-5fold", "leave-one-source-out"):
+            runs = [
+                cross_validate(
+                    real, real_feats, catalogue_feats, dataclasses.replace(SHIPPED, members=members, seed=s), scheme
+                )
+                for s in STABILITY_SEEDS
+            ]
+            differ = [np.mean([x != y for x, y in zip(a, b)]) for a, b in itertools.combinations(runs, 2)]
+            lines.append(
+                f"| {members} | {scheme} | {', '.join(str(tally(real, ch)['AO'][0]) for ch in runs)} | "
+                f"{100 * np.mean(differ):.1f} % (largest {100 * max(differ):.1f} %) |"
+            )
+            print(lines[-1], flush=True)
     return lines
 
 
@@ -343,6 +375,7 @@ def main(argv=None) -> int:
             cells.append(", ".join(runs))
         lines.append(f"| {variant.name} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
+    lines += stability_table(real, real_base, catalogue_base)
     lines += unseen_templates_table(extra, extra_base)
     lines += ["", f"The shipped settings' headline: AO {pct(headline['AO'])}. ({time.perf_counter() - start:.0f} s)"]
     command = f"Command: `.venv/bin/python benchmarks/selection_tried.py {' '.join(map(str, args.labels))} --write`."

@@ -144,8 +144,9 @@ def train_calibrated(data: Sequence[Featurised], settings: TrainingSettings) -> 
     return model.with_temperature(fit_temperature(held_out_scores(data, settings), targets, weights))
 
 
-SHIPPED = TrainingSettings(hidden=4, members=3, l2=1.0, catalogue_weight=1.0)
-"""The settings of the shipped weights (chosen by grouped cross-validation: benchmarks/RESULTS.md)."""
+SHIPPED = TrainingSettings(hidden=4, members=10, l2=1.0, catalogue_weight=1.0)
+"""The settings of the shipped weights (chosen by grouped cross-validation; 10 members rather than 3 since
+session 19, for choices that depend less on the training seed: benchmarks/RESULTS.md)."""
 PIPELINE_SEEDS = (0, 1, 2)
 """Each real object is segmented and fitted with these pipeline seeds: three views of it."""
 
