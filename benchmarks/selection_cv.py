@@ -40,6 +40,7 @@ from gbc_plugins.selectors.ranker_model import (  # noqa: E402
 from gbc_plugins.selectors.ranker_training import (  # noqa: E402
     SHIPPED,
     TrainingSettings,
+    calibrate,
     family_folds,
     featurise,
     train_calibrated,
@@ -123,29 +124,38 @@ def fold_models(
     ]
 
 
+def fold_choices(real_feats, models: list[tuple[np.ndarray, object]]) -> list[int]:
+    """Each real object's choice by the model of its fold (``fold_models``)."""
+    choices = [None] * len(real_feats)
+    for test, model in models:
+        for k in np.flatnonzero(test):
+            choices[k] = real_feats[k].labels[int(np.argmax(model.scores(real_feats[k].features)))]
+    return choices
+
+
 def cross_validate(
     real, real_feats, extra_feats, settings: TrainingSettings, scheme: str, train=train_from_featurised
 ) -> list[int]:
     """Each real object's choice by a model trained without its fold."""
-    choices = [None] * len(real)
-    for test, model in fold_models(real, real_feats, extra_feats, settings, scheme, train):
-        for k in np.flatnonzero(test):
-            choices[k] = real_feats[k].labels[int(np.argmax(model.scores(real_feats[k].features)))]
-    return choices
+    return fold_choices(real_feats, fold_models(real, real_feats, extra_feats, settings, scheme, train))
 
 
 CONFIDENCE_BINS = (0.0, 0.5, 0.8, 0.95, 1.0 + 1e-9)
 """Bins of the chosen part's probability in the calibration table."""
 
 
-def calibration_lines(real, real_feats, extra_feats) -> list[str]:
-    """How often the cross-validated choice (family-5fold) is right (AO, or CO most people) per bin of
-    the probability the ranker gives it: the raw softmax, and the shipped training's calibrated one
-    (its temperature fitted on the training folds' own held-out families: nested)."""
+def calibration_lines(real, real_feats, extra_feats, models: list[tuple[np.ndarray, object]]) -> list[str]:
+    """How often the cross-validated choice (family-5fold ``models``, uncalibrated) is right (AO, or
+    CO most people) per bin of the probability the ranker gives it: the raw softmax, and calibrated
+    as the shipped training does (each fold's temperature fitted on its own held-out families: nested)."""
+    calibrated = [
+        (test, calibrate(model, [f for f, t in zip(real_feats, test) if not t] + list(extra_feats), SHIPPED))
+        for test, model in models
+    ]
     columns, loss = {}, {}
-    for name, train in (("raw softmax", train_from_featurised), ("calibrated", train_calibrated)):
+    for name, fold_set in (("raw softmax", models), ("calibrated", calibrated)):
         choices, confidence, temperatures, scored = [None] * len(real), [0.0] * len(real), [], []
-        for test, model in fold_models(real, real_feats, extra_feats, SHIPPED, "family-5fold", train):
+        for test, model in fold_set:
             temperatures.append(model.temperature)
             for k in np.flatnonzero(test):
                 prob = model.probabilities(real_feats[k].features)
@@ -276,8 +286,13 @@ def main(argv=None) -> int:
             real, baseline_choices(real, name)
         )
     headline, by_family = None, {"`mlp`": baseline_choices(real, "mlp")}
+    five = fold_models(real, real_feats, extra_feats, SHIPPED, "family-5fold")  # the headline, and calibration's
     for scheme in ("family-5fold", "leave-one-family-out", "leave-one-source-out"):
-        choices = cross_validate(real, real_feats, extra_feats, SHIPPED, scheme)
+        choices = (
+            fold_choices(real_feats, five)
+            if scheme == "family-5fold"
+            else cross_validate(real, real_feats, extra_feats, SHIPPED, scheme)
+        )
         rows[f"**`ranker`, {scheme}**"] = tally(real, choices)
         headline = headline or rows[f"**`ranker`, {scheme}**"]
         by_family.setdefault("`ranker` (family-5fold)", choices)
@@ -304,7 +319,7 @@ def main(argv=None) -> int:
             f"/{len(members)}"
         )
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
-    lines += calibration_lines(real, real_feats, extra_feats)
+    lines += calibration_lines(real, real_feats, extra_feats, five)
     lines += [
         "",
         "Training settings tried (grouped 5-fold by family; AO, MP, ALO):",

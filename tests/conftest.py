@@ -4,7 +4,6 @@ reach-map cache goes to a fresh folder of the session, never the user's."""
 
 from __future__ import annotations
 
-import importlib.metadata as metadata
 import os
 import tempfile
 from pathlib import Path
@@ -19,6 +18,7 @@ import trimesh  # noqa: E402
 from gbc_framework.examples import make_example  # noqa: E402
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.meshio import load_object  # noqa: E402
+from gbc_framework.version import installed_versions  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
@@ -34,11 +34,7 @@ def shared_path(*parts: str) -> Path:
 
 def installed(distribution: str) -> bool:
     """Whether a distribution (an optional extra's package) is installed."""
-    try:
-        metadata.distribution(distribution)
-        return True
-    except metadata.PackageNotFoundError:
-        return False
+    return bool(installed_versions([distribution]))
 
 
 @pytest.fixture

@@ -12,9 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .description import FingerDescription, HandDescription, HandDescriptionError
-from .kinematics import KinematicsError, KinematicTree, joint_axis, origin_matrix
-
-ACTUATED = ("revolute", "prismatic", "continuous")
+from .kinematics import FIXED, REVOLUTE, KinematicsError, KinematicTree, origin_matrix
 
 
 @dataclass(frozen=True)
@@ -74,17 +72,12 @@ class UrdfHand:
         self.joint_elements: dict[str, ET.Element] = joints
         """Every URDF ``<joint>`` element by name (fixed ones too), for tools that rebuild the tree."""
         self._child_to_joint = {el.find("child").get("link"): el for el in joints.values()}
-        self.joint_info = {}  # child link -> (link, row in joint_names, unit axis in the child frame, revolute?)
-        for name, el in joints.items():
-            if el.get("type") in ACTUATED and name in self.joint_names:
-                axis = joint_axis(el)
-                child = el.find("child").get("link")
-                self.joint_info[child] = (
-                    child,
-                    self.joint_names.index(name),
-                    axis / np.linalg.norm(axis),
-                    el.get("type") != "prismatic",
-                )
+        tree = self.kinematics
+        self.joint_info = {  # child link -> (link, row in joint_names, unit axis in the child frame, revolute?)
+            link: (link, tree.column[i], tree.axis[i], tree.kind[i] == REVOLUTE)
+            for i, link in enumerate(tree.links)
+            if tree.kind[i] != FIXED
+        }
         self._set_dofs(joints, where)
         self.finger_links = {f.name: self._path_to_palm(f.tip_link, where) for f in desc.fingers}
         self.fingers: tuple[FingerDescription, ...] = desc.fingers

@@ -12,6 +12,7 @@ import numpy as np
 from gbc_framework import HandModel, hookimpl
 from gbc_framework.hands.description import HandDescription, load_description
 from gbc_framework.hands.dh import MM, FingerSpec, HandSpec, JointSpec, describe, dh_joint, mm_box, rot, trans
+from gbc_framework.version import installed_versions
 
 
 def dlr_hand() -> HandSpec:
@@ -202,16 +203,6 @@ def parallel_jaw() -> HandSpec:
 HANDS = {"dlr": dlr_hand, "rutgers": rutgers_hand, "barrett": barrett_hand, "parallel_jaw": parallel_jaw}
 
 
-def _installed(dist: str) -> bool:
-    import importlib.metadata as metadata
-
-    try:
-        metadata.distribution(dist)
-        return True
-    except metadata.PackageNotFoundError:
-        return False
-
-
 def _allegro() -> HandDescription:
     return load_description(Path(__file__).parent / "data" / "allegro_right.yaml")
 
@@ -225,5 +216,5 @@ def gbc_hands():
     for name, factory in HANDS.items():
         spec = factory()
         yield HandModel(name, _loader(factory), spec.description, fingers=len(spec.fingers))
-    if _installed("example-robot-data"):  # optional extra: pip install -e '.[allegro]'
+    if installed_versions(["example-robot-data"]):  # optional extra: pip install -e '.[allegro]'
         yield HandModel("allegro", _allegro, "Allegro right hand (example-robot-data): 4 fingers, 16 DOF", fingers=4)

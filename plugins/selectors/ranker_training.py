@@ -131,17 +131,21 @@ def held_out_scores(data: Sequence[Featurised], settings: TrainingSettings, fold
     return scores
 
 
-def train_calibrated(data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
-    """:func:`train_from_featurised`, with the softmax temperature that calibrates the held-out
+def calibrate(model: RankerWeights, data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
+    """``model`` (trained on ``data``) with the softmax temperature that calibrates the held-out
     families' probabilities (:func:`held_out_scores`; weighted as in training). A single family
     leaves nothing to hold out: temperature 1."""
-    model = train_from_featurised(data, settings)
     real = [d for d in data if d.source != "catalogue" and d.votes.sum() > 0]
     if len({d.family for d in real}) < 2:
         return model
     weights = training_set(real, settings).weights
     targets = [d.votes / d.votes.sum() for d in real]
     return model.with_temperature(fit_temperature(held_out_scores(data, settings), targets, weights))
+
+
+def train_calibrated(data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
+    """:func:`train_from_featurised`, then :func:`calibrate`: what the shipped weights are."""
+    return calibrate(train_from_featurised(data, settings), data, settings)
 
 
 SHIPPED = TrainingSettings(hidden=4, members=10, l2=1.0, catalogue_weight=1.0)
