@@ -193,13 +193,12 @@ def _fluted_screwdriver() -> tuple[trimesh.Trimesh, np.ndarray]:
 def test_fit_merge_lets_a_fluted_handle_absorb_its_side_patch_but_not_its_shaft():
     """The handle alone is fitted worse than the tolerance (its flutes); a patch cut from its side is
     absorbed, since the union is fitted no worse than the handle, while the shaft stays apart."""
-    from gbc_plugins.primitives.sq_fit import FitOptions
     from gbc_plugins.segmenters.curvature_fields import object_radius
-    from gbc_plugins.segmenters.fit_merge import ABSORB_LIMIT, fit_distance, merge_by_fit
+    from gbc_plugins.segmenters.fit_merge import ABSORB_LIMIT, FIT_CHECK_OPTIONS, fit_distance, merge_by_fit
 
     tool, labels = _fluted_screwdriver()
     tolerance = CurvatureParams().fit_merge * object_radius(tool)
-    handle_fit = fit_distance(tool, np.flatnonzero(labels == 0), FitOptions(deformable=False))
+    handle_fit = fit_distance(tool, np.flatnonzero(labels == 0), FIT_CHECK_OPTIONS)
     assert tolerance < handle_fit < ABSORB_LIMIT * tolerance  # the case the absorb rule is for
     merged, merges = merge_by_fit(tool, labels, tolerance, 1.5)
     assert merges == 1 and merged.max() == 1
@@ -211,7 +210,7 @@ def test_fit_merge_lets_a_fluted_handle_absorb_its_side_patch_but_not_its_shaft(
 @pytest.mark.parametrize("params", [{}, {"fit_merge": 0}], ids=["default", "no-fit-check"])
 def test_curvature_segmenter_meets_the_benchmark_target(params):
     """Mean Rand error ≤ 0.18 on the shared benchmark meshes, no category above 0.25; the default
-    fit check (benchmarks/RESULTS.md: 0.132 without it, 0.128 with it) keeps it at most 0.13."""
+    fit check (benchmarks/RESULTS.md: 0.132 without it, 0.127 with it) keeps it at most 0.13."""
     root = shared_path("data", "psb")
     ref = json.loads((root / "reference_scores.json").read_text())
     per_cat: dict[str, list[float]] = {}
@@ -266,3 +265,29 @@ def test_a_double_sided_cad_mesh_segments_like_its_single_sided_surface():
     n = len(mug.faces)
     np.testing.assert_array_equal(twice.face_labels[:n], twice.face_labels[n:])  # a copy takes its face's label
     np.testing.assert_array_equal(twice.face_labels[:n], single.face_labels)
+
+
+def test_the_fit_check_fits_sparse_clean_pieces_as_they_are():
+    """A clean CAD box of 290 vertices looks noisy to the local-quadric noise estimate (its edges);
+    fitted to smoothed points it misses its own vertices by several mm and its halves stay apart.
+    The fit check smooths only segments of 1,000 points or more, so the halves are one part."""
+    from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric
+    from gbc_plugins.primitives.superquadric import face_points
+    from gbc_plugins.segmenters.curvature_fields import object_radius
+    from gbc_plugins.segmenters.fit_merge import FIT_CHECK_OPTIONS, SMOOTHED_MIN_POINTS, fit_distance, merge_by_fit
+
+    box = trimesh.creation.box((0.02, 0.03, 0.12)).subdivide().subdivide()
+    every = np.arange(len(box.faces))
+    pts = face_points(box, every, 2000, np.random.default_rng(0))
+    assert len(pts) < SMOOTHED_MIN_POINTS
+    assert fit_superquadric(pts, FitOptions(deformable=False), np.random.default_rng(0)).margins["smoothed"] == 1.0
+    assert fit_superquadric(pts, FIT_CHECK_OPTIONS, np.random.default_rng(0)).margins["smoothed"] == 0.0
+    assert fit_distance(box, every, FIT_CHECK_OPTIONS) < 1e-3
+    assert fit_distance(box, every, FitOptions(deformable=False)) > 5e-3
+
+    halves = (box.triangles_center[:, 2] > 0).astype(np.int64)
+    tolerance = CurvatureParams().fit_merge * object_radius(box)
+    merged, merges = merge_by_fit(box, halves, tolerance, CurvatureParams().fit_merge_ratio)
+    assert merges == 1 and merged.max() == 0
+    kept, none = merge_by_fit(box, halves, tolerance, CurvatureParams().fit_merge_ratio, FitOptions(deformable=False))
+    assert none == 0 and kept.max() == 1

@@ -273,3 +273,16 @@ def test_fit_points_carry_the_surface_area_they_stand_for():
         pts, weights = weighted_face_points(mesh, faces, 5000, np.random.default_rng(0))
         assert len(pts) == len(weights) and (weights > 0).all()
         assert weights.sum() == pytest.approx(mesh.area_faces[faces].sum())
+
+
+def test_denoise_min_points_keeps_sparse_parts_as_they_are():
+    """A clean CAD box of 290 vertices looks noisy to the noise estimate; with ``denoise_min_points``
+    above its count the plugin fits its real vertices, and the fit lies on them."""
+    obj = object_from_mesh(trimesh.creation.box(extents=[0.02, 0.03, 0.12]).subdivide().subdivide(), "box.stl")
+    parts = parts_from_segmentation(obj, Segmentation(np.zeros(len(obj.mesh.faces), dtype=int), "test"))
+    fits = {}
+    for minimum in (0, 1000):
+        ctx = RunContext(0, np.random.default_rng(0), "primitives")
+        fits[minimum] = SuperquadricFitter(SuperquadricParams(denoise_min_points=minimum)).fit(obj, parts, ctx)[0]
+    assert fits[0].margins["smoothed"] == 1.0 and fits[1000].margins["smoothed"] == 0.0
+    assert fits[1000].kind == "box" and fits[1000].chamfer_rel < 0.01 < fits[0].chamfer_rel

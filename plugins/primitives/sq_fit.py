@@ -78,6 +78,7 @@ class FitOptions:
     min_taper: float = 0.2
     min_bend: float = 0.3
     denoise_above: float = 0.006
+    denoise_min_points: int = 0
     tolerance: float = 1e-5
 
 
@@ -245,12 +246,13 @@ def fit_superquadric(
         else rng.choice(len(q), opt.fit_points, replace=False, p=_probabilities(weights, len(q)))
     )
     sub = q[pick]
-    noise = 0.0
-    if opt.denoise_above > 0 and len(q) >= 50:
+    noise, smoothed = 0.0, False
+    if opt.denoise_above > 0 and len(q) >= max(opt.denoise_min_points, 50):
         tree = cKDTree(q)
         noise = estimate_noise(sub[:100], q, tree)
         if noise > opt.denoise_above:
             sub = denoise_subset(q, pick, tree)
+            smoothed = True
 
     # each principal axis as z: a short fit for each, then the best one is refined
     rigid_fits = [
@@ -260,7 +262,7 @@ def fit_superquadric(
     rigid_fits[best] = _solve(rigid_fits[best][0], RIGID, sub, opt)
     rigid, rigid_err = rigid_fits[best]
     chosen, chosen_err, deformation = rigid, rigid_err, None
-    figures: dict[str, float] = {"rigid_distance": rigid_err, "noise": noise}
+    figures: dict[str, float] = {"rigid_distance": rigid_err, "noise": noise, "smoothed": float(smoothed)}
     if opt.deformable:
         # deformations act along z: start them from the rigid fit whose z is the longest principal
         # axis (the axis of a handle, a bent or a tapered part), and from the best rigid fit too

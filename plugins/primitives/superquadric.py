@@ -44,6 +44,9 @@ class SuperquadricParams(PluginParams):
     """bend angle k·a3 (rad) a kept bend must reach"""
     denoise_above: float = Field(0.006, ge=0.0, le=0.1)
     """estimated noise σ (fraction of the part's size) above which points are smoothed before fitting; 0 disables"""
+    denoise_min_points: int = Field(0, ge=0)
+    """parts with fewer points are never smoothed (sparse clean points can look noisy to the estimate; the segmenter's
+    fit check uses 1000)"""
     max_points: int = Field(5000, ge=100)
     """parts with more vertices are subsampled to this many"""
 

@@ -27,6 +27,12 @@ ABSORB_LIMIT = 2.0
 only when its own fit is within this many tolerances (beyond, it is not one primitive)."""
 MAX_POINTS = 2000
 """Points of a segment used for a fit (a fixed random subset of its vertices above this)."""
+SMOOTHED_MIN_POINTS = 1000
+"""Segments with fewer points are fitted as they are, never smoothed: on sparse points (a CAD
+model's) the local quadrics of the noise estimate cannot follow the surface's curvature, so clean
+pieces look noisy, and a fit to smoothed points, measured on the real ones, refuses their union."""
+FIT_CHECK_OPTIONS = FitOptions(deformable=False, denoise_min_points=SMOOTHED_MIN_POINTS)
+"""The fit check's fits: rigid, and smoothed only when a segment has points enough to tell noise."""
 
 
 def fit_distance(mesh, faces: np.ndarray, options: FitOptions) -> float:
@@ -55,7 +61,7 @@ def merge_by_fit(
     handle (a bucket's wire handle merged into its body). What else is that small is a crumb left
     where labels of a resampled copy came back to the input faces.
     Every label must be one connected set of faces (the union of two adjacent ones then is too)."""
-    options = options or FitOptions(deformable=False)
+    options = options or FIT_CHECK_OPTIONS
     labels = np.asarray(labels, dtype=np.int64).copy()
     adj = mesh.face_adjacency
     areas = mesh.area_faces
