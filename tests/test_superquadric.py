@@ -286,3 +286,82 @@ def test_denoise_min_points_keeps_sparse_parts_as_they_are():
         fits[minimum] = SuperquadricFitter(SuperquadricParams(denoise_min_points=minimum)).fit(obj, parts, ctx)[0]
     assert fits[0].margins["smoothed"] == 1.0 and fits[1000].margins["smoothed"] == 0.0
     assert fits[1000].kind == "box" and fits[1000].chamfer_rel < 0.01 < fits[0].chamfer_rel
+
+
+def _tube_points(
+    radius: float, tube: tuple[float, float], span: float, rng: np.random.Generator, count: int, noise: float = 0.0
+) -> np.ndarray:
+    """Points on a tube of semi-axes ``tube`` (in the arc's plane, across it) along a circular arc
+    (``radius``, ``span`` rad), with Gaussian noise of σ ``noise`` (m), posed at random."""
+    phi = rng.uniform(-span / 2, span / 2, count)
+    theta = rng.uniform(-np.pi, np.pi, count)
+    ring = radius + tube[0] * np.cos(theta)
+    pts = np.column_stack([ring * np.cos(phi), ring * np.sin(phi), tube[1] * np.sin(theta)])
+    pts += rng.normal(scale=noise, size=pts.shape)
+    return pts @ Rotation.random(random_state=3).as_matrix().T + 0.1
+
+
+def test_a_c_shaped_handle_is_fitted_as_the_tube_it_is():
+    """A handle curled over 240° (a kettle's) is a bent cylinder of its own tube and arc radii and as
+    long as the arc: the radial distance does not see a model run on past the points' ends."""
+    rng = np.random.default_rng(0)
+    pts = _tube_points(0.04, (0.007, 0.007), np.radians(240), rng, 3000)
+    fit = fit_superquadric(pts, FitOptions(), np.random.default_rng(0))
+    assert fit.kind == "bent_cylinder", (fit.kind, fit.margins)
+    assert 0.7 * 0.007 < fit.params[0] < 1.4 * 0.007 and 0.7 * 0.007 < fit.params[1] < 1.4 * 0.007
+    assert 0.75 * 0.04 < 1.0 / fit.params[7] < 1.3 * 0.04
+    half_arc = 0.04 * np.radians(120)
+    assert 0.8 * half_arc < fit.params[2] < 1.2 * half_arc
+    assert fit.chamfer_rel < 0.02
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_sparse_flat_handle_is_a_tube_not_a_plate(seed):
+    """A mug handle as a CAD model gives it: 300 vertices with 0.3 mm of noise on a 6 × 10 mm tube
+    curled over 230°. The rigid and bent fits alone call it a box (the disc through the C)."""
+    rng = np.random.default_rng(seed)
+    pts = _tube_points(0.045, (0.006, 0.010), np.radians(230), rng, 300, noise=0.0003)
+    fit = fit_superquadric(pts, FitOptions(), np.random.default_rng(0))
+    assert fit.kind.startswith("bent"), (fit.kind, fit.margins)
+    assert sorted(fit.params[:2]) == pytest.approx([0.006, 0.010], abs=0.002)
+    assert 0.8 * 0.045 < 1.0 / fit.params[7] < 1.25 * 0.045
+
+
+def test_an_open_wall_is_not_taken_for_a_tube():
+    """A cup's open wall (no caps): its closed cylinder pays two-sidedly for the caps, but a tube along
+    its rim describes the points worse, so the cylinder stays."""
+    rng = np.random.default_rng(1)
+    theta = rng.uniform(-np.pi, np.pi, 3000)
+    pts = np.column_stack([0.04 * np.cos(theta), 0.04 * np.sin(theta), rng.uniform(-0.04, 0.04, 3000)])
+    fit = fit_superquadric(pts, FitOptions(), np.random.default_rng(0))
+    assert not fit.kind.startswith("bent"), (fit.kind, fit.margins)
+
+
+def _tube_mesh(radius: float, tube: tuple[float, float], span: float, rings: int, around: int) -> trimesh.Trimesh:
+    """An open tube mesh along a circular arc (a handle as a CAD model gives it: few vertices)."""
+    phi = np.linspace(-span / 2, span / 2, rings)
+    theta = np.linspace(-np.pi, np.pi, around, endpoint=False)
+    p, t = np.meshgrid(phi, theta, indexing="ij")
+    ring = radius + tube[0] * np.cos(t)
+    vertices = np.column_stack([(ring * np.cos(p)).ravel(), (ring * np.sin(p)).ravel(), (tube[1] * np.sin(t)).ravel()])
+    i, j = np.meshgrid(np.arange(rings - 1), np.arange(around), indexing="ij")
+    a, b = i * around + j, i * around + (j + 1) % around
+    c, d = a + around, b + around
+    faces = np.concatenate(
+        [np.column_stack([a.ravel(), b.ravel(), d.ravel()]), np.column_stack([a.ravel(), d.ravel(), c.ravel()])]
+    )
+    return trimesh.Trimesh(vertices, faces, process=False)
+
+
+def test_the_plugin_fits_arc_tubes_unless_told_not_to():
+    """`arc_tubes: false` (the ablation) gives the rigid and bent fits' own choice on a 25 × 12 vertex
+    kettle handle: not the tube."""
+    obj = object_from_mesh(_tube_mesh(0.045, (0.006, 0.010), np.radians(230), 25, 12), "handle.ply")
+    parts = parts_from_segmentation(obj, Segmentation(np.zeros(len(obj.mesh.faces), dtype=int), "test"))
+    kinds = {}
+    for arc_tubes in (True, False):
+        ctx = RunContext(0, np.random.default_rng(0), "primitives")
+        fit = SuperquadricFitter(SuperquadricParams(arc_tubes=arc_tubes)).fit(obj, parts, ctx)[0]
+        kinds[arc_tubes] = (fit.kind, 1.0 / max(fit.bend[0], 1e-9))
+    assert kinds[True][0] == "bent_cylinder" and 0.8 * 0.045 < kinds[True][1] < 1.25 * 0.045, kinds
+    assert kinds[False][0] != "bent_cylinder" or not 0.8 * 0.045 < kinds[False][1] < 1.25 * 0.045, kinds

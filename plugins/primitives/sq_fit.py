@@ -12,6 +12,9 @@ is scaled back. Steps:
    so a deformation's gain is never negative;
 3. model choice: a deformation is kept when it lowers the mean radial distance by more than
    ``deformation_gain`` and is significant (|K| ≥ ``min_taper``, bend angle k·a3 ≥ ``min_bend``);
+   then a tube along a circular arc (:mod:`.sq_arc`, on the unsmoothed points) replaces the chosen
+   model when it is nearer the points both ways by more than ``deformation_gain`` and no farther
+   from them one way: the radial distance prefers a disc through a C-shaped handle to the tube;
 4. class: square cross-section (ε2 < 0.6) → box; else flat profile (ε1 < 0.6) → cylinder; else
    sphere; a kept deformation makes it a tapered/bent box or cylinder.
 
@@ -45,6 +48,7 @@ from gbc_framework.superquadric import (
     to_canonical,
 )
 
+from .sq_arc import arc_tube_start, surface_distance, two_sided_distance
 from .sq_noise import denoise_subset, estimate_noise
 from .sq_starts import (
     BEND_STARTS,
@@ -80,6 +84,7 @@ class FitOptions:
     denoise_above: float = 0.006
     denoise_min_points: int = 0
     tolerance: float = 1e-5
+    arc_tubes: bool = True
 
 
 @dataclass
@@ -211,6 +216,20 @@ def model_chamfer(p: np.ndarray, q: np.ndarray, count: int = 4000) -> float:
     return float(0.5 * (radial_distance(q, sp).mean() + radial_distance(p, sq).mean()) / diag)
 
 
+def arc_tube(sub: np.ndarray, opt: FitOptions, rival: float) -> tuple[np.ndarray, float] | None:
+    """The arc-tube model of ``sub`` (its torus-section start, or that refined by the solver, whichever
+    is nearer in two-sided distance) and that distance; None when the points follow no arc. A start
+    no nearer than ``rival`` (the chosen model's distance) is not refined: it cannot win."""
+    start = arc_tube_start(sub)
+    if start is None:
+        return None
+    first = (start, two_sided_distance(start, sub))
+    if first[1] >= rival:
+        return first
+    refined, _ = _solve(start, BENT, sub, opt)
+    return min(first, (refined, two_sided_distance(refined, sub)), key=lambda f: f[1])
+
+
 def _probabilities(weights: np.ndarray | None, count: int) -> np.ndarray | None:
     """Sampling probabilities from point weights; None (uniform) when there are none or they are unusable."""
     if weights is None:
@@ -245,7 +264,7 @@ def fit_superquadric(
         if len(q) <= opt.fit_points
         else rng.choice(len(q), opt.fit_points, replace=False, p=_probabilities(weights, len(q)))
     )
-    sub = q[pick]
+    sub = raw = q[pick]
     noise, smoothed = 0.0, False
     if opt.denoise_above > 0 and len(q) >= max(opt.denoise_min_points, 50):
         tree = cKDTree(q)
@@ -261,7 +280,7 @@ def fit_superquadric(
     best = min(range(3), key=lambda i: rigid_fits[i][1])
     rigid_fits[best] = _solve(rigid_fits[best][0], RIGID, sub, opt)
     rigid, rigid_err = rigid_fits[best]
-    chosen, chosen_err, deformation = rigid, rigid_err, None
+    chosen, chosen_err, deformation, arc_chosen = rigid, rigid_err, None, False
     figures: dict[str, float] = {"rigid_distance": rigid_err, "noise": noise, "smoothed": float(smoothed)}
     if opt.deformable:
         # deformations act along z: start them from the rigid fit whose z is the longest principal
@@ -310,6 +329,25 @@ def fit_superquadric(
             options.append((bend_gain, bent, bent_err, "bent"))
         if options:
             _, chosen, chosen_err, deformation = max(options, key=lambda o: o[0])
+        if opt.arc_tubes:  # on the points as they are: the tube's fit is robust, smoothing thins it
+            chosen_two = two_sided_distance(chosen, raw)
+            arc = arc_tube(raw, opt, chosen_two)
+            if arc is not None:
+                arc_gain = 1.0 - arc[1] / max(chosen_two, 1e-12)
+                # the tube must describe the points no worse than the chosen model does: a closed
+                # model of an open surface (a cup's wall) also pays for its caps two-sidedly
+                arc_cover = surface_distance(chosen, raw) - surface_distance(arc[0], raw)
+                figures.update(arc_gain=arc_gain, arc_gain_margin=arc_gain - opt.deformation_gain, arc_cover=arc_cover)
+                arc_angle = float(arc[0][K] * arc[0][2])
+                if arc_gain > opt.deformation_gain and arc_cover >= 0.0 and arc_angle >= opt.min_bend:
+                    chosen, deformation, arc_chosen = arc[0], "bent", True
+                    # the bend was decided on the tube's figures: the class's uncertainty reads them
+                    figures.update(
+                        bend_gain=arc_gain,
+                        bend_angle=arc_angle,
+                        bend_gain_margin=arc_gain - opt.deformation_gain,
+                        bend_margin=arc_angle - opt.min_bend,
+                    )
     kind, margins = classify(float(chosen[E1]), float(chosen[E2]), deformation)
     margins.update(figures)
 
@@ -322,7 +360,7 @@ def fit_superquadric(
         params=world,
         kind=kind,
         residual=float(np.sqrt(np.mean(dist**2))),
-        chamfer_rel=chamfer_relative(chosen, q),
+        chamfer_rel=surface_distance(chosen, q) if arc_chosen else chamfer_relative(chosen, q),
         margins=margins,
         seconds=time.perf_counter() - start,
     )

@@ -49,6 +49,9 @@ class SuperquadricParams(PluginParams):
     fit check uses 1000)"""
     max_points: int = Field(5000, ge=100)
     """parts with more vertices are subsampled to this many"""
+    arc_tubes: bool = True
+    """also fit a tube along a circular arc (a C-shaped handle) and keep it when it is nearer the points both ways by
+    more than deformation_gain and describes them no worse (deformable model only)"""
 
 
 class SuperquadricFitter:
