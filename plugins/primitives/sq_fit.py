@@ -89,7 +89,8 @@ class FitOptions:
 
 @dataclass
 class SQFit:
-    """A fitted model (world units) with its class and figures."""
+    """A fitted model (world units) with its class and figures. ``chamfer_rel``: the points' mean
+    distance to the model over their bounding-box diagonal (radial; to an arc tube's surface grid)."""
 
     params: np.ndarray
     kind: str
