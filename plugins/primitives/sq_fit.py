@@ -231,6 +231,33 @@ def arc_tube(sub: np.ndarray, opt: FitOptions, rival: float) -> tuple[np.ndarray
     return min(first, (refined, two_sided_distance(refined, sub)), key=lambda f: f[1])
 
 
+def preferred_arc_tube(chosen: np.ndarray, raw: np.ndarray, opt: FitOptions) -> tuple[np.ndarray | None, dict]:
+    """The arc tube that replaces ``chosen`` (None when it does not: its two-sided gain is at most
+    ``deformation_gain``, it is farther from the points one way, or its bend is under ``min_bend``)
+    and the figures of the decision; a kept tube's figures stand for the bend's, which the class's
+    uncertainty reads."""
+    chosen_two = two_sided_distance(chosen, raw)
+    arc = arc_tube(raw, opt, chosen_two)
+    if arc is None:
+        return None, {}
+    tube, tube_two = arc
+    gain = 1.0 - tube_two / max(chosen_two, 1e-12)
+    # the tube must describe the points no worse than the chosen model does: a closed model of an
+    # open surface (a cup's wall) also pays for its caps two-sidedly
+    cover = surface_distance(chosen, raw) - surface_distance(tube, raw)
+    angle = float(tube[K] * tube[2])
+    figures = {"arc_gain": gain, "arc_gain_margin": gain - opt.deformation_gain, "arc_cover": cover}
+    if not (gain > opt.deformation_gain and cover >= 0.0 and angle >= opt.min_bend):
+        return None, figures
+    figures.update(
+        bend_gain=gain,
+        bend_angle=angle,
+        bend_gain_margin=gain - opt.deformation_gain,
+        bend_margin=angle - opt.min_bend,
+    )
+    return tube, figures
+
+
 def _probabilities(weights: np.ndarray | None, count: int) -> np.ndarray | None:
     """Sampling probabilities from point weights; None (uniform) when there are none or they are unusable."""
     if weights is None:
@@ -331,24 +358,10 @@ def fit_superquadric(
         if options:
             _, chosen, chosen_err, deformation = max(options, key=lambda o: o[0])
         if opt.arc_tubes:  # on the points as they are: the tube's fit is robust, smoothing thins it
-            chosen_two = two_sided_distance(chosen, raw)
-            arc = arc_tube(raw, opt, chosen_two)
-            if arc is not None:
-                arc_gain = 1.0 - arc[1] / max(chosen_two, 1e-12)
-                # the tube must describe the points no worse than the chosen model does: a closed
-                # model of an open surface (a cup's wall) also pays for its caps two-sidedly
-                arc_cover = surface_distance(chosen, raw) - surface_distance(arc[0], raw)
-                figures.update(arc_gain=arc_gain, arc_gain_margin=arc_gain - opt.deformation_gain, arc_cover=arc_cover)
-                arc_angle = float(arc[0][K] * arc[0][2])
-                if arc_gain > opt.deformation_gain and arc_cover >= 0.0 and arc_angle >= opt.min_bend:
-                    chosen, deformation, arc_chosen = arc[0], "bent", True
-                    # the bend was decided on the tube's figures: the class's uncertainty reads them
-                    figures.update(
-                        bend_gain=arc_gain,
-                        bend_angle=arc_angle,
-                        bend_gain_margin=arc_gain - opt.deformation_gain,
-                        bend_margin=arc_angle - opt.min_bend,
-                    )
+            tube, tube_figures = preferred_arc_tube(chosen, raw, opt)
+            figures.update(tube_figures)
+            if tube is not None:
+                chosen, deformation, arc_chosen = tube, "bent", True
     kind, margins = classify(float(chosen[E1]), float(chosen[E2]), deformation)
     margins.update(figures)
 
