@@ -10,14 +10,12 @@ from scipy.spatial import cKDTree
 
 from gbc_framework.superquadric import ALPHA, E1, E2, K, R, T, canonical_surface, from_canonical, rotation_vector
 
-from .sq_starts import BENT_A3
+from .sq_starts import BENT_A3, MAX_BEND
 
 ARC_E1 = 0.2
 """Profile squareness of the arc tube: a cylinder's flat ends."""
 MIN_ARC_SPAN = 0.6
 """Arcs spanning less (rad) are straight enough for the rigid and bent fits."""
-MAX_BEND = 7.99
-"""The fit's bound on the curvature k (per unit diagonal)."""
 
 
 def arc_tube_start(q: np.ndarray) -> np.ndarray | None:
@@ -46,7 +44,7 @@ def arc_tube_start(q: np.ndarray) -> np.ndarray | None:
     gaps = np.diff(np.r_[phi, phi[0] + 2.0 * np.pi])
     widest = int(np.argmax(gaps))
     span = 2.0 * np.pi - float(gaps[widest])
-    if span < MIN_ARC_SPAN or radius < 1.0 / MAX_BEND or radius * span / 2.0 >= BENT_A3 or tube >= radius:
+    if span < MIN_ARC_SPAN or radius <= 1.0 / MAX_BEND or radius * span / 2.0 >= BENT_A3 or tube >= radius:
         return None
     mid = float(phi[(widest + 1) % len(phi)]) + span / 2.0
     outward = np.cos(mid) * u + np.sin(mid) * v
@@ -63,22 +61,11 @@ def arc_tube_start(q: np.ndarray) -> np.ndarray | None:
     return p
 
 
-def _surface(p: np.ndarray) -> np.ndarray:
+def surface_distances(p: np.ndarray, q: np.ndarray) -> tuple[float, float]:
+    """Mean distance from the points to the model's surface grid, and from the grid to the points.
+    Their mean is the two-sided distance that makes a model with surface where there are no points
+    (a disc over a C's opening) pay; the first alone is the tube's fit error, which the radial
+    distance misjudges."""
     grid, _ = canonical_surface(p, 40, 64)
-    return from_canonical(grid, p)
-
-
-def surface_distance(p: np.ndarray, q: np.ndarray) -> float:
-    """Mean distance from the points to the model's surface grid, / the points' bounding-box
-    diagonal (the arc tube's fit error: the radial distance misjudges it)."""
-    diag = float(np.linalg.norm(q.max(axis=0) - q.min(axis=0)))
-    return float(cKDTree(_surface(p)).query(q)[0].mean() / max(diag, 1e-12))
-
-
-def two_sided_distance(p: np.ndarray, q: np.ndarray) -> float:
-    """Mean of the points' distance to the model's surface grid and the grid's distance to the
-    points: a model with surface where there are no points (a disc over a C's opening) pays for it."""
-    surface = _surface(p)
-    to_model = cKDTree(surface).query(q)[0].mean()
-    to_points = cKDTree(q).query(surface)[0].mean()
-    return float(0.5 * (to_model + to_points))
+    surface = from_canonical(grid, p)
+    return float(cKDTree(surface).query(q)[0].mean()), float(cKDTree(q).query(surface)[0].mean())

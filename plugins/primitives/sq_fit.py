@@ -48,12 +48,13 @@ from gbc_framework.superquadric import (
     to_canonical,
 )
 
-from .sq_arc import arc_tube_start, surface_distance, two_sided_distance
+from .sq_arc import arc_tube_start, surface_distances
 from .sq_noise import denoise_subset, estimate_noise
 from .sq_starts import (
     BEND_STARTS,
     BENT,
     BENT_A3,
+    MAX_BEND,
     MIRROR_BELOW,
     RIGID,
     TAPERED,
@@ -128,7 +129,7 @@ def radial_distance(p: np.ndarray, pts: np.ndarray) -> np.ndarray:
 
 def _bounds(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     lo = np.array([0.004] * 3 + [EPS_RANGE[0]] * 2 + [-0.95, -0.95, 0.0, -2 * np.pi] + [-1.0] * 3 + [-2 * np.pi] * 3)
-    hi = np.array([0.6] * 3 + [EPS_RANGE[1]] * 2 + [0.95, 0.95, 8.0, 2 * np.pi] + [1.0] * 3 + [2 * np.pi] * 3)
+    hi = np.array([0.6] * 3 + [EPS_RANGE[1]] * 2 + [0.95, 0.95, MAX_BEND, 2 * np.pi] + [1.0] * 3 + [2 * np.pi] * 3)
     if np.isin(K, free).any():
         hi[2] = BENT_A3
     return lo[free], hi[free]
@@ -207,6 +208,13 @@ def chamfer_relative(p: np.ndarray, pts: np.ndarray) -> float:
     return float(radial_distance(p, pts).mean() / diag)
 
 
+def arc_chamfer_relative(p: np.ndarray, pts: np.ndarray) -> float:
+    """:func:`chamfer_relative` of an arc tube: the points' distance to its surface grid, which the
+    radial distance misjudges."""
+    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    return surface_distances(p, pts)[0] / diag
+
+
 def model_chamfer(p: np.ndarray, q: np.ndarray, count: int = 4000) -> float:
     """Symmetric model-to-model distance: mean radial distance of each model's surface samples to
     the other model (for benchmarks against a known ground truth), / q's bounding-box diagonal."""
@@ -217,18 +225,18 @@ def model_chamfer(p: np.ndarray, q: np.ndarray, count: int = 4000) -> float:
     return float(0.5 * (radial_distance(q, sp).mean() + radial_distance(p, sq).mean()) / diag)
 
 
-def arc_tube(sub: np.ndarray, opt: FitOptions, rival: float) -> tuple[np.ndarray, float] | None:
+def arc_tube(sub: np.ndarray, opt: FitOptions, rival: float) -> tuple[np.ndarray, tuple[float, float]] | None:
     """The arc-tube model of ``sub`` (its torus-section start, or that refined by the solver, whichever
-    is nearer in two-sided distance) and that distance; None when the points follow no arc. A start
-    no nearer than ``rival`` (the chosen model's distance) is not refined: it cannot win."""
+    is nearer both ways) and its :func:`.sq_arc.surface_distances`; None when the points follow no
+    arc. A start no nearer both ways than ``rival`` (the chosen model's) is not refined: it cannot win."""
     start = arc_tube_start(sub)
     if start is None:
         return None
-    first = (start, two_sided_distance(start, sub))
-    if first[1] >= rival:
+    first = (start, surface_distances(start, sub))
+    if sum(first[1]) / 2.0 >= rival:
         return first
     refined, _ = _solve(start, BENT, sub, opt)
-    return min(first, (refined, two_sided_distance(refined, sub)), key=lambda f: f[1])
+    return min(first, (refined, surface_distances(refined, sub)), key=lambda f: sum(f[1]))
 
 
 def preferred_arc_tube(chosen: np.ndarray, raw: np.ndarray, opt: FitOptions) -> tuple[np.ndarray | None, dict]:
@@ -236,15 +244,17 @@ def preferred_arc_tube(chosen: np.ndarray, raw: np.ndarray, opt: FitOptions) -> 
     ``deformation_gain``, it is farther from the points one way, or its bend is under ``min_bend``)
     and the figures of the decision; a kept tube's figures stand for the bend's, which the class's
     uncertainty reads."""
-    chosen_two = two_sided_distance(chosen, raw)
+    chosen_to_model, chosen_to_points = surface_distances(chosen, raw)
+    chosen_two = 0.5 * (chosen_to_model + chosen_to_points)
     arc = arc_tube(raw, opt, chosen_two)
     if arc is None:
         return None, {}
-    tube, tube_two = arc
-    gain = 1.0 - tube_two / max(chosen_two, 1e-12)
+    tube, (tube_to_model, tube_to_points) = arc
+    gain = 1.0 - 0.5 * (tube_to_model + tube_to_points) / max(chosen_two, 1e-12)
     # the tube must describe the points no worse than the chosen model does: a closed model of an
     # open surface (a cup's wall) also pays for its caps two-sidedly
-    cover = surface_distance(chosen, raw) - surface_distance(tube, raw)
+    diag = float(np.linalg.norm(raw.max(axis=0) - raw.min(axis=0)))
+    cover = (chosen_to_model - tube_to_model) / max(diag, 1e-12)
     angle = float(tube[K] * tube[2])
     figures = {"arc_gain": gain, "arc_gain_margin": gain - opt.deformation_gain, "arc_cover": cover}
     if not (gain > opt.deformation_gain and cover >= 0.0 and angle >= opt.min_bend):
@@ -374,7 +384,7 @@ def fit_superquadric(
         params=world,
         kind=kind,
         residual=float(np.sqrt(np.mean(dist**2))),
-        chamfer_rel=surface_distance(chosen, q) if arc_chosen else chamfer_relative(chosen, q),
+        chamfer_rel=arc_chamfer_relative(chosen, q) if arc_chosen else chamfer_relative(chosen, q),
         margins=margins,
         seconds=time.perf_counter() - start,
     )

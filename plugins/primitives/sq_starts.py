@@ -7,6 +7,9 @@ import numpy as np
 
 from gbc_framework.superquadric import ALPHA, E1, E2, KX, KY, K, R, T, rotation_vector
 
+MAX_BEND = 8.0
+"""Upper bound of a bent model's curvature k, per unit bounding-box diagonal (a bend radius of an
+eighth of the part's size)."""
 BENT_A3 = 1.2
 """Upper bound of a bent model's a3 (half its arc length) in units of the part's bounding-box
 diagonal: a C-shaped handle's arc is longer than the box around it (a semicircle's half-arc is 0.7
