@@ -223,13 +223,16 @@ TRIED = (
 
 
 def source_key() -> str:
-    """What segmentations and fits depend on: the mesh reader, the segmenter, fitter and surface code."""
+    """What segmentations and fits depend on: the mesh reader, the segmenter, fitter, surface and
+    superquadric geometry code."""
     root = HERE.parent
     files = sorted(
         [
             *(root / "plugins" / "segmenters").glob("*.py"),
             *(root / "plugins" / "primitives").glob("*.py"),
             root / "gbc_framework" / "surface.py",
+            root / "gbc_framework" / "superquadric.py",
+            root / "gbc_framework" / "parts.py",
             root / "gbc_framework" / "meshio.py",
             root / "plugins" / "selectors" / "labelled.py",
         ]

@@ -112,7 +112,11 @@ def unbend(points: np.ndarray, p: np.ndarray) -> np.ndarray:
     u = x * ca + y * sa
     c = 1.0 / k - u  # distance from the centre of curvature along the bending direction
     rho = np.hypot(zb, c)
-    r = u - zb**2 / (rho + c)  # = 1/k - rho, without cancellation
+    # the fold: on the bending line beyond the centre of curvature (zb = 0, c ≤ 0) a point has two
+    # preimages, half a turn up and down the axis; NaN there, which callers read as no answer
+    near = rho + c
+    fold = near <= 0.0
+    r = np.where(fold, np.nan, u - zb**2 / np.where(fold, 1.0, near))  # = 1/k - rho, without cancellation
     gamma = np.arctan2(zb * k, 1.0 - u * k)
     z = gamma / k
     back = u - r

@@ -49,6 +49,20 @@ def test_forward_then_inverse_is_identity(k):
     np.testing.assert_allclose(to_canonical(from_canonical(pts, p), p), pts, atol=1e-9)
 
 
+def test_the_fold_of_a_bend_has_no_answer_and_raises_no_floating_point_error():
+    # on the bending line past the centre of curvature (z = 0, u > 1/k) a point is half a turn up and
+    # down the axis at once: NaN, without the 0/0 the catalogue's symmetric meshes used to warn of
+    k = 8.0
+    p = _params(k=k, alpha=0.0, kx=0.0, ky=0.0)
+    fold = np.array([[0.2, 0.0, 0.0], [0.2, 0.01, 0.0], [0.3, -0.02, 1e-12]])
+    beside = np.array([[0.2, 0.0, 1e-3], [0.13, 0.0, -0.001], [0.05, 0.01, 0.02]])
+    with np.errstate(all="raise"):
+        assert np.isnan(unbend(fold, p)[:, 0]).all()
+        flat = unbend(beside, p)
+    np.testing.assert_allclose(bend(flat, p), beside, atol=1e-9)
+    assert flat[0, 2] == pytest.approx(np.arctan2(1e-3, -0.075) / k)  # nearly half a turn up
+
+
 def test_bending_angle_is_curvature_times_height():
     # a point on the axis at height z ends on the circle of radius 1/k, at angle γ = k·z
     k, z = 4.0, 0.1

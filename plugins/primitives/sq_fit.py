@@ -67,6 +67,9 @@ from .sq_starts import (
 )
 
 EPS_RANGE = (0.1, 1.0)
+MAX_LOG_RESIDUAL = 300.0
+"""Cap of e1·log F in the implicit cost: a point that far out only needs a huge residual, and its
+square and finite differences stay finite (at 700 they overflowed, and the solver saw inf)."""
 
 
 @dataclass(frozen=True)
@@ -117,7 +120,7 @@ def _residuals(pb: np.ndarray, pts: np.ndarray, cost: str, bent: bool = True, ta
     if cost == "radial":
         return np.linalg.norm(can, axis=-1) * (1.0 - np.exp(-0.5 * e1 * log_f))
     vol = np.sqrt(np.prod(pb[..., :3], axis=-1))[..., None]
-    return vol * np.expm1(e1 * log_f)
+    return vol * np.expm1(np.minimum(e1 * log_f, MAX_LOG_RESIDUAL))
 
 
 def radial_distance(p: np.ndarray, pts: np.ndarray) -> np.ndarray:
