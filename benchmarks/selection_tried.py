@@ -27,8 +27,9 @@ from typing import Callable  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from gbc_framework.surface import edge_adjacency  # noqa: E402
 from gbc_plugins.selectors.catalogue import PartSpec, Template  # noqa: E402
-from gbc_plugins.selectors.labelled import read_labels, segment_catalogue_all  # noqa: E402
+from gbc_plugins.selectors.labelled import SegmentedObject, read_labels, segment_catalogue_all  # noqa: E402
 from gbc_plugins.selectors.part_features import FINGER_GRIP, HAND_WIDTH, NAMES  # noqa: E402
 from gbc_plugins.selectors.ranker_model import RankerWeights, fit_ranker, load_weights  # noqa: E402
 from gbc_plugins.selectors.ranker_training import (  # noqa: E402
@@ -219,10 +220,67 @@ def power_grasp_fit(x: np.ndarray) -> np.ndarray:
     return fit[:, None]
 
 
-def with_columns(feats: list[Featurised], extra: Transform | None) -> list[Featurised]:
-    if extra is None:
-        return feats
-    return [dataclasses.replace(f, features=np.column_stack([f.features, extra(f.features)])) for f in feats]
+def thickness_grip_distance(x: np.ndarray) -> np.ndarray:
+    """How far the part's thickness is from a comfortable grip (FINGER_GRIP), either way, as the
+    shipped ``grip_distance`` measures its width."""
+    return np.abs(x[:, [COLUMN["log_thickness"]]])
+
+
+THIN_ROD = 0.004
+"""Half-width (m) under which a part can only be pinched, as a screwdriver's shaft."""
+
+
+def thin_rod(x: np.ndarray) -> np.ndarray:
+    """log(half-width / THIN_ROD) for parts thinner than that, else 0."""
+    width = FINGER_GRIP * np.exp(x[:, COLUMN["log_width"]])
+    return np.minimum(0.0, np.log(width / THIN_ROD))[:, None]
+
+
+CREASE = np.radians(20.0)
+"""A boundary edge is a crease when its faces meet at a concave angle of at least this."""
+
+
+def boundary_crease(seg: SegmentedObject, feats: Featurised) -> np.ndarray:
+    """Per competing part, the share of its boundary (by length) that is a concave crease: a part
+    cut from a smooth surface (a fragment, a band of a grip) has little; 0 without a boundary."""
+    mesh = seg.obj.mesh
+    labels = np.asarray(seg.face_labels)
+    adj, edges = edge_adjacency(mesh.faces)
+    cut = labels[adj[:, 0]] != labels[adj[:, 1]]
+    adj, edges = adj[cut], edges[cut]
+    normals = mesh.face_normals
+    angle = np.arccos(np.clip(np.einsum("ij,ij->i", normals[adj[:, 0]], normals[adj[:, 1]]), -1.0, 1.0))
+    offset = mesh.triangles_center[adj[:, 1]] - mesh.triangles_center[adj[:, 0]]
+    crease = (np.einsum("ij,ij->i", offset, normals[adj[:, 0]]) > 0) & (angle >= CREASE)
+    length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
+    out = np.zeros((len(feats.labels), 1))
+    for row, label in enumerate(feats.labels):
+        mine = (labels[adj[:, 0]] == label) | (labels[adj[:, 1]] == label)
+        if length[mine].sum() > 0:
+            out[row, 0] = np.average(crease[mine], weights=length[mine])
+    return out
+
+
+def with_columns(
+    feats: list[Featurised],
+    extra: Transform | None,
+    segs: list[SegmentedObject] | None = None,
+    part_extra=None,
+    drop: tuple[str, ...] = (),
+) -> list[Featurised]:
+    """The features without the ``drop`` columns and with the variant's extra columns: ``extra`` of
+    the features, ``part_extra`` of the segmented object (``segs``, in the same order)."""
+    out = feats
+    if drop:
+        keep = [k for k, name in enumerate(NAMES) if name not in drop]
+        out = [dataclasses.replace(f, features=f.features[:, keep]) for f in out]
+    if extra is not None:
+        out = [dataclasses.replace(f, features=np.column_stack([f.features, extra(f.features)])) for f in out]
+    if part_extra is not None:
+        out = [
+            dataclasses.replace(f, features=np.column_stack([f.features, part_extra(s, f)])) for s, f in zip(segs, out)
+        ]
+    return out
 
 
 def bagged(data: list[Featurised], settings: TrainingSettings, members: int) -> RankerWeights:
@@ -251,6 +309,8 @@ class Variant:
     name: str
     extra_templates: tuple[str, ...] = ()
     columns: Transform | None = None
+    part_columns: Callable[[SegmentedObject, Featurised], np.ndarray] | None = None
+    drop: tuple[str, ...] = ()
     settings: TrainingSettings = SHIPPED
     bagged_members: int = 0
 
@@ -262,6 +322,10 @@ VARIANTS = (
     Variant("+ the knob template only", extra_templates=("knob",)),
     Variant("+ sizes relative to the object's largest part", columns=relative_sizes),
     Variant("+ a power-grasp fit of the part's size", columns=power_grasp_fit),
+    Variant("without the width's distance from a comfortable grip (shipped until session 21)", drop=("grip_distance",)),
+    Variant("+ the thickness's distance from a comfortable grip", columns=thickness_grip_distance),
+    Variant("+ a rod too thin to wrap (under 4 mm half-width)", columns=thin_rod),
+    Variant("+ the share of the boundary that is a concave crease", part_columns=boundary_crease),
     Variant("3 members (shipped in sessions 16 to 18)", settings=dataclasses.replace(SHIPPED, members=3)),
     Variant("10 members, L2 3", settings=dataclasses.replace(SHIPPED, members=10, l2=3.0)),
     Variant("bagged: 10 members on bootstrap resamples of the families", bagged_members=10),
@@ -360,9 +424,14 @@ def main(argv=None) -> int:
     ]
     headline = None  # the first cell: the shipped settings, family-5fold, training seed 0
     for variant in VARIANTS:
-        r = with_columns(real_base, variant.columns)
+        r = with_columns(real_base, variant.columns, real, variant.part_columns, variant.drop)
+        chosen_extra = [k for k, f in enumerate(extra_base) if f.family in variant.extra_templates]
         c = with_columns(
-            catalogue_base + [f for f in extra_base if f.family in variant.extra_templates], variant.columns
+            catalogue_base + [extra_base[k] for k in chosen_extra],
+            variant.columns,
+            catalogue + [extra[k] for k in chosen_extra],
+            variant.part_columns,
+            variant.drop,
         )
         cells = []
         for scheme in SCHEMES:

@@ -88,7 +88,7 @@ def bend_start(rigid: np.ndarray, pts: np.ndarray, angle: float | None = None) -
     p[T] = p[T] + rot @ np.array([coef[2, 0], coef[2, 1], 0.0])
     half_chord = p[2]
     if angle is not None:
-        p[K] = float(np.clip(np.sin(angle) / half_chord, 0.05, 7.99))
+        p[K] = float(np.clip(np.sin(angle) / half_chord, 0.05, MAX_BEND - 0.01))  # inside the bound, as a3 is
         p[2] = min(angle / p[K], BENT_A3 - 0.01)
     else:
         s = min(half_chord * p[K], 0.999)

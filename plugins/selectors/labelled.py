@@ -120,10 +120,14 @@ def part_votes(
 
 
 def segment_labelled(item: LabelledObject, seed: int, pipeline_config: dict[str, Any] | None = None) -> SegmentedObject:
-    """Load, segment and fit one object as ``gbc grasp --seed SEED`` would (the pipeline's stages)."""
+    """Load, segment and fit one object as ``gbc grasp --seed SEED`` would (the pipeline's stages).
+    The selector is never run here: a weightless one stands in, so that a ranker whose weights are
+    being retrained for new features (which it would refuse to load) does not stop its own training."""
 
     pm = PluginManager(autoload=False)
-    pipeline = Pipeline(build_config({**(pipeline_config or {}), "seed": seed}, pm), pm)
+    config = {**(pipeline_config or {}), "seed": seed}
+    config["stages"] = {**config.get("stages", {}), "selector": {"plugin": "largest"}}
+    pipeline = Pipeline(build_config(config, pm), pm)
     obj = load_object(item.path, bodies="all")  # labels count every face of the file
     seg = pipeline.segment(obj)
     parts = parts_from_segmentation(obj, seg)

@@ -24,7 +24,7 @@ from gbc_framework.surface import edge_adjacency
 from .class_uncertainty import class_distribution
 from .features import axial_position, radial_position
 
-PART_FEATURE_VERSION = 1
+PART_FEATURE_VERSION = 2
 HAND_WIDTH = 0.08
 """A palm's width (m): lengths are measured against it."""
 FINGER_GRIP = 0.02
@@ -51,6 +51,7 @@ NAMES = (
     "neighbours",
     "fit_error",
     "pair_score",
+    "grip_distance",
 )
 PART_FEATURES = len(NAMES)
 
@@ -158,5 +159,6 @@ def part_features(
             np.minimum(attach[:, 2], 4.0),
             np.clip(fit_error, 0.0, 0.1) * 10.0,
             np.asarray(pair_score, dtype=float),
+            np.abs(np.log(s[:, 1] / FINGER_GRIP)),
         ]
     )
