@@ -63,6 +63,17 @@ def test_the_fold_of_a_bend_has_no_answer_and_raises_no_floating_point_error():
     assert flat[0, 2] == pytest.approx(np.arctan2(1e-3, -0.075) / k)  # nearly half a turn up
 
 
+def test_a_bent_start_with_a_point_on_its_fold_is_passed_over_not_the_whole_fit():
+    # least_squares refuses a start whose residuals are not finite; that used to fail the part's fit
+    from gbc_plugins.primitives.sq_fit import BENT, _solve
+
+    p0 = np.array([0.02, 0.02, 0.1, 0.5, 0.5, 0.0, 0.0, 8.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    rng = np.random.default_rng(0)
+    pts = np.vstack([rng.normal(0.0, 0.02, (50, 3)), [[0.2, 0.0, 0.0]]])  # the last on the fold
+    params, error = _solve(p0, BENT, pts, FitOptions())
+    assert error == float("inf") and np.isfinite(params).all()
+
+
 def test_bending_angle_is_curvature_times_height():
     # a point on the axis at height z ends on the circle of radius 1/k, at angle γ = k·z
     k, z = 4.0, 0.1

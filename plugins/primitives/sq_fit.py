@@ -162,6 +162,10 @@ def _solve(
         r = _residuals(full(xs), pts, opt.cost, bent, tapered)
         return ((r[1:] - r[0]) / h[:, None]).T
 
+    with np.errstate(invalid="ignore"):
+        start_residuals = fun(x0)
+    if not np.isfinite(start_residuals).all():  # a point on a bent start's fold has no residual:
+        return full(x0), float("inf")  # the start is unusable, not the part (least_squares refuses it)
     sol = least_squares(
         fun,
         x0,
