@@ -75,13 +75,12 @@ def test_the_listwise_model_learns_a_rule_and_generalises_to_new_objects():
             targets.append(t)
         return feats, targets
 
-    train_x, train_t = objects(200)
+    train_x, train_t = objects(800)
     test_x, test_t = objects(100)
     for hidden in (0, 4):
         w = fit_ranker(train_x, train_t, hidden=hidden, l2=0.1)
         right = np.mean([np.argmax(w.scores(x)) == np.argmax(t) for x, t in zip(test_x, test_t)])
-        # chance is about 0.3; the tanh model starts at random and, on 200 objects, lands less exactly
-        assert right > (0.9 if hidden == 0 else 0.8), (hidden, right)
+        assert right > 0.9, (hidden, right)
         assert w.probabilities(test_x[0]).sum() == pytest.approx(1.0)
 
 

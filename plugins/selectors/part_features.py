@@ -136,6 +136,7 @@ def part_features(
     radial = radial_position(centroids, params[ref]) if n > 1 else np.zeros(n)
     axial = axial_position(centroids, params[ref]) if n > 1 else np.zeros(n)
     com = np.linalg.norm(centroids - obj.center_of_mass, axis=1) / max(obj.torque_scale, 1e-9)
+    log_width = np.log(s[:, 1] / FINGER_GRIP)
     attach = attachment(obj, np.asarray(face_labels), [p.label for p in parts])
     fit_error = np.array([f.chamfer_rel if f is not None and np.isfinite(f.chamfer_rel) else 0.1 for f in fits])
     return np.column_stack(
@@ -144,7 +145,7 @@ def part_features(
             largest,
             np.log(volume / volume.sum()),
             np.log(2 * s[:, 0] / HAND_WIDTH),
-            np.log(s[:, 1] / FINGER_GRIP),
+            log_width,
             np.log(s[:, 2] / FINGER_GRIP),
             np.log(s[:, 0] / s[:, 1]),
             np.log(s[:, 1] / s[:, 2]),
@@ -159,6 +160,6 @@ def part_features(
             np.minimum(attach[:, 2], 4.0),
             np.clip(fit_error, 0.0, 0.1) * 10.0,
             np.asarray(pair_score, dtype=float),
-            np.abs(np.log(s[:, 1] / FINGER_GRIP)),
+            np.abs(log_width),
         ]
     )
