@@ -313,6 +313,38 @@ def test_denoise_min_points_keeps_sparse_parts_as_they_are():
     assert fits[1000].kind == "box" and fits[1000].chamfer_rel < 0.01 < fits[0].chamfer_rel
 
 
+def test_overreach_is_how_far_a_semi_axis_reaches_past_the_points_on_each_side():
+    from gbc_plugins.primitives.sq_fit import OVERREACH_SLACK, overreach
+
+    can = np.array([[1.0, 0.0, 0.0], [-1.0, 0.5, 0.0], [0.0, -0.5, 2.0], [0.0, 0.0, -2.0]])
+    model = np.zeros(15)
+    model[:3] = [1.0, 0.5, 2.0]
+    within = overreach(model, can)
+    assert within.shape == (6,) and not within.any()  # every semi-axis is met by a point on both sides
+    model[:3] = [1.0, 2.0, 2.0]
+    assert overreach(model, can) == pytest.approx([0, 2 - 0.5 * OVERREACH_SLACK, 0, 0, 2 - 0.5 * OVERREACH_SLACK, 0])
+
+
+def test_overreach_weight_keeps_a_curved_sheet_within_its_points():
+    """A CAD-like blade (15 × 3 × 0.2 cm, 98 vertices, sagging 5 mm): the default fit puts its points
+    on one face of a box about as wide as it is long (why the option exists); with ``overreach_weight``
+    the fit stays within the blade's bounding box and is as long and wide as the blade."""
+    mesh = trimesh.creation.box(extents=[0.15, 0.03, 0.002]).subdivide().subdivide()
+    vertices = mesh.vertices.copy()
+    vertices[:, 2] += 0.005 * (vertices[:, 0] / 0.075) ** 2
+    mesh.vertices = vertices
+    obj = object_from_mesh(mesh, "blade.stl")
+    parts = parts_from_segmentation(obj, Segmentation(np.zeros(len(obj.mesh.faces), dtype=int), "test"))
+    half = np.sort(obj.mesh.extents)[::-1] / 2
+    sizes = {}
+    for weight in (0.0, 0.3):
+        ctx = RunContext(0, np.random.default_rng(0), "primitives")
+        fit = SuperquadricFitter(SuperquadricParams(overreach_weight=weight)).fit(obj, parts, ctx)[0]
+        sizes[weight] = np.sort(fit.sizes)[::-1]
+    assert sizes[0.0][1] > 3 * half[1]
+    assert (sizes[0.3] <= 1.15 * half).all() and (sizes[0.3][:2] >= 0.85 * half[:2]).all()
+
+
 def _tube_points(
     radius: float, tube: tuple[float, float], span: float, rng: np.random.Generator, count: int, noise: float = 0.0
 ) -> np.ndarray:

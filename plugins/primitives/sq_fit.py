@@ -89,6 +89,7 @@ class FitOptions:
     denoise_min_points: int = 0
     tolerance: float = 1e-5
     arc_tubes: bool = True
+    overreach_weight: float = 0.0
 
 
 @dataclass
@@ -113,14 +114,33 @@ class SQFit:
         return m
 
 
-def _residuals(pb: np.ndarray, pts: np.ndarray, cost: str, bent: bool = True, tapered: bool = True) -> np.ndarray:
+def _residuals(
+    pb: np.ndarray, pts: np.ndarray, cost: str, bent: bool = True, tapered: bool = True, overreach_weight: float = 0.0
+) -> np.ndarray:
     can = to_canonical(pts, pb, bent, tapered)
     log_f = np.minimum(log_inside_outside(can, pb), 700.0)
     e1 = pb[..., E1][..., None]
     if cost == "radial":
-        return np.linalg.norm(can, axis=-1) * (1.0 - np.exp(-0.5 * e1 * log_f))
-    vol = np.sqrt(np.prod(pb[..., :3], axis=-1))[..., None]
-    return vol * np.expm1(np.minimum(e1 * log_f, MAX_LOG_RESIDUAL))
+        residuals = np.linalg.norm(can, axis=-1) * (1.0 - np.exp(-0.5 * e1 * log_f))
+    else:
+        vol = np.sqrt(np.prod(pb[..., :3], axis=-1))[..., None]
+        residuals = vol * np.expm1(np.minimum(e1 * log_f, MAX_LOG_RESIDUAL))
+    if overreach_weight <= 0:
+        return residuals
+    return np.concatenate([residuals, overreach_weight * np.sqrt(pts.shape[0]) * overreach(pb, can)], axis=-1)
+
+
+OVERREACH_SLACK = 1.1
+"""A semi-axis may reach this far past the farthest point on either side before it costs: sparse
+points seldom lie exactly on a model's extremes."""
+
+
+def overreach(pb: np.ndarray, can: np.ndarray) -> np.ndarray:
+    """(..., 6): how far each semi-axis reaches past the points (canonical coordinates ``can``) on
+    its + and − sides, beyond OVERREACH_SLACK. A sheet's points otherwise fit one face of a far
+    larger model (a knife blade as a box as wide as it is long)."""
+    reach = np.concatenate([np.max(can, axis=-2), -np.min(can, axis=-2)], axis=-1)
+    return np.maximum(np.concatenate([pb[..., :3]] * 2, axis=-1) - OVERREACH_SLACK * reach, 0.0)
 
 
 def radial_distance(p: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -154,12 +174,12 @@ def _solve(
     tapered = bool(np.isin([KX, KY], free).any() or base[KX] != 0 or base[KY] != 0)
 
     def fun(x):
-        return _residuals(full(x), pts, opt.cost, bent, tapered)
+        return _residuals(full(x), pts, opt.cost, bent, tapered, opt.overreach_weight)
 
     def jac(x):
         h = 1e-6 * np.maximum(1.0, np.abs(x))
         xs = np.vstack([x, x + np.diag(h)])
-        r = _residuals(full(xs), pts, opt.cost, bent, tapered)
+        r = _residuals(full(xs), pts, opt.cost, bent, tapered, opt.overreach_weight)
         return ((r[1:] - r[0]) / h[:, None]).T
 
     with np.errstate(invalid="ignore"):

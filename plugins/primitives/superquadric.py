@@ -52,6 +52,9 @@ class SuperquadricParams(PluginParams):
     arc_tubes: bool = True
     """also fit a tube along a circular arc (a C-shaped handle) and keep it when it is nearer the points both ways by
     more than deformation_gain and describes them no worse (deformable model only)"""
+    overreach_weight: float = Field(0.0, ge=0.0, le=10.0)
+    """weight of a cost for a model reaching past the part's points on either side along its axes (0: off); keeps a
+    sheet (a knife blade) from being fitted as one face of a far larger model; for whole surfaces, not partial views"""
 
 
 class SuperquadricFitter:
