@@ -19,6 +19,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import dataclasses  # noqa: E402
 import hashlib  # noqa: E402
 import pickle  # noqa: E402
 import sys  # noqa: E402
@@ -38,6 +39,7 @@ from gbc_plugins.selectors.ranker_model import (  # noqa: E402
     load_weights,
 )
 from gbc_plugins.selectors.ranker_training import (  # noqa: E402
+    FIT_VIEWS,
     SHIPPED,
     TrainingSettings,
     calibrate,
@@ -213,7 +215,11 @@ TRIED = (
     ("linear, catalogue weight 1, L2 10", TrainingSettings(catalogue_weight=1.0, l2=10.0)),
     ("linear, families not balanced", TrainingSettings(catalogue_weight=1.0, balance_families=False)),
     ("4 tanh units × 3 members, catalogue weight 1", TrainingSettings(hidden=4, members=3, catalogue_weight=1.0)),
-    ("4 tanh units × 10 members, catalogue weight 1", SHIPPED),
+    (
+        "4 tanh units × 10 members, catalogue weight 1, default fits only (shipped until session 22)",
+        dataclasses.replace(SHIPPED, fit_views=False),
+    ),
+    ("4 tanh units × 10 members, catalogue weight 1, fits within their points too", SHIPPED),
     (
         "8 tanh units × 3 members, L2 3, catalogue weight 1",
         TrainingSettings(hidden=8, members=3, l2=3.0, catalogue_weight=1.0),
@@ -237,7 +243,7 @@ def source_key() -> str:
             root / "plugins" / "selectors" / "labelled.py",
         ]
     )
-    return hashlib.sha1(b"".join(f.read_bytes() for f in files)).hexdigest()
+    return hashlib.sha1(b"".join(f.read_bytes() for f in files) + repr(FIT_VIEWS).encode()).hexdigest()
 
 
 def catalogue_key() -> str:
@@ -251,8 +257,10 @@ def catalogue_key() -> str:
 def segmented(items, workers: int) -> tuple[list, list]:
     """The real objects (every pipeline seed) and the catalogue, segmented and fitted (cached)."""
     key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
-    real = cached("real", key, lambda: segment_all(items, SEEDS, workers))
-    catalogue = cached("catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(workers))
+    real = cached("real", key, lambda: segment_all(items, SEEDS, workers, views=FIT_VIEWS))
+    catalogue = cached(
+        "catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(workers, views=FIT_VIEWS)
+    )
     return real, catalogue
 
 

@@ -33,6 +33,7 @@ from gbc_plugins.selectors.labelled import SegmentedObject, read_labels, segment
 from gbc_plugins.selectors.part_features import FINGER_GRIP, HAND_WIDTH, NAMES  # noqa: E402
 from gbc_plugins.selectors.ranker_model import RankerWeights, fit_ranker, load_weights  # noqa: E402
 from gbc_plugins.selectors.ranker_training import (  # noqa: E402
+    FIT_VIEWS,
     SHIPPED,
     Featurised,
     TrainingSettings,
@@ -273,14 +274,17 @@ def with_columns(
     out = feats
     if drop:
         keep = [k for k, name in enumerate(NAMES) if name not in drop]
-        out = [dataclasses.replace(f, features=f.features[:, keep]) for f in out]
+        out = [_each_fit(f, lambda x: x[:, keep]) for f in out]
     if extra is not None:
-        out = [dataclasses.replace(f, features=np.column_stack([f.features, extra(f.features)])) for f in out]
+        out = [_each_fit(f, lambda x: np.column_stack([x, extra(x)])) for f in out]
     if part_extra is not None:
-        out = [
-            dataclasses.replace(f, features=np.column_stack([f.features, part_extra(s, f)])) for s, f in zip(segs, out)
-        ]
+        out = [_each_fit(f, lambda x, s=s, f=f: np.column_stack([x, part_extra(s, f)])) for s, f in zip(segs, out)]
     return out
+
+
+def _each_fit(f: Featurised, change: Callable[[np.ndarray], np.ndarray]) -> Featurised:
+    """``f`` with ``change`` applied to its features under every fit (its views too)."""
+    return dataclasses.replace(f, features=change(f.features), views=tuple(change(v) for v in f.views))
 
 
 def bagged(data: list[Featurised], settings: TrainingSettings, members: int) -> RankerWeights:
@@ -411,7 +415,7 @@ def main(argv=None) -> int:
     extra = cached(
         "extra-templates",
         source_key() + catalogue_key() + Path(__file__).read_text(),
-        lambda: segment_catalogue_all(args.workers, templates=EXTRA_TEMPLATES),
+        lambda: segment_catalogue_all(args.workers, templates=EXTRA_TEMPLATES, views=FIT_VIEWS),
     )
     real_base, catalogue_base, extra_base = (featurise(s, SHIPPED) for s in (real, catalogue, extra))
     lines = [

@@ -21,7 +21,11 @@ class OutputError(GBCError):
 
     def __init__(self, path: object, problem: str):
         self.path = str(path)
+        self.problem = problem
         super().__init__(f"{self.path}: {problem}")
+
+    def __reduce__(self):  # pickled as its arguments: it crosses process pools whole
+        return type(self), (self.path, self.problem)
 
 
 def _kind(mode: int) -> str:

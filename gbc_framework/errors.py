@@ -17,6 +17,9 @@ class MeshError(GBCError):
         self.problem = problem
         super().__init__(f"{self.path}: {problem}")
 
+    def __reduce__(self):  # pickled as its arguments: it crosses process pools whole
+        return type(self), (self.path, self.problem)
+
 
 class ConfigError(GBCError):
     """A pipeline file or parameter set that does not validate; `problems` lists `path: message`."""
@@ -26,6 +29,9 @@ class ConfigError(GBCError):
         self.problems = list(problems)
         joined = "; ".join(self.problems)
         super().__init__(f"{source}: {joined}")
+
+    def __reduce__(self):
+        return type(self), (self.source, self.problems)
 
 
 class PluginError(GBCError):
@@ -44,3 +50,6 @@ class StageError(GBCError):
         self.cause = cause
         detail = str(cause) or type(cause).__name__
         super().__init__(f"{source}: stage {stage} (plugin {plugin!r}) failed: {type(cause).__name__}: {detail}")
+
+    def __reduce__(self):
+        return type(self), (self.source, self.stage, self.plugin, self.cause)

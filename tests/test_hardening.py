@@ -241,3 +241,21 @@ def test_a_flipped_half_box_is_grasped_with_outward_normals(tmp_path):
     com = np.zeros(3)
     for c in grasp["contacts"]:
         assert np.dot(np.array(c["normal"]), np.array(c["point"]) - com) > 0  # out of the box
+
+
+def test_gbc_errors_cross_a_process_pool_whole():
+    """A worker's error (a bad view in ``gbc train-ranker --workers 2``) reaches the parent as the
+    same one-line error, not as a broken pool."""
+    import pickle
+
+    from gbc_framework.destinations import OutputError
+    from gbc_framework.errors import ConfigError, MeshError, StageError
+
+    for error in (
+        ConfigError("<pipeline>", ["stages.primitives.plugin: Field required"]),
+        MeshError("a.ply", "no faces"),
+        StageError("a.ply", "primitives", "superquadric", ValueError("bad")),
+        OutputError("out", "a FIFO"),
+    ):
+        back = pickle.loads(pickle.dumps(error))
+        assert type(back) is type(error) and str(back) == str(error)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import trimesh
@@ -27,12 +29,14 @@ from gbc_plugins.selectors.part_features import FINGER_GRIP, NAMES, PART_FEATURE
 from gbc_plugins.selectors.ranker import RankerParams, RankerSelector
 from gbc_plugins.selectors.ranker_model import fit_ranker, fit_temperature, load_weights, softmax
 from gbc_plugins.selectors.ranker_training import (
+    FIT_VIEWS,
     Featurised,
     TrainingSettings,
     family_folds,
     held_out_scores,
     train_calibrated,
     train_from_featurised,
+    training_set,
 )
 
 
@@ -102,6 +106,45 @@ def test_templates_outside_the_catalogue_are_segmented_and_labelled_like_it():
     assert max(seg.votes) == 7.0 and ("handle",) in [seg.covers[k] for k in np.flatnonzero(seg.votes)]
     same = segment_catalogue(0, 0)  # the catalogue's own first template is the mug: the same object
     assert np.array_equal(same.face_labels, seg.face_labels)
+
+
+def test_every_view_fits_the_same_parts_again_with_its_params():
+    """A view of no params repeats the default fits exactly (the same context); FIT_VIEWS' fits are
+    what the superquadric plugin with those params gives."""
+    seg = segment_catalogue(0, 0, views=({}, *FIT_VIEWS))
+    assert len(seg.views) == 2 and all(len(v) == len(seg.primitives) for v in seg.views)
+
+    def same(a, b) -> bool:
+        return a.kind == b.kind and all(
+            np.array_equal(getattr(a, f), getattr(b, f)) for f in ("sizes", "pose", "epsilon", "taper", "bend")
+        )
+
+    assert all(same(a, b) for a, b in zip(seg.views[0], seg.primitives))
+    fitter = SuperquadricFitter(SuperquadricParams(**FIT_VIEWS[0]))
+    expected = fitter.fit(seg.obj, seg.parts, RunContext(0, np.random.default_rng([0, 0, 0, 1]), "primitives"))
+    assert all(same(a, b) for a, b in zip(seg.views[1], expected))
+
+
+def test_an_objects_weight_is_shared_among_its_fits_in_training():
+    rng = np.random.default_rng(0)
+    data = [
+        Featurised(
+            f"o{k}",
+            "fam" + str(k % 2),
+            "catalogue" if k == 3 else "src",
+            (0, 1),
+            rng.normal(size=(2, PART_FEATURES)),
+            np.array([7.0, 0.0]),
+            (rng.normal(size=(2, PART_FEATURES)),),
+        )
+        for k in range(4)
+    ]
+    one = training_set(data, TrainingSettings(catalogue_weight=0.5))
+    both = training_set(data, TrainingSettings(catalogue_weight=0.5, fit_views=True))
+    assert len(one.groups) == 4 and len(both.groups) == 8
+    assert both.groups[1] is data[0].views[0] and both.families[:2] == ["fam0", "fam0"]
+    np.testing.assert_allclose(both.weights[::2] + both.weights[1::2], one.weights)
+    assert one.synthetic.tolist() == [False] * 3 + [True] and both.synthetic.tolist() == [False] * 6 + [True] * 2
 
 
 def test_training_is_deterministic_and_weights_round_trip(tmp_path):
@@ -270,7 +313,6 @@ def test_objects_are_segmented_for_training_even_when_the_rankers_weights_are_of
 def test_the_training_command_trains_weights_the_plugin_loads(tmp_path):
     """``gbc train-ranker`` end to end on two real objects (the full training, on every shared
     object, is what benchmarks/selection_cv.py reproduces against the shipped weights)."""
-    import json
 
     from gbc_framework.cli import main as gbc
     from gbc_framework.config import build_config
@@ -288,6 +330,7 @@ def test_the_training_command_trains_weights_the_plugin_loads(tmp_path):
     assert gbc(["train-ranker", str(labels), "--catalogue-variants", "0", "--workers", "1", "-o", str(out)]) == 0
     weights = load_weights(out)
     assert weights.meta["real_objects"] == 2 and weights.meta["catalogue_objects"] == 0
+    assert [json.loads(v) for v in weights.meta["fit_views"]] == list(FIT_VIEWS)
     pm = PluginManager(autoload=False)
     choice = build_config({"stages": {"selector": {"plugin": "ranker", "params": {"weights": str(out)}}}}, pm).stages[
         "selector"

@@ -127,7 +127,8 @@ def run_train_ranker(args: argparse.Namespace, ctx: CommandContext) -> int:
     atomic_write(out, weights.save)
     print(
         f"trained on {meta['real_objects']} real objects × {len(meta['pipeline_seeds'])} pipeline seeds and "
-        f"{meta['catalogue_objects']} catalogue objects in {time.perf_counter() - start:.0f} s"
+        f"{meta['catalogue_objects']} catalogue objects, {1 + len(meta['fit_views'])} fits of each, in "
+        f"{time.perf_counter() - start:.0f} s"
     )
     print(
         f"training objects: best part chosen on {meta['training_right']}/{meta['training_answerable']} that have one "

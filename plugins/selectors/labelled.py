@@ -103,6 +103,8 @@ class SegmentedObject:
     votes: np.ndarray
     """Per part: the votes of the one labelled part it covers, 0 when it covers none or several."""
     covers: tuple[tuple[str, ...], ...]
+    views: tuple[tuple[Primitive, ...], ...] = ()
+    """The same parts' primitives fitted again with each view's params (:func:`view_fitter`)."""
 
     @property
     def answerable(self) -> bool:
@@ -119,10 +121,31 @@ def part_votes(
     return np.array([float(votes[c[0]]) if len(c) == 1 else 0.0 for c in covers]), covers
 
 
-def segment_labelled(item: LabelledObject, seed: int, pipeline_config: dict[str, Any] | None = None) -> SegmentedObject:
-    """Load, segment and fit one object as ``gbc grasp --seed SEED`` would (the pipeline's stages).
-    The selector is never run here: a weightless one stands in, so that a ranker whose weights are
-    being retrained for new features (which it would refuse to load) does not stop its own training."""
+def view_fitter(view: dict[str, Any], pipeline_config: dict[str, Any] | None = None):
+    """The primitives stage of ``pipeline_config`` (the default pipeline's when None) with the params
+    of ``view`` on top: a second fit of the same parts."""
+    pm = PluginManager(autoload=False)
+    config = dict(pipeline_config or {})
+    stages = dict(config.get("stages", {}))
+    primitives = dict(stages.get("primitives", {}))
+    primitives["plugin"] = build_config(config, pm).stages["primitives"].plugin.name
+    primitives["params"] = {**primitives.get("params", {}), **view}
+    stages["primitives"] = primitives
+    config["stages"] = stages
+    choice = build_config(config, pm).stages["primitives"]
+    return choice.plugin.spec.factory(choice.params)
+
+
+def segment_labelled(
+    item: LabelledObject,
+    seed: int,
+    pipeline_config: dict[str, Any] | None = None,
+    views: Sequence[dict[str, Any]] = (),
+) -> SegmentedObject:
+    """Load, segment and fit one object as ``gbc grasp --seed SEED`` would (the pipeline's stages),
+    and fit its parts again for each of ``views`` (primitives params). The selector is never run
+    here: a weightless one stands in, so that a ranker whose weights are being retrained for new
+    features (which it would refuse to load) does not stop its own training."""
 
     pm = PluginManager(autoload=False)
     config = {**(pipeline_config or {}), "seed": seed}
@@ -132,13 +155,13 @@ def segment_labelled(item: LabelledObject, seed: int, pipeline_config: dict[str,
     seg = pipeline.segment(obj)
     parts = parts_from_segmentation(obj, seg)
     prims = tuple(pipeline.plugins["primitives"].fit(obj, parts, pipeline.context("primitives")))
+    refits = tuple(tuple(view_fitter(view, config).fit(obj, parts, pipeline.context("primitives"))) for view in views)
     votes, covers = part_votes(item.entry, seg.face_labels, parts)
-    return SegmentedObject(item, seed, obj, np.asarray(seg.face_labels), parts, prims, votes, covers)
+    return SegmentedObject(item, seed, obj, np.asarray(seg.face_labels), parts, prims, votes, covers, refits)
 
 
 def _segment_job(job: tuple) -> SegmentedObject:
-    item, seed, config = job
-    return segment_labelled(item, seed, config)
+    return segment_labelled(*job)
 
 
 def segment_all(
@@ -146,14 +169,20 @@ def segment_all(
     seeds: Sequence[int],
     workers: int = 1,
     pipeline_config: dict[str, Any] | None = None,
+    views: Sequence[dict[str, Any]] = (),
 ) -> list[SegmentedObject]:
     """:func:`segment_labelled` for every object and pipeline seed (objects first, seeds inside),
     on ``workers`` processes; the result does not depend on their number."""
-    return _map(_segment_job, [(item, seed, pipeline_config) for item in items for seed in seeds], workers)
+    jobs = [(item, seed, pipeline_config, tuple(views)) for item in items for seed in seeds]
+    return _map(_segment_job, jobs, workers)
 
 
 def segment_catalogue(
-    template_index: int, variant: int, seed: int = 0, templates: Sequence[Template] = CATALOGUE
+    template_index: int,
+    variant: int,
+    seed: int = 0,
+    templates: Sequence[Template] = CATALOGUE,
+    views: Sequence[dict[str, Any]] = (),
 ) -> SegmentedObject:
     """A catalogue object (:mod:`.catalogue`, or ``templates``) meshed, segmented and fitted by the
     default stages; a part earns 7 votes when it lies mostly on one of the template's grasp parts."""
@@ -167,11 +196,12 @@ def segment_catalogue(
         obj, RunContext(seed, np.random.default_rng([seed, template_index, variant, 0]), "segmenter")
     )
     parts = parts_from_segmentation(obj, seg)
-    prims = tuple(
-        fitter.fit(
-            obj, parts, RunContext(seed, np.random.default_rng([seed, template_index, variant, 1]), "primitives")
-        )
-    )
+
+    def context() -> RunContext:
+        return RunContext(seed, np.random.default_rng([seed, template_index, variant, 1]), "primitives")
+
+    prims = tuple(fitter.fit(obj, parts, context()))
+    refits = tuple(tuple(view_fitter(view).fit(obj, parts, context())) for view in views)
     owner = face_parts(obj.mesh, placed)
     votes, covers = [], []
     for p in parts:
@@ -186,7 +216,9 @@ def segment_catalogue(
         "catalogue",
         template.name,
     )
-    return SegmentedObject(item, seed, obj, np.asarray(seg.face_labels), parts, prims, np.array(votes), tuple(covers))
+    return SegmentedObject(
+        item, seed, obj, np.asarray(seg.face_labels), parts, prims, np.array(votes), tuple(covers), refits
+    )
 
 
 def _catalogue_job(job: tuple) -> SegmentedObject:
@@ -194,10 +226,15 @@ def _catalogue_job(job: tuple) -> SegmentedObject:
 
 
 def segment_catalogue_all(
-    workers: int = 1, variants: int = 3, seed: int = 0, templates: Sequence[Template] = CATALOGUE
+    workers: int = 1,
+    variants: int = 3,
+    seed: int = 0,
+    templates: Sequence[Template] = CATALOGUE,
+    views: Sequence[dict[str, Any]] = (),
 ) -> list[SegmentedObject]:
-    """:func:`segment_catalogue` for every template and ``variants`` variants of each."""
-    jobs = [(t, v, seed, tuple(templates)) for t in range(len(templates)) for v in range(variants)]
+    """:func:`segment_catalogue` for every template and ``variants`` variants of each (and its
+    parts fitted again for each of ``views``)."""
+    jobs = [(t, v, seed, tuple(templates), tuple(views)) for t in range(len(templates)) for v in range(variants)]
     return _map(_catalogue_job, jobs, workers)
 
 

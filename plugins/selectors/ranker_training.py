@@ -4,8 +4,9 @@ softmax temperature from families held out of the training (:func:`train_calibra
 
 from __future__ import annotations
 
+import json
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -29,7 +30,16 @@ class TrainingSettings:
     """Total weight of the catalogue objects against the real ones (1: as much as all of them)."""
     balance_families: bool = True
     """Every family of real objects weighs the same in the loss (21 mugs do not outvote 1 pan)."""
+    fit_views: bool = False
+    """Every object also trains the model with its parts fitted as FIT_VIEWS say (its weight shared
+    among its views): the model leans less on one fitter's artefacts."""
     seed: int = 0
+
+
+FIT_VIEWS: tuple[dict, ...] = ({"overreach_weight": 0.3},)
+"""Primitives params of the second fit every training object's parts get when ``fit_views`` is set:
+fits kept within their points, which differ from the default's where a sheet of points lets a model
+grow (docs/primitives.md)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,18 +52,19 @@ class Featurised:
     labels: tuple[int, ...]
     features: np.ndarray
     votes: np.ndarray
+    views: tuple[np.ndarray, ...] = ()
+    """The same parts' features under each of the object's other fits (SegmentedObject.views)."""
 
 
 def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> list[Featurised]:
     """Features of every object's competing parts, with the exposure rays the selector would cast
-    (its context's generator for that pipeline seed)."""
+    (its context's generator for that pipeline seed), under its fits and, with ``fit_views``, its
+    other fits."""
     out = []
     pair_selector = MLPSelector(MLPParams())
     for s in segs:
-        rng = np.random.default_rng([s.seed, 2])
-        competing, features = competing_features(
-            s.obj, s.face_labels, s.parts, s.primitives, rng, settings.min_area_fraction, pair_selector
-        )
+        competing, features = _features(s, s.primitives, settings, pair_selector)
+        views = tuple(_features(s, view, settings, pair_selector)[1] for view in s.views) if settings.fit_views else ()
         index = {p.label: k for k, p in enumerate(s.parts)}
         out.append(
             Featurised(
@@ -63,9 +74,17 @@ def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> li
                 tuple(p.label for p in competing),
                 features,
                 np.array([s.votes[index[p.label]] for p in competing]),
+                views,
             )
         )
     return out
+
+
+def _features(
+    s: SegmentedObject, primitives: Sequence, settings: TrainingSettings, pair_selector: MLPSelector
+) -> tuple[list, np.ndarray]:
+    rng = np.random.default_rng([s.seed, 2])
+    return competing_features(s.obj, s.face_labels, s.parts, primitives, rng, settings.min_area_fraction, pair_selector)
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,12 +109,14 @@ def training_set(data: Sequence[Featurised], settings: TrainingSettings) -> Trai
     w_real = np.array([1.0 / per_family[d.family] if settings.balance_families else 1.0 for d in real])
     w_real = w_real / max(w_real.sum(), 1e-12)
     w_syn = np.full(len(synthetic), settings.catalogue_weight / max(len(synthetic), 1))
+    objects, weights = real + synthetic, np.r_[w_real, w_syn]
+    fits = [(d.features, *(d.views if settings.fit_views else ())) for d in objects]
     return TrainingSet(
-        [d.features for d in real + synthetic],
-        [d.votes / d.votes.sum() for d in real + synthetic],
-        np.r_[w_real, w_syn],
-        [d.family for d in real + synthetic],
-        np.r_[np.zeros(len(real), dtype=bool), np.ones(len(synthetic), dtype=bool)],
+        [f for views in fits for f in views],
+        [d.votes / d.votes.sum() for d, views in zip(objects, fits) for _ in views],
+        np.array([w / len(views) for w, views in zip(weights, fits) for _ in views]),
+        [d.family for d, views in zip(objects, fits) for _ in views],
+        np.array([k >= len(real) for k, views in enumerate(fits) for _ in views], dtype=bool),
     )
 
 
@@ -138,7 +159,7 @@ def calibrate(model: RankerWeights, data: Sequence[Featurised], settings: Traini
     real = [d for d in data if d.source != "catalogue" and d.votes.sum() > 0]
     if len({d.family for d in real}) < 2:
         return model
-    weights = training_set(real, settings).weights
+    weights = training_set(real, replace(settings, fit_views=False)).weights  # one per held-out score
     targets = [d.votes / d.votes.sum() for d in real]
     return model.with_temperature(fit_temperature(held_out_scores(data, settings), targets, weights))
 
@@ -148,7 +169,7 @@ def train_calibrated(data: Sequence[Featurised], settings: TrainingSettings) -> 
     return calibrate(train_from_featurised(data, settings), data, settings)
 
 
-SHIPPED = TrainingSettings(hidden=4, members=10, l2=1.0, catalogue_weight=1.0)
+SHIPPED = TrainingSettings(hidden=4, members=10, l2=1.0, catalogue_weight=1.0, fit_views=True)
 """The settings of the shipped weights (chosen by grouped cross-validation; 10 members rather than 3 since
 session 19, for choices that depend less on the training seed: benchmarks/RESULTS.md)."""
 PIPELINE_SEEDS = (0, 1, 2)
@@ -167,8 +188,13 @@ def train_ranker(
     items = read_labels(label_files)
     if not items:
         raise GBCError(f"{', '.join(map(str, label_files))}: no usable labelled objects")
-    real = featurise(segment_all(items, seeds, workers), settings)
-    catalogue = featurise(segment_catalogue_all(workers, catalogue_variants), settings) if catalogue_variants else []
+    views = FIT_VIEWS if settings.fit_views else ()
+    real = featurise(segment_all(items, seeds, workers, views=views), settings)
+    catalogue = (
+        featurise(segment_catalogue_all(workers, catalogue_variants, views=views), settings)
+        if catalogue_variants
+        else []
+    )
     weights = train_calibrated(real + catalogue, settings)
     right = sum(d.votes[int(np.argmax(weights.scores(d.features)))] == d.votes.max() > 0 for d in real)
     answerable = sum(d.votes.max() > 0 for d in real)
@@ -177,6 +203,7 @@ def train_ranker(
         "real_objects": len(items),
         "pipeline_seeds": list(seeds),
         "catalogue_objects": len(catalogue),
+        "fit_views": [json.dumps(v, sort_keys=True) for v in views],
         "training_right": int(right),
         "training_answerable": int(answerable),
         "sources": sorted({i.source for i in items}),
