@@ -22,7 +22,7 @@ from gbc_framework.meshio import load_object, object_from_mesh
 from gbc_framework.parts import parts_from_segmentation
 from gbc_framework.pipeline import Pipeline
 from gbc_framework.records import ObjectModel, Part, Primitive
-from gbc_framework.stages import RunContext
+from gbc_framework.stages import PrimitiveFitter, RunContext
 
 from .catalogue import CATALOGUE, Template
 from .catalogue_objects import place_parts, placed_mesh
@@ -121,7 +121,7 @@ def part_votes(
     return np.array([float(votes[c[0]]) if len(c) == 1 else 0.0 for c in covers]), covers
 
 
-def view_fitter(view: dict[str, Any], pipeline_config: dict[str, Any] | None = None):
+def view_fitter(view: dict[str, Any], pipeline_config: dict[str, Any] | None = None) -> PrimitiveFitter:
     """The primitives stage of ``pipeline_config`` (the default pipeline's when None) with the params
     of ``view`` on top: a second fit of the same parts."""
     pm = PluginManager(autoload=False)
