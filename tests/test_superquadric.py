@@ -314,7 +314,7 @@ def test_denoise_min_points_keeps_sparse_parts_as_they_are():
 
 
 def test_overreach_is_how_far_a_semi_axis_reaches_past_the_points_on_each_side():
-    from gbc_plugins.primitives.sq_fit import OVERREACH_SLACK, overreach
+    from gbc_plugins.primitives.sq_cost import OVERREACH_SLACK, overreach
 
     can = np.array([[1.0, 0.0, 0.0], [-1.0, 0.5, 0.0], [0.0, -0.5, 2.0], [0.0, 0.0, -2.0]])
     model = np.zeros(15)

@@ -44,11 +44,11 @@ from gbc_framework.superquadric import (
     canonical_surface,
     from_canonical,
     inside_outside,
-    log_inside_outside,
     to_canonical,
 )
 
 from .sq_arc import arc_tube_start, surface_distances
+from .sq_cost import residuals
 from .sq_noise import denoise_subset, estimate_noise
 from .sq_starts import (
     BEND_STARTS,
@@ -67,9 +67,6 @@ from .sq_starts import (
 )
 
 EPS_RANGE = (0.1, 1.0)
-MAX_LOG_RESIDUAL = 300.0
-"""Cap of e1·log F in the implicit cost: a point that far out only needs a huge residual, and its
-square and finite differences stay finite (at 700 they overflowed, and the solver saw inf)."""
 
 
 @dataclass(frozen=True)
@@ -114,35 +111,6 @@ class SQFit:
         return m
 
 
-def _residuals(
-    pb: np.ndarray, pts: np.ndarray, cost: str, bent: bool = True, tapered: bool = True, overreach_weight: float = 0.0
-) -> np.ndarray:
-    can = to_canonical(pts, pb, bent, tapered)
-    log_f = np.minimum(log_inside_outside(can, pb), 700.0)
-    e1 = pb[..., E1][..., None]
-    if cost == "radial":
-        residuals = np.linalg.norm(can, axis=-1) * (1.0 - np.exp(-0.5 * e1 * log_f))
-    else:
-        vol = np.sqrt(np.prod(pb[..., :3], axis=-1))[..., None]
-        residuals = vol * np.expm1(np.minimum(e1 * log_f, MAX_LOG_RESIDUAL))
-    if overreach_weight <= 0:
-        return residuals
-    return np.concatenate([residuals, overreach_weight * np.sqrt(pts.shape[0]) * overreach(pb, can)], axis=-1)
-
-
-OVERREACH_SLACK = 1.1
-"""A semi-axis may reach this far past the farthest point on either side before it costs: sparse
-points seldom lie exactly on a model's extremes."""
-
-
-def overreach(pb: np.ndarray, can: np.ndarray) -> np.ndarray:
-    """(..., 6): how far each semi-axis reaches past the points (canonical coordinates ``can``) on
-    its + and − sides, beyond OVERREACH_SLACK. A sheet's points otherwise fit one face of a far
-    larger model (a knife blade as a box as wide as it is long)."""
-    reach = np.concatenate([np.max(can, axis=-2), -np.min(can, axis=-2)], axis=-1)
-    return np.maximum(np.concatenate([pb[..., :3]] * 2, axis=-1) - OVERREACH_SLACK * reach, 0.0)
-
-
 def radial_distance(p: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """Approximate Euclidean distance of points to the model surface (radial, canonical frame)."""
     can = to_canonical(pts, p)
@@ -174,12 +142,12 @@ def _solve(
     tapered = bool(np.isin([KX, KY], free).any() or base[KX] != 0 or base[KY] != 0)
 
     def fun(x):
-        return _residuals(full(x), pts, opt.cost, bent, tapered, opt.overreach_weight)
+        return residuals(full(x), pts, opt.cost, bent, tapered, opt.overreach_weight)
 
     def jac(x):
         h = 1e-6 * np.maximum(1.0, np.abs(x))
         xs = np.vstack([x, x + np.diag(h)])
-        r = _residuals(full(xs), pts, opt.cost, bent, tapered, opt.overreach_weight)
+        r = residuals(full(xs), pts, opt.cost, bent, tapered, opt.overreach_weight)
         return ((r[1:] - r[0]) / h[:, None]).T
 
     with np.errstate(invalid="ignore"):

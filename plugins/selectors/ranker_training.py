@@ -83,6 +83,7 @@ def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> li
 def _features(
     s: SegmentedObject, primitives: Sequence, settings: TrainingSettings, pair_selector: MLPSelector
 ) -> tuple[list, np.ndarray]:
+    """The competing parts of ``s`` and their features with these primitives (the same rays each time)."""
     rng = np.random.default_rng([s.seed, 2])
     return competing_features(s.obj, s.face_labels, s.parts, primitives, rng, settings.min_area_fraction, pair_selector)
 
