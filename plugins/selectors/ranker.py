@@ -9,6 +9,7 @@ back to the next part when the first cannot be grasped.
 
 from __future__ import annotations
 
+import copy
 from typing import Sequence
 
 import numpy as np
@@ -48,13 +49,36 @@ def competing_features(
     pair_selector: MLPSelector,
 ) -> tuple[list[Part], np.ndarray]:
     """The competing parts and their features (what the model sees, at run time and in training)."""
+    competing, (features,) = competing_features_of_fits(
+        obj, face_labels, parts, [primitives], rng, min_area_fraction, pair_selector
+    )
+    return competing, features
+
+
+def competing_features_of_fits(
+    obj: ObjectModel,
+    face_labels: np.ndarray,
+    parts: Sequence[Part],
+    fits: Sequence[Sequence[Primitive]],
+    rng: np.random.Generator,
+    min_area_fraction: float,
+    pair_selector: MLPSelector,
+) -> tuple[list[Part], list[np.ndarray]]:
+    """:func:`competing_features` under each of several fits of the same parts: the exposure rays
+    are cast once, and each fit's features are what :func:`competing_features` gives for it."""
     competing = competing_parts(parts, min_area_fraction)
     exposure = exposures(obj, competing, rng) if len(competing) > 1 else np.ones(len(competing))
     measured = dict(zip((p.label for p in competing), exposure.tolist()))
-    pair = pair_selector.select(obj, parts, primitives, RunContext(0, rng, "selector"), measured).scores
-    return competing, part_features(
-        obj, face_labels, competing, primitives, exposure, np.array([pair[p.label] for p in competing])
-    )
+    out = []
+    for primitives in fits:
+        ctx = RunContext(0, copy.deepcopy(rng), "selector")  # every fit sees the generator as left by the rays
+        pair = pair_selector.select(obj, parts, primitives, ctx, measured).scores
+        out.append(
+            part_features(
+                obj, face_labels, competing, primitives, exposure, np.array([pair[p.label] for p in competing])
+            )
+        )
+    return competing, out
 
 
 def rank(weights: RankerWeights, competing: Sequence[Part], features: np.ndarray) -> list[tuple[int, float]]:

@@ -15,7 +15,7 @@ from gbc_framework.errors import GBCError
 
 from .labelled import SegmentedObject, read_labels, segment_all, segment_catalogue_all
 from .mlp import MLPParams, MLPSelector
-from .ranker import competing_features
+from .ranker import competing_features_of_fits
 from .ranker_model import RankerWeights, fit_ranker, fit_temperature
 
 
@@ -63,8 +63,11 @@ def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> li
     out = []
     pair_selector = MLPSelector(MLPParams())
     for s in segs:
-        competing, features = _features(s, s.primitives, settings, pair_selector)
-        views = tuple(_features(s, view, settings, pair_selector)[1] for view in s.views) if settings.fit_views else ()
+        fits = [s.primitives, *(s.views if settings.fit_views else ())]
+        rng = np.random.default_rng([s.seed, 2])
+        competing, (features, *views) = competing_features_of_fits(
+            s.obj, s.face_labels, s.parts, fits, rng, settings.min_area_fraction, pair_selector
+        )
         index = {p.label: k for k, p in enumerate(s.parts)}
         out.append(
             Featurised(
@@ -74,18 +77,10 @@ def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> li
                 tuple(p.label for p in competing),
                 features,
                 np.array([s.votes[index[p.label]] for p in competing]),
-                views,
+                tuple(views),
             )
         )
     return out
-
-
-def _features(
-    s: SegmentedObject, primitives: Sequence, settings: TrainingSettings, pair_selector: MLPSelector
-) -> tuple[list, np.ndarray]:
-    """The competing parts of ``s`` and their features with these primitives (the same rays each time)."""
-    rng = np.random.default_rng([s.seed, 2])
-    return competing_features(s.obj, s.face_labels, s.parts, primitives, rng, settings.min_area_fraction, pair_selector)
 
 
 @dataclass(frozen=True, eq=False)
