@@ -25,6 +25,7 @@ import pickle  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -32,11 +33,14 @@ import numpy as np  # noqa: E402
 from gbc_framework.config import build_config  # noqa: E402
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.stages import RunContext  # noqa: E402
+from gbc_plugins.selectors.fit_views import refit_reaching, view_fitter  # noqa: E402
 from gbc_plugins.selectors.labelled import read_labels, segment_all, segment_catalogue_all  # noqa: E402
+from gbc_plugins.selectors.ranker import competing_parts  # noqa: E402
 from gbc_plugins.selectors.ranker_model import (  # noqa: E402
     WEIGHTS_FILE,
     listwise_loss,  # noqa: E402
     load_weights,
+    softmax,
 )
 from gbc_plugins.selectors.ranker_training import (  # noqa: E402
     FIT_VIEWS,
@@ -45,6 +49,7 @@ from gbc_plugins.selectors.ranker_training import (  # noqa: E402
     calibrate,
     family_folds,
     featurise,
+    object_scores,
     train_calibrated,
     train_from_featurised,
 )
@@ -126,27 +131,30 @@ def fold_models(
     ]
 
 
-def fold_choices(real_feats, models: list[tuple[np.ndarray, object]]) -> list[int]:
-    """Each real object's choice by the model of its fold (``fold_models``)."""
-    choices = [None] * len(real_feats)
+def fold_choices(test_feats, models: list[tuple[np.ndarray, object]], settings: TrainingSettings) -> list[int]:
+    """Each real object's choice by the model of its fold (``fold_models``), from its features under
+    the fits the selector would see (``test_feats``)."""
+    choices = [None] * len(test_feats)
     for test, model in models:
         for k in np.flatnonzero(test):
-            choices[k] = real_feats[k].labels[int(np.argmax(model.scores(real_feats[k].features)))]
+            choices[k] = test_feats[k].labels[int(np.argmax(object_scores(model, test_feats[k], settings)))]
     return choices
 
 
 def cross_validate(
-    real, real_feats, extra_feats, settings: TrainingSettings, scheme: str, train=train_from_featurised
+    real, real_feats, extra_feats, settings: TrainingSettings, scheme: str, train=train_from_featurised, test_feats=None
 ) -> list[int]:
-    """Each real object's choice by a model trained without its fold."""
-    return fold_choices(real_feats, fold_models(real, real_feats, extra_feats, settings, scheme, train))
+    """Each real object's choice by a model trained without its fold (scored on ``test_feats``, by
+    default the training features)."""
+    models = fold_models(real, real_feats, extra_feats, settings, scheme, train)
+    return fold_choices(real_feats if test_feats is None else test_feats, models, settings)
 
 
 CONFIDENCE_BINS = (0.0, 0.5, 0.8, 0.95, 1.0 + 1e-9)
 """Bins of the chosen part's probability in the calibration table."""
 
 
-def calibration_lines(real, real_feats, extra_feats, models: list[tuple[np.ndarray, object]]) -> list[str]:
+def calibration_lines(real, real_feats, extra_feats, test_feats, models: list[tuple[np.ndarray, object]]) -> list[str]:
     """How often the cross-validated choice (family-5fold ``models``, uncalibrated) is right (AO, or
     CO most people) per bin of the probability the ranker gives it: the raw softmax, and calibrated
     as the shipped training does (each fold's temperature fitted on its own held-out families: nested)."""
@@ -160,10 +168,11 @@ def calibration_lines(real, real_feats, extra_feats, models: list[tuple[np.ndarr
         for test, model in fold_set:
             temperatures.append(model.temperature)
             for k in np.flatnonzero(test):
-                prob = model.probabilities(real_feats[k].features)
-                choices[k], confidence[k] = real_feats[k].labels[int(np.argmax(prob))], float(prob.max())
-                if real_feats[k].votes.sum() > 0:
-                    scored.append((model.scores(real_feats[k].features) / model.temperature, real_feats[k].votes))
+                scores = object_scores(model, test_feats[k], SHIPPED) / model.temperature
+                prob = softmax(scores)
+                choices[k], confidence[k] = test_feats[k].labels[int(np.argmax(prob))], float(prob.max())
+                if test_feats[k].votes.sum() > 0:
+                    scored.append((scores, test_feats[k].votes))
         columns[name] = (choices, confidence, temperatures)
         loss[name] = listwise_loss(
             [s for s, _ in scored], [v / v.sum() for _, v in scored], np.full(len(scored), 1 / len(scored)), 1.0
@@ -241,6 +250,7 @@ def source_key() -> str:
             root / "gbc_framework" / "parts.py",
             root / "gbc_framework" / "meshio.py",
             root / "plugins" / "selectors" / "labelled.py",
+            root / "plugins" / "selectors" / "fit_views.py",
         ]
     )
     return hashlib.sha1(b"".join(f.read_bytes() for f in files) + repr(FIT_VIEWS).encode()).hexdigest()
@@ -264,8 +274,25 @@ def segmented(items, workers: int) -> tuple[list, list]:
     return real, catalogue
 
 
-def choices_of(model, feats) -> list[int]:
-    return [f.labels[int(np.argmax(model.scores(f.features)))] for f in feats]
+def _second_fits(seg) -> tuple:
+    """The second fits the selector makes of one object's competing parts at run time."""
+    fitter = view_fitter(FIT_VIEWS[0])
+    competing = competing_parts(seg.parts, SHIPPED.min_area_fraction)
+    return refit_reaching(
+        fitter, seg.obj, competing, seg.primitives, RunContext(seg.seed, np.random.default_rng(0), "selector")
+    )
+
+
+def run_time_features(real, workers: int) -> list:
+    """The real objects' features under their fits and the second fits the selector would make (cached)."""
+    key = source_key() + "".join(f"{s.item.name}:{s.seed}" for s in real)
+    with ProcessPoolExecutor(workers) as pool:
+        second = cached("second-fits", key, lambda: list(pool.map(_second_fits, real, chunksize=1)))
+    return featurise([dataclasses.replace(s, views=(v,)) for s, v in zip(real, second)], SHIPPED)
+
+
+def choices_of(model, feats, settings: TrainingSettings = SHIPPED) -> list[int]:
+    return [f.labels[int(np.argmax(object_scores(model, f, settings)))] for f in feats]
 
 
 def main(argv=None) -> int:
@@ -278,6 +305,7 @@ def main(argv=None) -> int:
     items = read_labels(args.labels)
     real, catalogue = segmented(items, args.workers)
     real_feats, extra_feats = featurise(real, SHIPPED), featurise(catalogue, SHIPPED)
+    test_feats = run_time_features(real, args.workers)  # what the selector sees: its own second fits
     families = Counter(i.family for i in items)
     head = [
         f"{len(items)} real objects ({len(families)} families: "
@@ -300,15 +328,15 @@ def main(argv=None) -> int:
     five = fold_models(real, real_feats, extra_feats, SHIPPED, "family-5fold")  # the headline, and calibration's
     for scheme in ("family-5fold", "leave-one-family-out", "leave-one-source-out"):
         choices = (
-            fold_choices(real_feats, five)
+            fold_choices(test_feats, five, SHIPPED)
             if scheme == "family-5fold"
-            else cross_validate(real, real_feats, extra_feats, SHIPPED, scheme)
+            else cross_validate(real, real_feats, extra_feats, SHIPPED, scheme, test_feats=test_feats)
         )
         rows[f"**`ranker`, {scheme}**"] = tally(real, choices)
         headline = headline or rows[f"**`ranker`, {scheme}**"]
         by_family.setdefault("`ranker` (family-5fold)", choices)
     model = train_calibrated(list(real_feats) + list(extra_feats), SHIPPED)
-    rows["`ranker`, training set (every real object: not evidence)"] = tally(real, choices_of(model, real_feats))
+    rows["`ranker`, training set (every real object: not evidence)"] = tally(real, choices_of(model, test_feats))
     lines = head + ["| selector | AO | CO most people | CO at least one |", "|---|---:|---:|---:|"]
     lines += [f"| {name} | {pct(r['AO'])} | {pct(r['MP'])} | {pct(r['ALO'])} |" for name, r in rows.items()]
 
@@ -330,7 +358,7 @@ def main(argv=None) -> int:
             f"/{len(members)}"
         )
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
-    lines += calibration_lines(real, real_feats, extra_feats, five)
+    lines += calibration_lines(real, real_feats, extra_feats, test_feats, five)
     lines += [
         "",
         "Training settings tried (grouped 5-fold by family; AO, MP, ALO):",
@@ -339,7 +367,7 @@ def main(argv=None) -> int:
         "|---|---:|---:|---:|",
     ]
     for name, settings in TRIED:
-        r = tally(real, cross_validate(real, real_feats, extra_feats, settings, "family-5fold"))
+        r = tally(real, cross_validate(real, real_feats, extra_feats, settings, "family-5fold", test_feats=test_feats))
         lines.append(
             f"| {name}{' (shipped)' if settings == SHIPPED else ''} | {pct(r['AO'])} | {pct(r['MP'])} | "
             f"{pct(r['ALO'])} |"

@@ -50,8 +50,10 @@ from selection_cv import (  # noqa: E402
     baseline_choices,
     cached,
     catalogue_key,
+    choices_of,
     cross_validate,
     pct,
+    run_time_features,
     segmented,
     source_key,
     tally,
@@ -345,9 +347,9 @@ def trainer(variant: Variant):
 
 def unseen_templates_table(extra, extra_feats: list[Featurised]) -> list[str]:
     """The shipped ranker and the baselines on the extra templates' objects (which none of them saw):
-    per template, the variants on which the chosen part is one the template says people grasp."""
-    shipped = load_weights()
-    picked = {"`ranker` (shipped)": [f.labels[int(np.argmax(shipped.scores(f.features)))] for f in extra_feats]}
+    per template, the variants on which the chosen part is one the template says people grasp
+    (``extra_feats``: under their fits and the selector's second fits)."""
+    picked = {"`ranker` (shipped)": choices_of(load_weights(), extra_feats)}
     picked.update({f"`{name}`": baseline_choices(extra, name) for name in BASELINES})
     lines = [
         "",
@@ -375,7 +377,7 @@ def unseen_templates_table(extra, extra_feats: list[Featurised]) -> list[str]:
 STABILITY_SEEDS = (0, 1, 2, 3)
 
 
-def stability_table(real, real_feats, catalogue_feats) -> list[str]:
+def stability_table(real, real_feats, catalogue_feats, test_feats) -> list[str]:
     """How much the cross-validated choices depend on the training seed, with 3 members and with the
     shipped 10: AO per seed, and the share of object-seeds two seeds choose differently (mean, max)."""
     lines = [
@@ -390,7 +392,12 @@ def stability_table(real, real_feats, catalogue_feats) -> list[str]:
         for scheme in ("family-5fold", "leave-one-source-out"):
             runs = [
                 cross_validate(
-                    real, real_feats, catalogue_feats, dataclasses.replace(SHIPPED, members=members, seed=s), scheme
+                    real,
+                    real_feats,
+                    catalogue_feats,
+                    dataclasses.replace(SHIPPED, members=members, seed=s),
+                    scheme,
+                    test_feats=test_feats,
                 )
                 for s in STABILITY_SEEDS
             ]
@@ -418,6 +425,7 @@ def main(argv=None) -> int:
         lambda: segment_catalogue_all(args.workers, templates=EXTRA_TEMPLATES, views=FIT_VIEWS),
     )
     real_base, catalogue_base, extra_base = (featurise(s, SHIPPED) for s in (real, catalogue, extra))
+    real_test = run_time_features(real, args.workers)  # what the selector sees: its own second fits
     lines = [
         f"{len(items)} real objects × pipeline seeds {', '.join(map(str, SEEDS))}, as in the headline table; "
         f"each cell is AO / CO most people / CO at least one in object-seeds (of 147 / 30 / 30), for training seeds "
@@ -437,19 +445,20 @@ def main(argv=None) -> int:
             variant.part_columns,
             variant.drop,
         )
+        test = with_columns(real_test, variant.columns, real, variant.part_columns, variant.drop)
         cells = []
         for scheme in SCHEMES:
             runs = []
             for seed in TRAINING_SEEDS:
                 settings = dataclasses.replace(variant.settings, seed=seed)
-                t = tally(real, cross_validate(real, r, c, settings, scheme, trainer(variant)))
+                t = tally(real, cross_validate(real, r, c, settings, scheme, trainer(variant), test_feats=test))
                 headline = headline or t
                 runs.append(f"{t['AO'][0]}/{t['MP'][0]}/{t['ALO'][0]}")
             cells.append(", ".join(runs))
         lines.append(f"| {variant.name} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
-    lines += stability_table(real, real_base, catalogue_base)
-    lines += unseen_templates_table(extra, extra_base)
+    lines += stability_table(real, real_base, catalogue_base, real_test)
+    lines += unseen_templates_table(extra, run_time_features(extra, args.workers))
     lines += ["", f"The shipped settings' headline: AO {pct(headline['AO'])}. ({time.perf_counter() - start:.0f} s)"]
     command = f"Command: `.venv/bin/python benchmarks/selection_tried.py {' '.join(map(str, args.labels))} --write`."
     publish("selection-tried", "\n".join(lines) + "\n", args.write, command)

@@ -17,6 +17,7 @@ from gbc_framework.stages import RunContext
 from gbc_plugins.primitives.superquadric import SuperquadricFitter, SuperquadricParams
 from gbc_plugins.segmenters.curvature import CurvatureParams, CurvatureSegmenter
 from gbc_plugins.selectors.catalogue import TEMPLATES
+from gbc_plugins.selectors.fit_views import FIT_VIEWS
 from gbc_plugins.selectors.labelled import (
     family_of,
     part_votes,
@@ -29,7 +30,6 @@ from gbc_plugins.selectors.part_features import FINGER_GRIP, NAMES, PART_FEATURE
 from gbc_plugins.selectors.ranker import RankerParams, RankerSelector
 from gbc_plugins.selectors.ranker_model import fit_ranker, fit_temperature, load_weights, softmax
 from gbc_plugins.selectors.ranker_training import (
-    FIT_VIEWS,
     Featurised,
     TrainingSettings,
     family_folds,

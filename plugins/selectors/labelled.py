@@ -22,10 +22,11 @@ from gbc_framework.meshio import load_object, object_from_mesh
 from gbc_framework.parts import parts_from_segmentation
 from gbc_framework.pipeline import Pipeline
 from gbc_framework.records import ObjectModel, Part, Primitive
-from gbc_framework.stages import PrimitiveFitter, RunContext
+from gbc_framework.stages import RunContext
 
 from .catalogue import CATALOGUE, Template
 from .catalogue_objects import place_parts, placed_mesh
+from .fit_views import view_fitter
 from .realistic import default_stages, face_parts
 
 
@@ -119,21 +120,6 @@ def part_votes(
     votes = {p["part"]: p["votes"] for p in entry["parts"]}
     covers = tuple(tuple(chosen_parts(entry, face_labels, p.label)) for p in parts)
     return np.array([float(votes[c[0]]) if len(c) == 1 else 0.0 for c in covers]), covers
-
-
-def view_fitter(view: dict[str, Any], pipeline_config: dict[str, Any] | None = None) -> PrimitiveFitter:
-    """The primitives stage of ``pipeline_config`` (the default pipeline's when None) with the params
-    of ``view`` on top: a second fit of the same parts."""
-    pm = PluginManager(autoload=False)
-    config = dict(pipeline_config or {})
-    stages = dict(config.get("stages", {}))
-    primitives = dict(stages.get("primitives", {}))
-    primitives["plugin"] = build_config(config, pm).stages["primitives"].plugin.name
-    primitives["params"] = {**primitives.get("params", {}), **view}
-    stages["primitives"] = primitives
-    config["stages"] = stages
-    choice = build_config(config, pm).stages["primitives"]
-    return choice.plugin.spec.factory(choice.params)
 
 
 def segment_labelled(

@@ -2,7 +2,9 @@
 trained on real labelled objects and the segmented catalogue (:mod:`.ranker_model`); the parts are
 ranked by the probability, a softmax over the object's parts, that people grasp them.
 
-Parts below ``min_area_fraction`` of the surface (scan debris) do not compete. The selection's
+Parts below ``min_area_fraction`` of the surface (scan debris) do not compete. Weights trained on
+second fits too (fits kept within their points) rank each competing part by its mean score over its
+fit and a second one, made only where its fit reaches past its points (:mod:`.fit_views`). The selection's
 ``ranking`` lists the competing parts best first with their probabilities, for stages that fall
 back to the next part when the first cannot be grasped.
 """
@@ -16,10 +18,12 @@ import numpy as np
 from pydantic import Field
 
 from gbc_framework import PluginParams, StagePlugin, hookimpl
+from gbc_framework.errors import GBCError
 from gbc_framework.exposure import exposures
 from gbc_framework.records import ObjectModel, Part, Primitive, Selection
 from gbc_framework.stages import RunContext
 
+from .fit_views import refit_reaching, view_fitter
 from .mlp import MLPParams, MLPSelector
 from .part_features import part_features
 from .ranker_model import RankerWeights, load_weights
@@ -30,6 +34,9 @@ class RankerParams(PluginParams):
     """weights file (.npz from 'gbc train-ranker'); default: the shipped weights"""
     min_area_fraction: float = Field(0.01, ge=0.0, lt=0.5)
     """parts smaller than this fraction of the surface do not compete"""
+    second_fits: bool = True
+    """with weights trained on second fits: fit again the competing parts whose fit reaches past their points, and
+    rank by the mean score over both fits (false: the pipeline's fits alone)"""
 
 
 def competing_parts(parts: Sequence[Part], min_area_fraction: float) -> list[Part]:
@@ -81,9 +88,10 @@ def competing_features_of_fits(
     return competing, out
 
 
-def rank(weights: RankerWeights, competing: Sequence[Part], features: np.ndarray) -> list[tuple[int, float]]:
-    """(part label, probability) of the competing parts, most probable first (ties: larger part)."""
-    prob = weights.probabilities(features)
+def rank(weights: RankerWeights, competing: Sequence[Part], fits: Sequence[np.ndarray]) -> list[tuple[int, float]]:
+    """(part label, probability) of the competing parts, most probable first (ties: larger part);
+    ``fits``: their features under each fit, the probabilities from the mean scores."""
+    prob = weights.probabilities_of_fits(fits)
     order = sorted(range(len(competing)), key=lambda k: -prob[k])
     return [(competing[k].label, float(prob[k])) for k in order]
 
@@ -93,6 +101,11 @@ class RankerSelector:
         self.params = params
         self.weights = load_weights(params.weights)
         self.pair_selector = MLPSelector(MLPParams())
+        try:
+            views = self.weights.fit_views if params.second_fits else ()
+            self.refitters = [view_fitter(view) for view in views]
+        except (ValueError, TypeError, GBCError) as exc:
+            raise GBCError(f"ranker weights {params.weights or 'shipped'}: unusable fit_views ({exc})") from None
 
     def select(
         self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
@@ -100,15 +113,19 @@ class RankerSelector:
         face_labels = np.empty(len(obj.mesh.faces), dtype=np.int64)
         for p in parts:
             face_labels[p.face_ids] = p.label
-        competing, features = competing_features(
-            obj, face_labels, parts, primitives, ctx.rng, self.params.min_area_fraction, self.pair_selector
+        competing = competing_parts(parts, self.params.min_area_fraction)
+        fits = [primitives] + [refit_reaching(f, obj, competing, primitives, ctx) for f in self.refitters]
+        competing, features = competing_features_of_fits(
+            obj, face_labels, parts, fits, ctx.rng, self.params.min_area_fraction, self.pair_selector
         )
         ranking = rank(self.weights, competing, features)
         table = {p.label: 0.0 for p in parts}
         table.update(dict(ranking))
+        refitted = sorted({p.part_label for fit in fits[1:] for p, q in zip(fit, primitives) if p is not q})
         info = {
             "competing": [p.label for p in competing],
             "ranking": [[label, round(prob, 4)] for label, prob in ranking],
+            "second_fits": refitted,
         }
         return Selection(ranking[0][0], table, method="ranker", info=info, ranking=tuple(label for label, _ in ranking))
 

@@ -9,6 +9,7 @@ numpy and scipy: the weights are a few hundred numbers, inference is a few small
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -42,6 +43,19 @@ class RankerWeights:
     def probabilities(self, features: np.ndarray) -> np.ndarray:
         """(n,) probability that each of an object's parts is the one people grasp."""
         return softmax(self.scores(features) / self.temperature)
+
+    def scores_of_fits(self, fits: Sequence[np.ndarray]) -> np.ndarray:
+        """(n,) each part's mean score over several fits of the same parts (features in one order)."""
+        return np.mean([self.scores(f) for f in fits], axis=0)
+
+    def probabilities_of_fits(self, fits: Sequence[np.ndarray]) -> np.ndarray:
+        """:meth:`probabilities` of the parts' mean scores over several fits."""
+        return softmax(self.scores_of_fits(fits) / self.temperature)
+
+    @property
+    def fit_views(self) -> tuple[dict, ...]:
+        """Primitives params of the second fits the model was trained on (none: the default fits only)."""
+        return tuple(json.loads(v) for v in self.meta.get("fit_views", []))
 
     def with_temperature(self, temperature: float) -> "RankerWeights":
         return RankerWeights(self.mean, self.scale, self.layers, self.meta, float(temperature))

@@ -13,6 +13,7 @@ import numpy as np
 
 from gbc_framework.errors import GBCError
 
+from .fit_views import FIT_VIEWS
 from .labelled import SegmentedObject, read_labels, segment_all, segment_catalogue_all
 from .mlp import MLPParams, MLPSelector
 from .ranker import competing_features_of_fits
@@ -34,12 +35,6 @@ class TrainingSettings:
     """Every object also trains the model with its parts fitted as FIT_VIEWS say (its weight shared
     among its views): the model leans less on one fitter's artefacts."""
     seed: int = 0
-
-
-FIT_VIEWS: tuple[dict, ...] = ({"overreach_weight": 0.3},)
-"""Primitives params of the second fit every training object's parts get when ``fit_views`` is set:
-fits kept within their points, which differ from the default's where a sheet of points lets a model
-grow (docs/primitives.md)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,6 +111,12 @@ def training_set(data: Sequence[Featurised], settings: TrainingSettings) -> Trai
     )
 
 
+def object_scores(model: RankerWeights, data: Featurised, settings: TrainingSettings) -> np.ndarray:
+    """Each competing part's score; with ``fit_views``, averaged over the object's fits, as the
+    selector averages a part's scores over its two fits."""
+    return model.scores_of_fits([data.features, *(data.views if settings.fit_views else ())])
+
+
 def train_from_featurised(data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
     """Fit on the objects some competing part of which earns votes; weights per TrainingSettings."""
     t = training_set(data, settings)
@@ -144,7 +145,7 @@ def held_out_scores(data: Sequence[Featurised], settings: TrainingSettings, fold
     for test in family_folds([d.family for d in real], folds):
         model = train_from_featurised([d for d, t in zip(real, test) if not t] + others, settings)
         for i in np.flatnonzero(test):
-            scores[i] = model.scores(real[i].features)
+            scores[i] = object_scores(model, real[i], settings)
     return scores
 
 
@@ -192,7 +193,7 @@ def train_ranker(
         else []
     )
     weights = train_calibrated(real + catalogue, settings)
-    right = sum(d.votes[int(np.argmax(weights.scores(d.features)))] == d.votes.max() > 0 for d in real)
+    right = sum(d.votes[int(np.argmax(object_scores(weights, d, settings)))] == d.votes.max() > 0 for d in real)
     answerable = sum(d.votes.max() > 0 for d in real)
     meta = {
         **weights.meta,
