@@ -46,22 +46,6 @@ def competing_parts(parts: Sequence[Part], min_area_fraction: float) -> list[Par
     return sorted(out, key=lambda p: -p.area)
 
 
-def competing_features(
-    obj: ObjectModel,
-    face_labels: np.ndarray,
-    parts: Sequence[Part],
-    primitives: Sequence[Primitive],
-    rng: np.random.Generator,
-    min_area_fraction: float,
-    pair_selector: MLPSelector,
-) -> tuple[list[Part], np.ndarray]:
-    """The competing parts and their features (what the model sees, at run time and in training)."""
-    competing, (features,) = competing_features_of_fits(
-        obj, face_labels, parts, [primitives], rng, min_area_fraction, pair_selector
-    )
-    return competing, features
-
-
 def competing_features_of_fits(
     obj: ObjectModel,
     face_labels: np.ndarray,
@@ -71,8 +55,8 @@ def competing_features_of_fits(
     min_area_fraction: float,
     pair_selector: MLPSelector,
 ) -> tuple[list[Part], list[np.ndarray]]:
-    """:func:`competing_features` under each of several fits of the same parts: the exposure rays
-    are cast once, and each fit's features are what :func:`competing_features` gives for it."""
+    """The competing parts and their features under each of several fits of the same parts (what the
+    model sees, at run time and in training): the exposure rays are cast once for all the fits."""
     competing = competing_parts(parts, min_area_fraction)
     exposure = exposures(obj, competing, rng) if len(competing) > 1 else np.ones(len(competing))
     measured = dict(zip((p.label for p in competing), exposure.tolist()))
