@@ -33,9 +33,8 @@ import numpy as np  # noqa: E402
 from gbc_framework.config import build_config  # noqa: E402
 from gbc_framework.manager import PluginManager  # noqa: E402
 from gbc_framework.stages import RunContext  # noqa: E402
-from gbc_plugins.selectors.fit_views import refit_reaching, view_fitter  # noqa: E402
 from gbc_plugins.selectors.labelled import read_labels, segment_all, segment_catalogue_all  # noqa: E402
-from gbc_plugins.selectors.ranker import competing_parts  # noqa: E402
+from gbc_plugins.selectors.ranker import RankerParams, RankerSelector  # noqa: E402
 from gbc_plugins.selectors.ranker_model import (  # noqa: E402
     WEIGHTS_FILE,
     listwise_loss,  # noqa: E402
@@ -275,12 +274,16 @@ def segmented(items, workers: int) -> tuple[list, list]:
 
 
 def _second_fits(seg) -> tuple:
-    """The second fits the selector makes of one object's competing parts at run time."""
-    fitter = view_fitter(FIT_VIEWS[0])
-    competing = competing_parts(seg.parts, SHIPPED.min_area_fraction)
-    return refit_reaching(
-        fitter, seg.obj, competing, seg.primitives, RunContext(seg.seed, np.random.default_rng(0), "selector")
-    )
+    """The second fits the shipped selector makes of one object's parts at run time (its own method)."""
+    if "ranker" not in _SELECTOR:
+        _SELECTOR["ranker"] = RankerSelector(RankerParams())
+    ctx = RunContext(seg.seed, np.random.default_rng(0), "selector")
+    (second,) = _SELECTOR["ranker"].second_fits(seg.obj, seg.parts, seg.primitives, ctx)
+    return second
+
+
+_SELECTOR: dict = {}
+"""The shipped ranker, built once per process."""
 
 
 def run_time_features(real, workers: int) -> list:

@@ -91,14 +91,21 @@ class RankerSelector:
         except (ValueError, TypeError, GBCError) as exc:
             raise GBCError(f"ranker weights {params.weights or 'shipped'}: unusable fit_views ({exc})") from None
 
+    def second_fits(
+        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+    ) -> list[tuple[Primitive, ...]]:
+        """The primitives under each second fit the weights were trained on: the competing parts whose
+        fit reaches past their points fitted again (none with ``second_fits: false``)."""
+        competing = competing_parts(parts, self.params.min_area_fraction)
+        return [refit_reaching(fitter, obj, competing, primitives, ctx) for fitter in self.refitters]
+
     def select(
         self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
     ) -> Selection:
         face_labels = np.empty(len(obj.mesh.faces), dtype=np.int64)
         for p in parts:
             face_labels[p.face_ids] = p.label
-        competing = competing_parts(parts, self.params.min_area_fraction)
-        fits = [primitives] + [refit_reaching(f, obj, competing, primitives, ctx) for f in self.refitters]
+        fits = [primitives, *self.second_fits(obj, parts, primitives, ctx)]
         competing, features = competing_features_of_fits(
             obj, face_labels, parts, fits, ctx.rng, self.params.min_area_fraction, self.pair_selector
         )
