@@ -64,6 +64,19 @@ def test_a_loop_handle_meets_its_body_twice_and_a_knob_once():
     assert attachment(obj, seg.face_labels, [small.label])[0, [0, 3]].tolist() == [1.0, 0.0]
 
 
+def test_a_part_whose_boundary_is_many_small_pieces_counts_no_patch():
+    """Twelve one-face islands cut the rest's boundary into twelve loops, each under PATCH_SHARE of it
+    (a noisy scan's part among its fragments): no patch counts and nothing fails."""
+    mesh = trimesh.creation.icosphere(subdivisions=3)
+    labels = np.zeros(len(mesh.faces), dtype=np.int64)
+    islands = np.linspace(0, len(mesh.faces) - 1, 12).astype(int)
+    labels[islands] = np.arange(1, 13)
+    obj = object_from_mesh(mesh, "islands")
+    att = attachment(obj, labels, [0, 1])
+    assert att[0, 0] == 0 and att[0, 2] == 12 and att[0, 3] == 0  # no patch, twelve neighbours, not a loop
+    assert att[1, 0] == 1 and att[1, 2] == 1
+
+
 def test_the_listwise_model_learns_a_rule_and_generalises_to_new_objects():
     """Objects whose grasped part is the one with the largest feature 5: a fit must rank it first on
     objects it never saw, with probabilities that sum to one."""

@@ -82,7 +82,9 @@ def attachment(obj: ObjectModel, face_labels: np.ndarray, labels: Sequence[int])
         total = float(ln.sum())
         counted = patch_length >= PATCH_SHARE * total
         # each counted patch's main neighbour; a loop meets one larger neighbour twice or more
-        neighbour = np.array([np.bincount(other[patch == k], ln[patch == k]).argmax() for k in np.flatnonzero(counted)])
+        neighbour = np.array(
+            [np.bincount(other[patch == k], ln[patch == k]).argmax() for k in np.flatnonzero(counted)], dtype=np.int64
+        )
         values, counts = np.unique(neighbour, return_counts=True)
         loop = bool(((counts >= 2) & (areas[values] > areas[label])).any())
         out[row] = (
