@@ -273,7 +273,7 @@ def segmented(items, workers: int) -> tuple[list, list]:
     return real, catalogue
 
 
-def _second_fits(seg) -> tuple:
+def second_fits_of(seg) -> tuple:
     """The second fits the shipped selector makes of one object's parts at run time (its own method)."""
     if "ranker" not in _SELECTOR:
         _SELECTOR["ranker"] = RankerSelector(RankerParams())
@@ -286,11 +286,16 @@ _SELECTOR: dict = {}
 """The shipped ranker, built once per process."""
 
 
-def run_time_features(real, workers: int) -> list:
-    """The real objects' features under their fits and the second fits the selector would make (cached)."""
+def second_fits_all(real, workers: int) -> list:
+    """The second fits the selector would make of every real object's parts (cached)."""
     key = source_key() + "".join(f"{s.item.name}:{s.seed}" for s in real)
     with ProcessPoolExecutor(workers) as pool:
-        second = cached("second-fits", key, lambda: list(pool.map(_second_fits, real, chunksize=1)))
+        return cached("second-fits", key, lambda: list(pool.map(second_fits_of, real, chunksize=1)))
+
+
+def run_time_features(real, workers: int) -> list:
+    """The real objects' features under their fits and the second fits the selector would make (cached)."""
+    second = second_fits_all(real, workers)
     return featurise([dataclasses.replace(s, views=(v,)) for s, v in zip(real, second)], SHIPPED)
 
 
@@ -298,12 +303,17 @@ def choices_of(model, feats, settings: TrainingSettings = SHIPPED) -> list[int]:
     return [f.labels[int(np.argmax(object_scores(model, f, settings)))] for f in feats]
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def labelled_objects_arguments(doc: str, argv=None) -> argparse.Namespace:
+    """The command line the selection benchmarks share: labels files, --workers, --write."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("labels", nargs="+", type=Path)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--write", action="store_true", help="write the tables into benchmarks/RESULTS.md")
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = labelled_objects_arguments(__doc__, argv)
     start = time.perf_counter()
     items = read_labels(args.labels)
     real, catalogue = segmented(items, args.workers)

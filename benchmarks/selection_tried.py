@@ -16,7 +16,6 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
 import dataclasses  # noqa: E402
 import itertools  # noqa: E402
 import sys  # noqa: E402
@@ -52,6 +51,7 @@ from selection_cv import (  # noqa: E402
     catalogue_key,
     choices_of,
     cross_validate,
+    labelled_objects_arguments,
     pct,
     run_time_features,
     segmented,
@@ -411,11 +411,7 @@ def stability_table(real, real_feats, catalogue_feats, test_feats) -> list[str]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("labels", nargs="+", type=Path)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--write", action="store_true", help="write the table into benchmarks/RESULTS.md")
-    args = ap.parse_args(argv)
+    args = labelled_objects_arguments(__doc__, argv)
     start = time.perf_counter()
     items = read_labels(args.labels)
     real, catalogue = segmented(items, args.workers)

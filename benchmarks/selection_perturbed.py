@@ -1,0 +1,140 @@
+"""Selection on perturbed copies of the real labelled objects: vertex noise and coarser meshes (issue 21).
+
+    .venv/bin/python benchmarks/selection_perturbed.py ../shared/data/objects/labels.json \
+        ../shared/data/objects2/labels.json [--write]
+
+How much of the cross-validated figure survives inputs unlike the development objects. Each object's
+vertices are moved by Gaussian noise (σ a fraction of its bounding-box diagonal), or its mesh is
+decimated to a share of its faces (quadric decimation; each label's sample faces become the faces
+nearest to their sample points). Every copy is segmented and fitted by the default stages (pipeline
+seed 0, cached in build/selection-perturbed/) and scored by selection_cv.py's family-5fold models,
+trained on the clean objects, beside the baselines and the oracle of the same segments.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import dataclasses  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import zlib  # noqa: E402
+from concurrent.futures import ProcessPoolExecutor  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import trimesh  # noqa: E402
+
+from gbc_plugins.selectors.labelled import LabelledObject, read_labels, segment_labelled  # noqa: E402
+from gbc_plugins.selectors.ranker_training import SHIPPED, featurise, object_scores  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import selection_cv as cv  # noqa: E402
+from results_file import publish  # noqa: E402
+
+MESHES = Path(__file__).resolve().parent.parent / "build" / "selection-perturbed"
+SEED = 0
+PERTURBATIONS = (
+    ("vertex noise σ = 0.02 % of the diagonal", "noise", 0.0002),
+    ("vertex noise σ = 0.05 %", "noise", 0.0005),
+    ("vertex noise σ = 0.1 %", "noise", 0.001),
+    ("decimated to 50 % of the faces", "decimate", 0.5),
+    ("decimated to 25 %", "decimate", 0.25),
+)
+
+
+def perturbed_item(item: LabelledObject, kind: str, amount: float) -> LabelledObject:
+    """``item`` with its mesh perturbed (written under build/selection-perturbed/) and its labels'
+    sample faces moved to the perturbed mesh. The noise is seeded by the object's name."""
+    mesh = trimesh.load(item.path, force="mesh", process=False)
+    vertices, faces = np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces)
+    entry = dict(item.entry)
+    if kind == "noise":
+        rng = np.random.default_rng([SEED, zlib.crc32(item.name.encode())])
+        diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+        out = trimesh.Trimesh(vertices + rng.normal(scale=amount * diagonal, size=vertices.shape), faces, process=False)
+    else:
+        out = trimesh.Trimesh(vertices, faces, process=False).simplify_quadric_decimation(
+            face_count=max(int(len(faces) * amount), 100)
+        )
+        parts = []
+        for part in entry["parts"]:
+            _, _, nearest = trimesh.proximity.closest_point(out, np.asarray(part["face_points"], dtype=float))
+            parts.append({**part, "face_ids": [int(f) for f in nearest]})
+        entry["parts"] = parts
+    MESHES.mkdir(parents=True, exist_ok=True)
+    path = MESHES / f"{item.name}-{kind}-{amount:g}.ply"
+    out.export(path)
+    return dataclasses.replace(item, path=path, entry=entry)
+
+
+def segmented_copy(job: tuple):
+    """One perturbed object segmented and fitted as the pipeline would, with the ranker's second fits."""
+    item, kind, amount = job
+    seg = segment_labelled(perturbed_item(item, kind, amount), SEED)
+    return dataclasses.replace(seg, views=(cv.second_fits_of(seg),))
+
+
+def perturbed_segments(items, kind: str, amount: float, workers: int) -> list:
+    key = cv.source_key() + f"{kind}{amount}" + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
+    with ProcessPoolExecutor(workers) as pool:
+        return cv.cached(
+            f"perturbed-{kind}-{amount:g}",
+            key,
+            lambda: list(pool.map(segmented_copy, [(i, kind, amount) for i in items], chunksize=1)),
+        )
+
+
+def ranker_choices(segs, models_by_family: dict) -> list[int]:
+    feats = featurise(segs, SHIPPED)
+    return [
+        f.labels[int(np.argmax(object_scores(models_by_family[s.item.family], f, SHIPPED)))]
+        for s, f in zip(segs, feats)
+    ]
+
+
+def cell(tally: dict) -> str:
+    return f"{tally['AO'][0]} / {tally['MP'][0]} / {tally['ALO'][0]}"
+
+
+def main(argv=None) -> int:
+    args = cv.labelled_objects_arguments(__doc__, argv)
+    start = time.perf_counter()
+    items = read_labels(args.labels)
+    real, catalogue = cv.segmented(items, args.workers)
+    real_feats, extra_feats = featurise(real, SHIPPED), featurise(catalogue, SHIPPED)
+    models_by_family = {}
+    for test, model in cv.fold_models(real, real_feats, extra_feats, SHIPPED, "family-5fold"):
+        models_by_family.update({real[k].item.family: model for k in np.flatnonzero(test)})
+    clean = [
+        dataclasses.replace(s, views=(second,))
+        for s, second in zip(real, cv.second_fits_all(real, args.workers))
+        if s.seed == SEED
+    ]
+    inputs = [("the objects as they are", clean)]
+    inputs += [(name, perturbed_segments(items, kind, amount, args.workers)) for name, kind, amount in PERTURBATIONS]
+    names = ["oracle", "`ranker` (family-5fold)"] + [f"`{b}`" for b in cv.BASELINES]
+    lines = [
+        f"{len(items)} real objects, pipeline seed {SEED}; each cell is AO / CO most people / CO at least one in "
+        f"objects (of {sum(i.entry['class'] == 'AO' for i in items)} / {sum(i.entry['class'] == 'CO' for i in items)}"
+        f" / {sum(i.entry['class'] == 'CO' for i in items)}). The `ranker` models never saw the object's family.",
+        "",
+        "| input | parts (mean) | " + " | ".join(names) + " |",
+        "|---|---:|" + "---:|" * len(names),
+    ]
+    for name, segs in inputs:
+        choices = [[s.parts[int(np.argmax(s.votes))].label for s in segs], ranker_choices(segs, models_by_family)]
+        choices += [cv.baseline_choices(segs, b) for b in cv.BASELINES]
+        parts = np.mean([len(s.parts) for s in segs])
+        lines.append(f"| {name} | {parts:.1f} | " + " | ".join(cell(cv.tally(segs, c)) for c in choices) + " |")
+    lines += ["", f"({time.perf_counter() - start:.0f} s)"]
+    labels = " ".join(map(str, args.labels))
+    command = f"Command: `.venv/bin/python benchmarks/selection_perturbed.py {labels} --write`."
+    publish("selection-perturbed", "\n".join(lines) + "\n", args.write, command)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
