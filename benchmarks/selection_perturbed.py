@@ -116,10 +116,11 @@ def main(argv=None) -> int:
     inputs = [("the objects as they are", clean)]
     inputs += [(name, perturbed_segments(items, kind, amount, args.workers)) for name, kind, amount in PERTURBATIONS]
     names = ["oracle", "`ranker` (family-5fold)"] + [f"`{b}`" for b in cv.BASELINES]
+    n_ao = sum(i.entry["class"] == "AO" for i in items)
+    n_co = len(items) - n_ao
     lines = [
         f"{len(items)} real objects, pipeline seed {SEED}; each cell is AO / CO most people / CO at least one in "
-        f"objects (of {sum(i.entry['class'] == 'AO' for i in items)} / {sum(i.entry['class'] == 'CO' for i in items)}"
-        f" / {sum(i.entry['class'] == 'CO' for i in items)}). The `ranker` models never saw the object's family.",
+        f"objects (of {n_ao} / {n_co} / {n_co}). The `ranker` models never saw the object's family.",
         "",
         "| input | parts (mean) | " + " | ".join(names) + " |",
         "|---|---:|" + "---:|" * len(names),
