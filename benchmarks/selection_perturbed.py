@@ -78,13 +78,15 @@ def segmented_copy(job: tuple):
 
 
 def perturbed_segments(items, kind: str, amount: float, workers: int) -> list:
-    key = cv.source_key() + f"{kind}{amount}" + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
-    with ProcessPoolExecutor(workers) as pool:
-        return cv.cached(
-            f"perturbed-{kind}-{amount:g}",
-            key,
-            lambda: list(pool.map(segmented_copy, [(i, kind, amount) for i in items], chunksize=1)),
-        )
+    """Every object's perturbed copy, segmented and fitted (cached; the seed is part of the key, since
+    it draws the noise and seeds the pipeline)."""
+    key = cv.source_key() + f"{kind}{amount}seed{SEED}" + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
+
+    def make() -> list:
+        with ProcessPoolExecutor(workers) as pool:
+            return list(pool.map(segmented_copy, [(i, kind, amount) for i in items], chunksize=1))
+
+    return cv.cached(f"perturbed-{kind}-{amount:g}", key, make)
 
 
 def ranker_choices(segs, models_by_family: dict) -> list[int]:
