@@ -48,7 +48,7 @@ from gbc_plugins.selectors.ranker_training import (  # noqa: E402
     calibrate,
     family_folds,
     featurise,
-    object_scores,
+    ranked_scores,
     train_calibrated,
     train_from_featurised,
 )
@@ -136,7 +136,7 @@ def fold_choices(test_feats, models: list[tuple[np.ndarray, object]], settings: 
     choices = [None] * len(test_feats)
     for test, model in models:
         for k in np.flatnonzero(test):
-            choices[k] = test_feats[k].labels[int(np.argmax(object_scores(model, test_feats[k], settings)))]
+            choices[k] = test_feats[k].labels[int(np.argmax(ranked_scores(model, test_feats[k], settings)))]
     return choices
 
 
@@ -167,11 +167,12 @@ def calibration_lines(real, real_feats, extra_feats, test_feats, models: list[tu
         for test, model in fold_set:
             temperatures.append(model.temperature)
             for k in np.flatnonzero(test):
-                scores = object_scores(model, test_feats[k], SHIPPED) / model.temperature
+                scores = ranked_scores(model, test_feats[k], SHIPPED) / model.temperature
                 prob = softmax(scores)
                 choices[k], confidence[k] = test_feats[k].labels[int(np.argmax(prob))], float(prob.max())
-                if test_feats[k].votes.sum() > 0:
-                    scored.append((scores, test_feats[k].votes))
+                ranked = np.isfinite(scores)  # the parts the selector ranks (not its surface fragments)
+                if test_feats[k].votes[ranked].sum() > 0:
+                    scored.append((scores[ranked], test_feats[k].votes[ranked]))
         columns[name] = (choices, confidence, temperatures)
         loss[name] = listwise_loss(
             [s for s, _ in scored], [v / v.sum() for _, v in scored], np.full(len(scored), 1 / len(scored)), 1.0
@@ -296,11 +297,11 @@ def second_fits_all(real, workers: int) -> list:
 def run_time_features(real, workers: int) -> list:
     """The real objects' features under their fits and the second fits the selector would make (cached)."""
     second = second_fits_all(real, workers)
-    return featurise([dataclasses.replace(s, views=(v,)) for s, v in zip(real, second)], SHIPPED)
+    return featurise([dataclasses.replace(s, views=(v,)) for s, v in zip(real, second)], SHIPPED, fragments=True)
 
 
 def choices_of(model, feats, settings: TrainingSettings = SHIPPED) -> list[int]:
-    return [f.labels[int(np.argmax(object_scores(model, f, settings)))] for f in feats]
+    return [f.labels[int(np.argmax(ranked_scores(model, f, settings)))] for f in feats]
 
 
 def labelled_objects_arguments(doc: str, argv=None) -> argparse.Namespace:

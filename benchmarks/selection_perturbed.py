@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 import trimesh  # noqa: E402
 
 from gbc_plugins.selectors.labelled import LabelledObject, read_labels, segment_labelled  # noqa: E402
-from gbc_plugins.selectors.ranker_training import SHIPPED, featurise, object_scores  # noqa: E402
+from gbc_plugins.selectors.ranker_training import SHIPPED, featurise, ranked_scores  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import selection_cv as cv  # noqa: E402
@@ -90,9 +90,9 @@ def perturbed_segments(items, kind: str, amount: float, workers: int) -> list:
 
 
 def ranker_choices(segs, models_by_family: dict) -> list[int]:
-    feats = featurise(segs, SHIPPED)
+    feats = featurise(segs, SHIPPED, fragments=True)
     return [
-        f.labels[int(np.argmax(object_scores(models_by_family[s.item.family], f, SHIPPED)))]
+        f.labels[int(np.argmax(ranked_scores(models_by_family[s.item.family], f, SHIPPED)))]
         for s, f in zip(segs, feats)
     ]
 

@@ -4,15 +4,16 @@ ranked by the probability, a softmax over the object's parts, that people grasp 
 
 Parts below ``min_area_fraction`` of the surface (scan debris) do not compete. Weights trained on
 second fits too (fits kept within their points) rank each competing part by its mean score over its
-fit and a second one, made only where its fit reaches past its points (:mod:`.fit_views`). The selection's
-``ranking`` lists the competing parts best first with their probabilities, for stages that fall
-back to the next part when the first cannot be grasped.
+fit and a second one, made only where its fit reaches past its points (:mod:`.fit_views`). Parts that
+lie on a larger neighbour's model (:mod:`.surface_fragments`: patches a noisy scan cut from a wall)
+are passed over. The selection's ``ranking`` lists the other competing parts best first with their
+probabilities, for stages that fall back to the next part when the first cannot be grasped.
 """
 
 from __future__ import annotations
 
 import copy
-from typing import Sequence
+from typing import Collection, Sequence
 
 import numpy as np
 from pydantic import Field
@@ -26,7 +27,8 @@ from gbc_framework.stages import RunContext
 from .fit_views import refit_reaching, view_fitter
 from .mlp import MLPParams, MLPSelector
 from .part_features import part_features
-from .ranker_model import RankerWeights, load_weights
+from .ranker_model import RankerWeights, load_weights, softmax
+from .surface_fragments import surface_fragments
 
 
 class RankerParams(PluginParams):
@@ -37,6 +39,9 @@ class RankerParams(PluginParams):
     second_fits: bool = True
     """with weights trained on second fits: fit again the competing parts whose fit reaches past their points, and
     rank by the mean score over both fits (false: the pipeline's fits alone)"""
+    pass_over_fragments: bool = True
+    """parts that lie on the model of a larger neighbour they share a boundary with (pieces of its surface) are not
+    ranked"""
 
 
 def competing_parts(parts: Sequence[Part], min_area_fraction: float) -> list[Part]:
@@ -72,12 +77,16 @@ def competing_features_of_fits(
     return competing, out
 
 
-def rank(weights: RankerWeights, competing: Sequence[Part], fits: Sequence[np.ndarray]) -> list[tuple[int, float]]:
-    """(part label, probability) of the competing parts, most probable first (ties: larger part);
-    ``fits``: their features under each fit, the probabilities from the mean scores."""
-    prob = weights.probabilities_of_fits(fits)
-    order = sorted(range(len(competing)), key=lambda k: -prob[k])
-    return [(competing[k].label, float(prob[k])) for k in order]
+def rank(
+    weights: RankerWeights, competing: Sequence[Part], fits: Sequence[np.ndarray], passed_over: Collection[int] = ()
+) -> list[tuple[int, float]]:
+    """(part label, probability) of the competing parts, most probable first (ties: larger part), but
+    for those ``passed_over``; ``fits``: their features under each fit, the probabilities from the
+    mean scores, over the parts ranked (the largest part is never passed over)."""
+    kept = [k for k, p in enumerate(competing) if p.label not in passed_over]
+    prob = softmax(weights.scores_of_fits(fits)[kept] / weights.temperature)
+    order = sorted(range(len(kept)), key=lambda i: -prob[i])
+    return [(competing[kept[i]].label, float(prob[i])) for i in order]
 
 
 class RankerSelector:
@@ -109,7 +118,12 @@ class RankerSelector:
         competing, features = competing_features_of_fits(
             obj, face_labels, parts, fits, ctx.rng, self.params.min_area_fraction, self.pair_selector
         )
-        ranking = rank(self.weights, competing, features)
+        fragments = (
+            surface_fragments(obj.mesh, face_labels, [p.label for p in competing])
+            if self.params.pass_over_fragments
+            else {}
+        )
+        ranking = rank(self.weights, competing, features, fragments)
         table = {p.label: 0.0 for p in parts}
         table.update(dict(ranking))
         refitted = sorted({p.part_label for fit in fits[1:] for p, q in zip(fit, primitives) if p is not q})
@@ -117,6 +131,7 @@ class RankerSelector:
             "competing": [p.label for p in competing],
             "ranking": [[label, round(prob, 4)] for label, prob in ranking],
             "second_fits": refitted,
+            "surface_fragments": {str(k): v for k, v in sorted(fragments.items())},
         }
         return Selection(ranking[0][0], table, method="ranker", info=info, ranking=tuple(label for label, _ in ranking))
 

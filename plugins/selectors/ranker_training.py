@@ -18,6 +18,7 @@ from .labelled import SegmentedObject, read_labels, segment_all, segment_catalog
 from .mlp import MLPParams, MLPSelector
 from .ranker import competing_features_of_fits
 from .ranker_model import RankerWeights, fit_ranker, fit_temperature
+from .surface_fragments import surface_fragments
 
 
 @dataclass(frozen=True)
@@ -49,12 +50,15 @@ class Featurised:
     votes: np.ndarray
     views: tuple[np.ndarray, ...] = ()
     """The same parts' features under each of the object's other fits (SegmentedObject.views)."""
+    fragments: tuple[int, ...] = ()
+    """Competing parts the selector passes over as surface fragments (:mod:`.surface_fragments`); the
+    training keeps them, as parts nobody grasps."""
 
 
-def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> list[Featurised]:
+def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings, fragments: bool = False) -> list[Featurised]:
     """Features of every object's competing parts, with the exposure rays the selector would cast
     (its context's generator for that pipeline seed), under its fits and, with ``fit_views``, its
-    other fits."""
+    other fits; with ``fragments``, also the parts the selector would pass over."""
     out = []
     pair_selector = MLPSelector(MLPParams())
     for s in segs:
@@ -64,15 +68,17 @@ def featurise(segs: Sequence[SegmentedObject], settings: TrainingSettings) -> li
             s.obj, s.face_labels, s.parts, fits, rng, settings.min_area_fraction, pair_selector
         )
         index = {p.label: k for k, p in enumerate(s.parts)}
+        labels = [p.label for p in competing]
         out.append(
             Featurised(
                 s.item.name,
                 s.item.family,
                 s.item.source,
-                tuple(p.label for p in competing),
+                tuple(labels),
                 features,
                 np.array([s.votes[index[p.label]] for p in competing]),
                 tuple(views),
+                tuple(surface_fragments(s.obj.mesh, s.face_labels, labels)) if fragments else (),
             )
         )
     return out
@@ -115,6 +121,12 @@ def object_scores(model: RankerWeights, data: Featurised, settings: TrainingSett
     """Each competing part's score; with ``fit_views``, averaged over the object's fits, as the
     selector averages a part's scores over its two fits."""
     return model.scores_of_fits([data.features, *(data.views if settings.fit_views else ())])
+
+
+def ranked_scores(model: RankerWeights, data: Featurised, settings: TrainingSettings) -> np.ndarray:
+    """:func:`object_scores` with the parts the selector passes over at −inf: what it ranks by."""
+    scores = np.asarray(object_scores(model, data, settings), dtype=float)
+    return np.where([label in data.fragments for label in data.labels], -np.inf, scores)
 
 
 def train_from_featurised(data: Sequence[Featurised], settings: TrainingSettings) -> RankerWeights:
