@@ -72,14 +72,16 @@ def test_thin_long_handle_below_the_area_threshold_is_kept_and_compact_knobs_are
     part = labels == labels[handle][0]
     assert 0.01 < area[part].sum() / area.sum() < 0.02 and area[part & (z < 0.12)].sum() < 0.1 * area[part].sum()
     assert (
-        _segment(obj, params=CurvatureParams(small_part_crease=1000.0)).part_count == 1
-    )  # without the rule it is absorbed
+        _segment(obj, params=CurvatureParams(small_part_crease=1000.0, smoothed_retry=0)).part_count == 1
+    )  # without the rule it is absorbed (and without the retry, which would segment the whole again)
 
     box, knob = trimesh.creation.box(extents=[0.2, 0.2, 0.2]), trimesh.creation.cylinder(0.012, 0.03, sections=48)
     knob.apply_translation([0.05, 0.05, 0.11])
     knobbed = object_from_mesh(trimesh.boolean.union([box, knob], engine="manifold"), "box-with-knob")
     assert _segment(knobbed).part_count == 2  # a 2.4 cm knob spans 11 % of the box's diagonal: kept
-    assert _segment(knobbed, params=CurvatureParams(min_part_span=0.2)).part_count == 1  # not "long" at 20 %
+    assert (
+        _segment(knobbed, params=CurvatureParams(min_part_span=0.2, smoothed_retry=0)).part_count == 1
+    )  # not "long" at 20 %
 
 
 @pytest.mark.parametrize(
@@ -291,3 +293,20 @@ def test_the_fit_check_fits_sparse_clean_pieces_as_they_are():
     assert merges == 1 and merged.max() == 0
     kept, none = merge_by_fit(box, halves, tolerance, CurvatureParams().fit_merge_ratio, FitOptions(deformable=False))
     assert none == 0 and kept.max() == 1
+
+
+def test_a_noisy_mesh_that_comes_out_whole_is_segmented_again_smoothed():
+    """Vertex noise of 0.1 % of the diagonal on a finely meshed wine glass bends every edge: no crease
+    stands out and the glass comes out whole. Segmented again after Taubin smoothing, its bowl and
+    foot come apart; a convex shape stays whole either way (test_shapes_without_concavity_are_one_part)."""
+    glass = make_example("wine_glass")
+    glass = trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(glass.vertices, glass.faces, 0.004))
+    sigma = 0.001 * np.linalg.norm(np.ptp(glass.vertices, axis=0))
+    noisy = np.random.default_rng(0).normal(scale=sigma, size=glass.vertices.shape)
+    obj = object_from_mesh(trimesh.Trimesh(glass.vertices + noisy, glass.faces, process=False), "noisy-glass")
+    assert _segment(obj, params=CurvatureParams(smoothed_retry=0)).part_count == 1  # the case the retry is for
+    seg = _segment(obj)
+    assert seg.part_count >= 3 and seg.info["smoothed_passes"] == CurvatureParams().smoothed_retry
+    z = obj.mesh.triangles_center[:, 2]
+    bowl, foot = np.bincount(seg.face_labels[z > 0.15]).argmax(), np.bincount(seg.face_labels[z < 0.005]).argmax()
+    assert bowl != foot and _one_region_per_label(obj, seg.face_labels)

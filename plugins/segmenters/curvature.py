@@ -15,6 +15,9 @@
    nearly as well as each of them are merged (:mod:`.fit_merge`): a noisy scan's long shaft cut by
    ripples becomes one part (Princeton Rand error 0.132 without it, 0.119 with it, at about three
    times the segmentation time: benchmarks/RESULTS.md).
+5. A mesh that comes out as one part is segmented again after Taubin smoothing (``smoothed_retry``):
+   scanner noise bends every edge, so a thin tool's creases no longer stand out and everything
+   merges; smoothed, its handle comes apart again. Kept only when that finds parts.
 
 All thresholds are dimensionless (curvature × object radius, areas as fractions), so the defaults
 hold from a 600-vertex CAD spoon to a 200k-vertex scan.
@@ -78,6 +81,9 @@ class CurvatureParams(PluginParams):
     """...and within this many times the parts' own mean distance are merged"""
     min_seed_fraction: float = Field(0.003, ge=0.0, lt=0.5)
     """smallest seed region, as a fraction of the area"""
+    smoothed_retry: int = Field(10, ge=0, le=200)
+    """when the mesh comes out as one part, segment it again after this many Taubin smoothing passes (noise that
+    bends every edge hides the creases) and keep that if it finds parts; 0 disables"""
 
 
 class CurvatureSegmenter:
@@ -88,6 +94,19 @@ class CurvatureSegmenter:
 
     def segment(self, obj: ObjectModel, ctx: RunContext) -> Segmentation:
         mesh, copy_of = segmentation_surface(obj.mesh)  # a repeated face takes its first copy's label
+        labels, info = self.checked_labels(mesh)
+        if labels.max() == 0 and self.params.smoothed_retry > 0:  # noise may hide every crease
+            smoothed = type(mesh)(np.array(mesh.vertices, dtype=float), mesh.faces, process=False)
+            trimesh.smoothing.filter_taubin(smoothed, iterations=self.params.smoothed_retry)
+            again, again_info = self.checked_labels(smoothed)
+            if again.max() > 0:
+                labels, info = again, dict(again_info, smoothed_passes=self.params.smoothed_retry)
+        if len(mesh.faces) != len(obj.mesh.faces):
+            info.update(duplicate_faces=int(len(obj.mesh.faces) - len(mesh.faces)))
+        return Segmentation(labels[copy_of], method="curvature", info=info)
+
+    def checked_labels(self, mesh) -> tuple[np.ndarray, dict]:
+        """Labels of the mesh's faces after the concavity segmentation and the fit check."""
         labels, info = segment_resampled(mesh, self.params)
         if self.params.fit_merge > 0 and labels.max() > 0:
             tolerance = self.params.fit_merge * object_radius(mesh)
@@ -95,9 +114,7 @@ class CurvatureSegmenter:
                 mesh, labels, tolerance, self.params.fit_merge_ratio, kept_fraction=self.params.min_part_fraction
             )
             info.update(fit_merges=merges, parts=int(labels.max()) + 1)
-        if len(mesh.faces) != len(obj.mesh.faces):
-            info.update(duplicate_faces=int(len(obj.mesh.faces) - len(mesh.faces)))
-        return Segmentation(labels[copy_of], method="curvature", info=info)
+        return labels, info
 
 
 def segment_resampled(mesh, prm: "CurvatureParams") -> tuple[np.ndarray, dict]:

@@ -170,8 +170,9 @@ def segment_catalogue(
     templates: Sequence[Template] = CATALOGUE,
     views: Sequence[dict[str, Any]] = (),
 ) -> SegmentedObject:
-    """A catalogue object (:mod:`.catalogue`, or ``templates``) meshed, segmented and fitted by the
-    default stages; a part earns 7 votes when it lies mostly on one of the template's grasp parts."""
+    """A catalogue object (:mod:`.catalogue`, or ``templates``) meshed, segmented and fitted as the
+    training does (:func:`.realistic.default_stages`); a part earns 7 votes when it lies mostly on
+    one of the template's grasp parts."""
 
     template = templates[template_index]
     rng = np.random.default_rng([seed, template_index, variant])

@@ -60,15 +60,21 @@ def combine_samples(out: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tup
 
 
 _STAGES: dict = {}
+CATALOGUE_SEGMENTER = {"plugin": "curvature", "params": {"smoothed_retry": 0}}
+"""How the training segments the catalogue's noise-free meshes: the default segmenter without its
+retry after smoothing, which is there for noisy scans (the shipped weights were trained so; with it,
+10 of the 102 catalogue objects split and the ranker's cross-validated figure moved within the seed
+spread: benchmarks/RESULTS.md)."""
 
 
 def default_stages():
-    """The default segmenter and fitter, built once per process."""
+    """The segmenter (CATALOGUE_SEGMENTER) and the default fitter the training meshes the catalogue
+    with, built once per process."""
     if not _STAGES:
         from gbc_framework.config import build_config
         from gbc_framework.manager import PluginManager
 
-        cfg = build_config({}, PluginManager(autoload=False))
+        cfg = build_config({"stages": {"segmenter": CATALOGUE_SEGMENTER}}, PluginManager(autoload=False))
         _STAGES["segmenter"] = cfg.stages["segmenter"].plugin.spec.factory(cfg.stages["segmenter"].params)
         _STAGES["primitives"] = cfg.stages["primitives"].plugin.spec.factory(cfg.stages["primitives"].params)
     return _STAGES["segmenter"], _STAGES["primitives"]
