@@ -61,10 +61,9 @@ def combine_samples(out: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> tup
 
 _STAGES: dict = {}
 CATALOGUE_SEGMENTER = {"plugin": "curvature", "params": {"smoothed_retry": 0}}
-"""How the training segments the catalogue's noise-free meshes: the default segmenter without its
-retry after smoothing, which is there for noisy scans (the shipped weights were trained so; with it,
-10 of the 102 catalogue objects split and the ranker's cross-validated figure moved within the seed
-spread: benchmarks/RESULTS.md)."""
+"""How the training segments the catalogue's meshes: the default segmenter without its retry after
+smoothing, which is there for noisy scans and these meshes are noise-free (the shipped weights were
+trained so)."""
 
 
 def default_stages():
