@@ -29,6 +29,9 @@ def test_a_patch_of_a_bucket_wall_is_a_fragment_and_its_wire_handle_of_the_same_
     assert 0.01 < share[1] < 0.02 and 0.01 < share[2] < 0.02  # alike in size: only their places differ
     assert surface_fragments(mesh, labels, [0, 1, 2]) == {2: 0}
     assert surface_fragments(mesh, labels, [0, 1]) == {}  # only the candidates are judged
+    # a double-sided CAD mesh (every face twice, as PartNet's are): every edge is non-manifold
+    twice = trimesh.Trimesh(mesh.vertices, np.vstack([mesh.faces, mesh.faces[:, ::-1]]), process=False)
+    assert surface_fragments(twice, np.r_[labels, labels], [0, 1, 2]) == {2: 0}
     apart = trimesh.util.concatenate([trimesh.creation.icosphere(3, 0.05), trimesh.creation.icosphere(2, 0.01)])
     pieces = (np.arange(len(apart.faces)) >= 1280).astype(np.int64)
     assert surface_fragments(apart, pieces, [0, 1]) == {}  # a separate piece shares no boundary

@@ -14,6 +14,7 @@ from typing import Sequence
 
 import numpy as np
 
+from gbc_framework.surface import edge_adjacency
 from gbc_plugins.primitives.sq_fit import fit_superquadric, radial_distance
 from gbc_plugins.primitives.superquadric import face_points
 from gbc_plugins.segmenters.curvature_fields import object_radius
@@ -45,7 +46,7 @@ def surface_fragments(mesh, face_labels: np.ndarray, candidates: Sequence[int]) 
     areas = np.bincount(labels, mesh.area_faces)
     if len(areas) < 2 or len(candidates) < 2:
         return {}
-    adj, edges = mesh.face_adjacency, mesh.face_adjacency_edges
+    adj, edges = edge_adjacency(mesh.faces)  # CAD meshes join pieces along non-manifold edges too
     length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
     la, lb = labels[adj[:, 0]], labels[adj[:, 1]]
     floor = NOISE_FLOOR * FRAGMENT_TOLERANCE * object_radius(mesh)
