@@ -60,9 +60,10 @@ def test_shipped_weights_pick_the_human_choice_on_held_back_variants():
 @pytest.mark.slow
 def test_the_readme_training_command_reproduces_the_shipped_weights(tmp_path):
     """The documented `gbc train-selector` command, run as written (test_readme leaves it to this
-    test), writes weights that decide as the shipped ones do. Bit for bit only where the CPU rounds as the
-    training's did, and the vector unit's name does not settle that: an AVX-512 AMD EPYC rounds
-    otherwise than the AVX-512 machine the shipped weights were trained on."""
+    test), writes weights that decide as the shipped ones do, and bit for bit on the CPU model that trained
+    them (when the weights record it). The vector unit's name alone does not settle
+    the rounding: an AVX-512 AMD EPYC rounds otherwise than the AVX-512 machine that trained the
+    shipped weights."""
     import shlex
     import subprocess
 
@@ -79,6 +80,12 @@ def test_the_readme_training_command_reproduces_the_shipped_weights(tmp_path):
     assert {k: again.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")} == {
         k: shipped.meta[k] for k in ("seed", "variants", "epochs", "realistic", "members")
     }
+    same_cpu = again.meta["cpu_capability"] == shipped.meta.get("cpu_capability") and again.meta[
+        "cpu_model"
+    ] == shipped.meta.get("cpu_model")
+    if same_cpu:  # the same rounding: bit for bit
+        for name in ("w1", "b1", "w2", "b2", "mean", "scale"):
+            np.testing.assert_allclose(getattr(again, name), getattr(shipped, name), atol=1e-6, err_msg=name)
     # 60 epochs amplify a vector unit's rounding; whatever the CPU, the decisions are the same
     from gbc_plugins.selectors.mlp_training import CATALOGUE, make_pairs
 

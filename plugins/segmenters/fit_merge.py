@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric
+from gbc_plugins.primitives.sq_fit import FitOptions, SQFit, fit_superquadric
 from gbc_plugins.primitives.superquadric import face_points
 
 NOISE_FLOOR = 0.3
@@ -35,14 +35,23 @@ FIT_CHECK_OPTIONS = FitOptions(deformable=False, denoise_min_points=SMOOTHED_MIN
 """The fit check's fits: rigid, and smoothed only when a segment has points enough to tell noise."""
 
 
+def fitted_segment(mesh, faces: np.ndarray, options: FitOptions) -> tuple[SQFit, np.ndarray] | None:
+    """The superquadric fitted to a segment's points (a fixed subset of MAX_POINTS at most) and
+    those points; None when they define no solid (too few, planar)."""
+    pts = face_points(mesh, faces, MAX_POINTS, np.random.default_rng(0))
+    try:
+        return fit_superquadric(pts, options, np.random.default_rng(0)), pts
+    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        return None
+
+
 def fit_distance(mesh, faces: np.ndarray, options: FitOptions) -> float:
     """Mean radial distance (m) from the segment's points to the superquadric fitted to them; inf
     when they define no solid (too few, planar)."""
-    pts = face_points(mesh, faces, MAX_POINTS, np.random.default_rng(0))
-    try:
-        fit = fit_superquadric(pts, options, np.random.default_rng(0))
-    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+    result = fitted_segment(mesh, faces, options)
+    if result is None:
         return float("inf")
+    fit, pts = result
     return float(fit.chamfer_rel * np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
 
 

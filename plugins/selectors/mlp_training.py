@@ -12,6 +12,7 @@ people do not grasp are cut into pieces, as real segmentations cut them (:mod:`.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -49,6 +50,22 @@ often fitted as plain boxes or cylinders (benchmarks/RESULTS.md, primitives on r
 classes are swapped most; round parts (a screwdriver's or a flashlight's grip, a stem) are fitted
 as ellipsoids or boxes when their ends are rounded or their cross-section is not, which the exact
 catalogue cylinders never are."""
+
+
+def cpu_model() -> str:
+    """The CPU's vendor, family and model (Linux's /proc/cpuinfo; empty elsewhere): with the same
+    versions, training on the same model rounds the same, bit for bit."""
+    try:
+        lines = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        return ""
+    fields = {}
+    for line in lines:
+        key, _, value = line.partition(":")
+        if not line.strip():
+            break  # the first processor's block
+        fields.setdefault(key.strip(), value.strip())
+    return " / ".join(fields.get(k, "") for k in ("vendor_id", "cpu family", "model", "model name"))
 
 
 def plain_fit_sizes(params: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -191,6 +208,7 @@ def train(
             "realistic": realistic,
             "fragments": fragments,
             "cpu_capability": torch.backends.cpu.get_cpu_capability(),  # float rounding differs between them
+            "cpu_model": cpu_model(),  # ...and between CPUs of one capability
         },
     )
     figures = validate(w, seed, templates)

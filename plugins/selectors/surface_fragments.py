@@ -15,10 +15,10 @@ from typing import Sequence
 import numpy as np
 
 from gbc_framework.surface import edge_adjacency
-from gbc_plugins.primitives.sq_fit import fit_superquadric, radial_distance
+from gbc_plugins.primitives.sq_fit import radial_distance
 from gbc_plugins.primitives.superquadric import face_points
 from gbc_plugins.segmenters.curvature_fields import object_radius
-from gbc_plugins.segmenters.fit_merge import FIT_CHECK_OPTIONS, MAX_POINTS, NOISE_FLOOR
+from gbc_plugins.segmenters.fit_merge import FIT_CHECK_OPTIONS, MAX_POINTS, NOISE_FLOOR, fitted_segment
 
 FRAGMENT_RATIO = 2.5
 """How much farther from the neighbour's model than its own points a fragment's points may lie
@@ -31,11 +31,10 @@ neighbour's own distance counts as at least NOISE_FLOOR of it, as in the fit che
 def _model(mesh, faces: np.ndarray) -> tuple[np.ndarray, float] | None:
     """The fit check's superellipsoid of these faces and its points' mean radial distance (m);
     None when the points define no solid."""
-    pts = face_points(mesh, faces, MAX_POINTS, np.random.default_rng(0))
-    try:
-        fit = fit_superquadric(pts, FIT_CHECK_OPTIONS, np.random.default_rng(0))
-    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+    result = fitted_segment(mesh, faces, FIT_CHECK_OPTIONS)
+    if result is None:
         return None
+    fit, pts = result
     return fit.params, float(radial_distance(fit.params, pts).mean())
 
 
@@ -47,13 +46,15 @@ def surface_fragments(mesh, face_labels: np.ndarray, candidates: Sequence[int]) 
     if len(areas) < 2 or len(candidates) < 2:
         return {}
     adj, edges = edge_adjacency(mesh.faces)  # CAD meshes join pieces along non-manifold edges too
-    length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
     la, lb = labels[adj[:, 0]], labels[adj[:, 1]]
+    cut = la != lb  # the parts' boundaries
+    la, lb, edges = la[cut], lb[cut], edges[cut]
+    length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
     floor = NOISE_FLOOR * FRAGMENT_TOLERANCE * object_radius(mesh)
     models: dict[int, tuple[np.ndarray, float] | None] = {}
     out: dict[int, int] = {}
     for part in candidates:
-        mine = (la == part) != (lb == part)
+        mine = (la == part) | (lb == part)
         other = np.where(la[mine] == part, lb[mine], la[mine])
         shared = np.bincount(other, length[mine], minlength=len(areas))
         shared[areas <= areas[part]] = 0.0  # only a larger neighbour
