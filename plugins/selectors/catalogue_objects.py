@@ -9,7 +9,14 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
-from gbc_framework.superquadric import superquadric_mesh
+from gbc_framework.superquadric import (
+    from_canonical,
+    inside_outside,
+    model_parameters,
+    rotation_matrices,
+    superquadric_mesh,
+    to_canonical,
+)
 
 from .catalogue import SQUARENESS, Template
 
@@ -36,8 +43,6 @@ def sample_object(template: Template, rng: np.random.Generator) -> list[PartInst
 
 def _model(part: PartInstance, pose: np.ndarray) -> np.ndarray:
     """15 superquadric parameters of a part at ``pose``."""
-    from gbc_framework.superquadric import model_parameters
-
     base = part.kind.split("_")[-1]
     eps = SQUARENESS[base]
     taper = (0.5, 0.5) if part.kind.startswith("tapered") else (0.0, 0.0)
@@ -64,8 +69,6 @@ class PlacedPart:
 def _centroid(params: np.ndarray) -> np.ndarray:
     """Surface centroid of a posed model: its origin, moved toward the centre of curvature for a
     bent part (a circular arc of half-angle γ has its centroid at (1/k)(1 − sin γ / γ) from the arc)."""
-    from gbc_framework.superquadric import rotation_matrices
-
     k, alpha, a3 = params[7], params[8], params[2]
     offset = np.zeros(3)
     if k > 1e-9:
@@ -75,9 +78,12 @@ def _centroid(params: np.ndarray) -> np.ndarray:
 
 
 def place_parts(template: Template, rng: np.random.Generator) -> list[PlacedPart]:
-    """One variant with every part posed: the main part at the origin (z up), the others attached."""
+    """One variant with every part posed: the main part at the origin (z up), the others attached
+    (reaching into the main part: one connected object, as the real ones are)."""
     parts = sample_object(template, rng)
     a = parts[0].sizes
+    if parts[0].kind.startswith("bent"):  # a bent main part (scissors' loops): its axis ends where its arc does
+        return _attached(parts, _model(parts[0], np.eye(4)))
     top, bottom = a[2], -a[2]
     flip = np.diag([1.0, -1.0, -1.0])  # z down
     about_y = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # z along x
@@ -118,8 +124,63 @@ def place_parts(template: Template, rng: np.random.Generator) -> list[PlacedPart
             params[7] = 1.0 / float(a[0])
         if alpha is not None:
             params[8] = alpha
+        if part.attach in ("side", "opposite") and placed:
+            params = reach_into(placed[0].params, params, np.array([-sign, 0.0, 0.0]))
         placed.append(PlacedPart(part, params, _centroid(params)))
     return placed
+
+
+def axis_ends(params: np.ndarray) -> np.ndarray:
+    """(2, 3): where a posed part's axis ends (its bent arc's ends), bottom then top."""
+    return from_canonical(np.array([[0.0, 0.0, -params[2]], [0.0, 0.0, params[2]]]), params)
+
+
+def reach_into(main: np.ndarray, params: np.ndarray, toward: np.ndarray, steps: int = 40) -> np.ndarray:
+    """``params`` moved along ``toward`` (unit, toward the main part) by the least step (of ``steps``,
+    up to its own length) after which its surface enters the main part's (at both halves of a bent
+    handle): a side handle beside a round body (a teapot's) would otherwise float. Unchanged when
+    it enters it already."""
+    surface = superquadric_mesh(params, 16, 24).vertices
+    upper = to_canonical(surface, params)[:, 2] > 0.0
+    groups = (upper, ~upper) if params[7] > 1e-9 else (np.ones(len(surface), dtype=bool),)
+    offsets = surface - params[9:12]
+
+    def enters(at: np.ndarray) -> bool:
+        inside = inside_outside(to_canonical(offsets + at, main), main) < 1.0
+        return all(inside[g].any() for g in groups)
+
+    if enters(params[9:12]):
+        return params
+    for shift in np.linspace(0.0, 2.0 * params[2], steps + 1)[1:]:
+        if enters(params[9:12] + shift * toward):
+            moved = params.copy()
+            moved[9:12] = params[9:12] + shift * toward
+            return moved
+    raise ValueError("a part cannot reach into the main part")
+
+
+def _attached(parts: list[PartInstance], main: np.ndarray) -> list[PlacedPart]:
+    """Parts posed on a bent main part: "top" parts continue its axis beyond its upper end."""
+    placed = [PlacedPart(parts[0], main, _centroid(main))]
+    end = axis_ends(main)[1]
+    tangent = rotation_matrices(main[12:15]) @ np.array([np.cos(main[8]), np.sin(main[8]), 0.0])
+    for part in parts[1:]:  # a half-circle arc (γ = π/2 at its ends) ends running along its bending direction
+        if part.attach != "top" or abs(main[7] * main[2] - np.pi / 2) > 1e-9:
+            raise ValueError(f"attachment {part.attach!r} on a bent main part")
+        reach = part.sizes[2] * (2.0 / np.pi if part.kind.startswith("bent") else 1.0)
+        rot = _rotation_onto_z(tangent)
+        params = _model(part, _pose(rot, end + tangent * reach * 0.9))
+        placed.append(PlacedPart(part, params, _centroid(params)))
+        end = end + tangent * 1.8 * reach
+    return placed
+
+
+def _rotation_onto_z(direction: np.ndarray) -> np.ndarray:
+    """A rotation taking z to ``direction`` (unit); its y axis stays as close to the world's y as it can."""
+    helper = np.array([0.0, 1.0, 0.0]) if abs(direction[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(helper, direction)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(direction, x), direction], axis=1)
 
 
 def placed_mesh(placed: list[PlacedPart], n_eta: int = 60, n_omega: int = 96) -> trimesh.Trimesh:
