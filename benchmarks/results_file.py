@@ -18,6 +18,9 @@ def write_section(path: Path, key: str, body: str) -> None:
     )
     block = f"{begin}\n{body.rstrip()}\n{end}"
     if begin in text and end in text:
+        old = text[text.index(begin) + len(begin) : text.index(end)]
+        if ":begin -->" in old:  # another script's section written inside this one: replacing would delete it
+            raise SystemExit(f"{path}: section {key!r} holds another section; move it out of {key!r}'s markers first")
         text = text[: text.index(begin)] + block + text[text.index(end) + len(end) :]
     else:
         text = text.rstrip() + "\n\n" + block + "\n"
