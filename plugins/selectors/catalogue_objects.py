@@ -17,6 +17,7 @@ from gbc_framework.superquadric import (
     superquadric_mesh,
     to_canonical,
 )
+from gbc_framework.wrench import tangent_frames
 
 from .catalogue import SQUARENESS, Template
 
@@ -130,11 +131,6 @@ def place_parts(template: Template, rng: np.random.Generator) -> list[PlacedPart
     return placed
 
 
-def axis_ends(params: np.ndarray) -> np.ndarray:
-    """(2, 3): where a posed part's axis ends (its bent arc's ends), bottom then top."""
-    return from_canonical(np.array([[0.0, 0.0, -params[2]], [0.0, 0.0, params[2]]]), params)
-
-
 def reach_into(main: np.ndarray, params: np.ndarray, toward: np.ndarray, steps: int = 40) -> np.ndarray:
     """``params`` moved along ``toward`` (unit, toward the main part) by the least step (of ``steps``,
     up to its own length) after which its surface enters the main part's (at both halves of a bent
@@ -162,25 +158,17 @@ def reach_into(main: np.ndarray, params: np.ndarray, toward: np.ndarray, steps: 
 def _attached(parts: list[PartInstance], main: np.ndarray) -> list[PlacedPart]:
     """Parts posed on a bent main part: "top" parts continue its axis beyond its upper end."""
     placed = [PlacedPart(parts[0], main, _centroid(main))]
-    end = axis_ends(main)[1]
+    end = from_canonical(np.array([[0.0, 0.0, main[2]]]), main)[0]  # the arc's upper end
     tangent = rotation_matrices(main[12:15]) @ np.array([np.cos(main[8]), np.sin(main[8]), 0.0])
     for part in parts[1:]:  # a half-circle arc (γ = π/2 at its ends) ends running along its bending direction
         if part.attach != "top" or abs(main[7] * main[2] - np.pi / 2) > 1e-9:
             raise ValueError(f"attachment {part.attach!r} on a bent main part")
         reach = part.sizes[2] * (2.0 / np.pi if part.kind.startswith("bent") else 1.0)
-        rot = _rotation_onto_z(tangent)
-        params = _model(part, _pose(rot, end + tangent * reach * 0.9))
+        t1, t2 = tangent_frames(tangent[None])
+        params = _model(part, _pose(np.stack([t1[0], t2[0], tangent], axis=1), end + tangent * reach * 0.9))
         placed.append(PlacedPart(part, params, _centroid(params)))
         end = end + tangent * 1.8 * reach
     return placed
-
-
-def _rotation_onto_z(direction: np.ndarray) -> np.ndarray:
-    """A rotation taking z to ``direction`` (unit); its y axis stays as close to the world's y as it can."""
-    helper = np.array([0.0, 1.0, 0.0]) if abs(direction[1]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    x = np.cross(helper, direction)
-    x /= np.linalg.norm(x)
-    return np.stack([x, np.cross(direction, x), direction], axis=1)
 
 
 def placed_mesh(placed: list[PlacedPart], n_eta: int = 60, n_omega: int = 96) -> trimesh.Trimesh:
