@@ -6,9 +6,13 @@
 How much of the cross-validated figure survives inputs unlike the development objects. Each object's
 vertices are moved by Gaussian noise (σ a fraction of its bounding-box diagonal), or its mesh is
 decimated to a share of its faces (quadric decimation; each label's sample faces become the faces
-nearest to their sample points). Every copy is segmented and fitted by the default stages (pipeline
-seed 0, cached in build/selection-perturbed/) and scored by selection_cv.py's family-5fold models,
-trained on the clean objects, beside the baselines and the oracle of the same segments.
+nearest to their sample points), or it is cut into separate pieces, as CAD and PartNet models are
+built: every segment of its default segmentation becomes a surface of its own, moved rigidly in a
+random direction by a fraction of the diagonal, so that pieces meet with gaps and overlaps instead
+of shared edges (the labels' faces stay where they are). Every copy is segmented and fitted by the
+default stages (pipeline seed 0, cached in build/selection-perturbed/) and scored by selection_cv.py's
+family-5fold models, trained on the clean objects, beside the baselines and the oracle of the same
+segments.
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ PERTURBATIONS = (
     ("vertex noise σ = 0.1 %", "noise", 0.001),
     ("decimated to 50 % of the faces", "decimate", 0.5),
     ("decimated to 25 %", "decimate", 0.25),
+    ("separate pieces (each segment moved by 0.1 % of the diagonal)", "pieces", 0.001),
 )
 
 
@@ -51,10 +56,12 @@ def perturbed_item(item: LabelledObject, kind: str, amount: float) -> LabelledOb
     mesh = trimesh.load(item.path, force="mesh", process=False)
     vertices, faces = np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces)
     entry = dict(item.entry)
+    rng = np.random.default_rng([SEED, zlib.crc32(item.name.encode())])
+    diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     if kind == "noise":
-        rng = np.random.default_rng([SEED, zlib.crc32(item.name.encode())])
-        diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
         out = trimesh.Trimesh(vertices + rng.normal(scale=amount * diagonal, size=vertices.shape), faces, process=False)
+    elif kind == "pieces":
+        out = separate_pieces(vertices, faces, segment_labelled(item, SEED), amount * diagonal, rng)
     else:
         out = trimesh.Trimesh(vertices, faces, process=False).simplify_quadric_decimation(
             face_count=max(int(len(faces) * amount), 100)
@@ -68,6 +75,18 @@ def perturbed_item(item: LabelledObject, kind: str, amount: float) -> LabelledOb
     path = MESHES / f"{item.name}-{kind}-{amount:g}.ply"
     out.export(path)
     return dataclasses.replace(item, path=path, entry=entry)
+
+
+def separate_pieces(vertices: np.ndarray, faces: np.ndarray, seg, shift: float, rng) -> trimesh.Trimesh:
+    """The mesh with every segment of ``seg`` (the object segmented as it is) a surface of its own,
+    moved rigidly by ``shift`` in a random direction; the faces keep their order."""
+    labels = seg.obj.labels_for_input(seg.face_labels)
+    owner = np.repeat(labels, 3)
+    keys, copy = np.unique(np.stack([owner, faces.reshape(-1)], axis=1), axis=0, return_inverse=True)
+    directions = rng.normal(size=(int(labels.max()) + 1, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    moved = vertices[keys[:, 1]] + shift * directions[keys[:, 0]]
+    return trimesh.Trimesh(moved, copy.reshape(-1, 3), process=False)
 
 
 def segmented_copy(job: tuple):

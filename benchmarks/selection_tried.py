@@ -42,6 +42,7 @@ from gbc_plugins.selectors.ranker_training import (  # noqa: E402
 )
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from proximity_contacts import proximity_attachment  # noqa: E402
 from results_file import publish  # noqa: E402
 from selection_cv import (  # noqa: E402
     BASELINES,
@@ -264,16 +265,30 @@ def boundary_crease(seg: SegmentedObject, feats: Featurised) -> np.ndarray:
     return out
 
 
+ATTACHMENT_COLUMNS = [NAMES.index(n) for n in ("patches", "log_boundary", "neighbours", "loop")]
+
+
+def proximity_attachment_columns(seg: SegmentedObject, feats: Featurised) -> np.ndarray:
+    """The attachment columns recomputed with contacts between separate surfaces counted
+    (benchmarks/proximity_contacts.py), clipped as part_features clips them."""
+    attach = proximity_attachment(seg.obj, seg.face_labels, list(feats.labels))
+    return np.column_stack([np.minimum(attach[:, 0], 4.0), attach[:, 1], np.minimum(attach[:, 2], 4.0), attach[:, 3]])
+
+
 def with_columns(
     feats: list[Featurised],
     extra: Transform | None,
     segs: list[SegmentedObject] | None = None,
     part_extra=None,
     drop: tuple[str, ...] = (),
+    attachment=None,
 ) -> list[Featurised]:
     """The features without the ``drop`` columns and with the variant's extra columns: ``extra`` of
-    the features, ``part_extra`` of the segmented object (``segs``, in the same order)."""
+    the features, ``part_extra`` of the segmented object (``segs``, in the same order); ``attachment``
+    of the segmented object replaces the attachment columns first."""
     out = feats
+    if attachment is not None:
+        out = [_each_fit(f, lambda x, s=s, f=f: _replaced(x, attachment(s, f))) for s, f in zip(segs, out)]
     if drop:
         keep = [k for k, name in enumerate(NAMES) if name not in drop]
         out = [_each_fit(f, lambda x: x[:, keep]) for f in out]
@@ -281,6 +296,12 @@ def with_columns(
         out = [_each_fit(f, lambda x: np.column_stack([x, extra(x)])) for f in out]
     if part_extra is not None:
         out = [_each_fit(f, lambda x, s=s, f=f: np.column_stack([x, part_extra(s, f)])) for s, f in zip(segs, out)]
+    return out
+
+
+def _replaced(x: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    out = x.copy()
+    out[:, ATTACHMENT_COLUMNS] = columns
     return out
 
 
@@ -316,6 +337,8 @@ class Variant:
     extra_templates: tuple[str, ...] = ()
     columns: Transform | None = None
     part_columns: Callable[[SegmentedObject, Featurised], np.ndarray] | None = None
+    attachment: Callable[[SegmentedObject, Featurised], np.ndarray] | None = None
+    """Replaces the attachment columns (ATTACHMENT_COLUMNS, in that order)."""
     drop: tuple[str, ...] = ()
     settings: TrainingSettings = SHIPPED
     bagged_members: int = 0
@@ -332,6 +355,10 @@ VARIANTS = (
     Variant("+ the thickness's distance from a comfortable grip", columns=thickness_grip_distance),
     Variant("+ a rod too thin to wrap (under 4 mm half-width)", columns=thin_rod),
     Variant("+ the share of the boundary that is a concave crease", part_columns=boundary_crease),
+    Variant(
+        "+ attachment by proximity: contacts with separate surfaces count (CAD pieces)",
+        attachment=proximity_attachment_columns,
+    ),
     Variant("3 members (shipped in sessions 16 to 18)", settings=dataclasses.replace(SHIPPED, members=3)),
     Variant("10 members, L2 3", settings=dataclasses.replace(SHIPPED, members=10, l2=3.0)),
     Variant("bagged: 10 members on bootstrap resamples of the families", bagged_members=10),
@@ -432,7 +459,7 @@ def main(argv=None) -> int:
     ]
     headline = None  # the first cell: the shipped settings, family-5fold, training seed 0
     for variant in VARIANTS:
-        r = with_columns(real_base, variant.columns, real, variant.part_columns, variant.drop)
+        r = with_columns(real_base, variant.columns, real, variant.part_columns, variant.drop, variant.attachment)
         chosen_extra = [k for k, f in enumerate(extra_base) if f.family in variant.extra_templates]
         c = with_columns(
             catalogue_base + [extra_base[k] for k in chosen_extra],
@@ -440,8 +467,9 @@ def main(argv=None) -> int:
             catalogue + [extra[k] for k in chosen_extra],
             variant.part_columns,
             variant.drop,
+            variant.attachment,
         )
-        test = with_columns(real_test, variant.columns, real, variant.part_columns, variant.drop)
+        test = with_columns(real_test, variant.columns, real, variant.part_columns, variant.drop, variant.attachment)
         cells = []
         for scheme in SCHEMES:
             runs = []

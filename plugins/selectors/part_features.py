@@ -56,41 +56,62 @@ NAMES = (
 PART_FEATURES = len(NAMES)
 
 
-def attachment(obj: ObjectModel, face_labels: np.ndarray, labels: Sequence[int]) -> np.ndarray:
-    """(len(labels), 4): contact patches (boundaries of at least PATCH_SHARE of the part's), log of
-    boundary length / √area (0 for a part with no boundary), neighbouring parts, and whether the
-    part is a loop: two or more patches with one larger neighbour (a handle, not its body)."""
-    mesh = obj.mesh
-    adj, edges = edge_adjacency(mesh.faces)  # CAD meshes join pieces along non-manifold edges too
+def part_boundaries(obj: ObjectModel, face_labels: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The edges between different parts: the labels on either side, (E, 2) each, and the edges."""
+    adj, edges = edge_adjacency(obj.mesh.faces)  # CAD meshes join pieces along non-manifold edges too
     la, lb = face_labels[adj[:, 0]], face_labels[adj[:, 1]]
     cut = la != lb
-    la, lb, edges = la[cut], lb[cut], edges[cut]
-    length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
-    areas = np.bincount(face_labels, mesh.area_faces, minlength=int(face_labels.max()) + 1)
+    return la[cut], lb[cut], edges[cut]
+
+
+def edge_patches(vertices: np.ndarray, boundaries: tuple, label: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """Each stretch of boundary (:func:`part_boundaries`) that part ``label`` shares with other
+    parts: its length and main neighbour, and the boundary's whole length."""
+    la, lb, edges = boundaries
+    mine = (la == label) | (lb == label)
+    if not mine.any():
+        return np.zeros(0), np.zeros(0, dtype=np.int64), 0.0
+    e = edges[mine]
+    ln = np.linalg.norm(vertices[e[:, 0]] - vertices[e[:, 1]], axis=1)
+    other = np.where(la[mine] == label, lb[mine], la[mine])
+    n_vertices = len(vertices)
+    graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n_vertices, n_vertices))
+    _, comp = connected_components(graph, directed=False)
+    patch = np.unique(comp[e[:, 0]], return_inverse=True)[1].reshape(-1)
+    main = np.array([np.bincount(other[patch == k], ln[patch == k]).argmax() for k in range(int(patch.max()) + 1)])
+    return np.bincount(patch, ln), main.astype(np.int64), float(ln.sum())
+
+
+def attachment(
+    obj: ObjectModel, face_labels: np.ndarray, labels: Sequence[int], contacts: Sequence[tuple[int, int, float]] = ()
+) -> np.ndarray:
+    """(len(labels), 4): contact patches (boundaries of at least PATCH_SHARE of the part's), log of
+    boundary length / √area (0 for a part with no boundary), neighbouring parts, and whether the
+    part is a loop: two or more patches with one larger neighbour (a handle, not its body).
+    ``contacts`` (label, neighbour, length) add patches that share no edge (an experiment's)."""
+    areas = np.bincount(face_labels, obj.mesh.area_faces, minlength=int(face_labels.max()) + 1)
+    boundaries = part_boundaries(obj, face_labels)
+    la, lb, _ = boundaries
+    vertices = np.asarray(obj.mesh.vertices)
     out = np.zeros((len(labels), 4))
-    n_vertices = len(mesh.vertices)
     for row, label in enumerate(labels):
-        mine = (la == label) | (lb == label)
-        if not mine.any():
+        length, other, total = edge_patches(vertices, boundaries, label)
+        mine = [(n, ln) for part, n, ln in contacts if part == label]
+        if mine:
+            length = np.concatenate([length, [ln for _, ln in mine]])
+            other = np.concatenate([other, np.array([n for n, _ in mine], dtype=np.int64)])
+            total += float(sum(ln for _, ln in mine))
+        if not len(length):
             continue
-        e, ln = edges[mine], length[mine]
-        other = np.where(la[mine] == label, lb[mine], la[mine])
-        graph = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n_vertices, n_vertices))
-        _, comp = connected_components(graph, directed=False)
-        patch = np.unique(comp[e[:, 0]], return_inverse=True)[1].reshape(-1)
-        patch_length = np.bincount(patch, ln)
-        total = float(ln.sum())
-        counted = patch_length >= PATCH_SHARE * total
-        # each counted patch's main neighbour; a loop meets one larger neighbour twice or more
-        neighbour = np.array(
-            [np.bincount(other[patch == k], ln[patch == k]).argmax() for k in np.flatnonzero(counted)], dtype=np.int64
-        )
-        values, counts = np.unique(neighbour, return_counts=True)
+        neighbours = {int(x) for x in np.concatenate([lb[la == label], la[lb == label], other])}
+        counted = length >= PATCH_SHARE * total
+        # a loop meets one larger neighbour twice or more
+        values, counts = np.unique(other[counted], return_counts=True)
         loop = bool(((counts >= 2) & (areas[values] > areas[label])).any())
         out[row] = (
             float(counted.sum()),
             np.log(total / np.sqrt(max(areas[label], 1e-12))),
-            float(len(np.unique(other))),
+            float(len(neighbours)),
             float(loop),
         )
     return out
