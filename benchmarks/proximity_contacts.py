@@ -25,7 +25,8 @@ from gbc_plugins.selectors.part_features import attachment
 CONTACT_GAP = 0.002
 """Surfaces closer than this (m) touch: a gap a finger cannot tell from a joint."""
 MAX_SAMPLES = 200_000
-"""Samples over the whole surface at most; their spacing is CONTACT_GAP / 2 or wider."""
+"""Two samples per spacing² with a spacing of CONTACT_GAP / 2, widened so that the whole surface
+takes at most twice this many."""
 
 
 @dataclass(frozen=True)
