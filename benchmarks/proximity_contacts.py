@@ -18,6 +18,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
+from gbc_framework.parts import connected_labels
 from gbc_framework.records import ObjectModel
 from gbc_framework.surface import edge_adjacency
 from gbc_plugins.selectors.part_features import attachment
@@ -39,26 +40,18 @@ class ContactPatch:
     """Perimeter (m) of the patch's outline."""
 
 
-def surface_components(faces: np.ndarray) -> np.ndarray:
-    """Per face, the index of the edge-connected surface it belongs to."""
-    pairs, _ = edge_adjacency(faces)
-    n = len(faces)
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
-
-
 def outline_length(points: np.ndarray, spacing: float) -> float:
     """Perimeter of the convex hull of ``points`` in their best-fitting plane (two spacings at least)."""
     centred = points - points.mean(axis=0)
+    if len(points) < 2:
+        return 2.0 * spacing
+    flat = centred @ np.linalg.svd(centred, full_matrices=False)[2][:2].T
     if len(points) >= 3:
-        axes = np.linalg.svd(centred, full_matrices=False)[2][:2]
-        flat = centred @ axes.T
         try:
             return max(float(ConvexHull(flat).area), 2.0 * spacing)
         except QhullError:  # collinear samples: a line's outline is twice its length
             pass
-    extent = float(np.ptp(centred @ np.linalg.svd(centred, full_matrices=False)[2][0])) if len(points) > 1 else 0.0
-    return max(2.0 * extent, 2.0 * spacing)
+    return max(2.0 * float(np.ptp(flat[:, 0])), 2.0 * spacing)
 
 
 def contact_length(points: np.ndarray, gap: np.ndarray, spacing: float) -> float:
@@ -94,7 +87,7 @@ def pairs_across_surfaces(points: np.ndarray, surface: np.ndarray) -> np.ndarray
 def proximity_patches(mesh: trimesh.Trimesh, face_labels: np.ndarray) -> list[ContactPatch]:
     """Every patch where a part touches another part of a separate surface (none on a one-surface mesh)."""
     faces = np.asarray(mesh.faces)
-    component = surface_components(faces)
+    component = connected_labels(edge_adjacency(faces)[0], len(faces), np.zeros(len(faces)))
     if component.max(initial=0) == 0:
         return []
     spacing = max(CONTACT_GAP / 2.0, float(np.sqrt(mesh.area / MAX_SAMPLES)))

@@ -50,7 +50,9 @@ PERTURBATIONS = (
 )
 
 
-def perturbed_item(item: LabelledObject, kind: str, amount: float) -> LabelledObject:
+def perturbed_item(
+    item: LabelledObject, kind: str, amount: float, segments: np.ndarray | None = None
+) -> LabelledObject:
     """``item`` with its mesh perturbed (written under build/selection-perturbed/) and its labels'
     sample faces moved to the perturbed mesh. The noise is seeded by the object's name."""
     mesh = trimesh.load(item.path, force="mesh", process=False)
@@ -61,7 +63,7 @@ def perturbed_item(item: LabelledObject, kind: str, amount: float) -> LabelledOb
     if kind == "noise":
         out = trimesh.Trimesh(vertices + rng.normal(scale=amount * diagonal, size=vertices.shape), faces, process=False)
     elif kind == "pieces":
-        out = separate_pieces(vertices, faces, segment_labelled(item, SEED), amount * diagonal, rng)
+        out = separate_pieces(vertices, faces, segments, amount * diagonal, rng)
     else:
         out = trimesh.Trimesh(vertices, faces, process=False).simplify_quadric_decimation(
             face_count=max(int(len(faces) * amount), 100)
@@ -77,10 +79,9 @@ def perturbed_item(item: LabelledObject, kind: str, amount: float) -> LabelledOb
     return dataclasses.replace(item, path=path, entry=entry)
 
 
-def separate_pieces(vertices: np.ndarray, faces: np.ndarray, seg, shift: float, rng) -> trimesh.Trimesh:
-    """The mesh with every segment of ``seg`` (the object segmented as it is) a surface of its own,
-    moved rigidly by ``shift`` in a random direction; the faces keep their order."""
-    labels = seg.obj.labels_for_input(seg.face_labels)
+def separate_pieces(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray, shift: float, rng) -> trimesh.Trimesh:
+    """The mesh with every segment (``labels``: per input face, the object segmented as it is) a
+    surface of its own, moved rigidly by ``shift`` in a random direction; the faces keep their order."""
     owner = np.repeat(labels, 3)
     keys, copy = np.unique(np.stack([owner, faces.reshape(-1)], axis=1), axis=0, return_inverse=True)
     directions = rng.normal(size=(int(labels.max()) + 1, 3))
@@ -91,19 +92,21 @@ def separate_pieces(vertices: np.ndarray, faces: np.ndarray, seg, shift: float, 
 
 def segmented_copy(job: tuple):
     """One perturbed object segmented and fitted as the pipeline would, with the ranker's second fits."""
-    item, kind, amount = job
-    seg = segment_labelled(perturbed_item(item, kind, amount), SEED)
+    item, kind, amount, segments = job
+    seg = segment_labelled(perturbed_item(item, kind, amount, segments), SEED)
     return dataclasses.replace(seg, views=(cv.second_fits_of(seg),))
 
 
-def perturbed_segments(items, kind: str, amount: float, workers: int) -> list:
+def perturbed_segments(items, kind: str, amount: float, workers: int, segments: dict | None = None) -> list:
     """Every object's perturbed copy, segmented and fitted (cached; the seed is part of the key, since
-    it draws the noise and seeds the pipeline)."""
+    it draws the noise and seeds the pipeline); ``segments`` gives the "pieces" copies each object's
+    own segmentation (per input face, by name)."""
     key = cv.source_key() + f"{kind}{amount}seed{SEED}" + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
 
     def make() -> list:
         with ProcessPoolExecutor(workers) as pool:
-            return list(pool.map(segmented_copy, [(i, kind, amount) for i in items], chunksize=1))
+            jobs = [(i, kind, amount, (segments or {}).get(i.name)) for i in items]
+            return list(pool.map(segmented_copy, jobs, chunksize=1))
 
     return cv.cached(f"perturbed-{kind}-{amount:g}", key, make)
 
@@ -135,7 +138,10 @@ def main(argv=None) -> int:
         if s.seed == SEED
     ]
     inputs = [("the objects as they are", clean)]
-    inputs += [(name, perturbed_segments(items, kind, amount, args.workers)) for name, kind, amount in PERTURBATIONS]
+    segments = {s.item.name: s.obj.labels_for_input(s.face_labels) for s in clean}  # for "pieces"
+    inputs += [
+        (name, perturbed_segments(items, kind, amount, args.workers, segments)) for name, kind, amount in PERTURBATIONS
+    ]
     names = ["oracle", "`ranker` (family-5fold)"] + [f"`{b}`" for b in cv.BASELINES]
     n_ao = sum(i.entry["class"] == "AO" for i in items)
     n_co = len(items) - n_ao

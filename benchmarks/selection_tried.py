@@ -28,7 +28,13 @@ import numpy as np  # noqa: E402
 
 from gbc_framework.surface import edge_adjacency  # noqa: E402
 from gbc_plugins.selectors.labelled import SegmentedObject, read_labels, segment_catalogue_all  # noqa: E402
-from gbc_plugins.selectors.part_features import FINGER_GRIP, HAND_WIDTH, NAMES  # noqa: E402
+from gbc_plugins.selectors.part_features import (  # noqa: E402
+    ATTACHMENT_NAMES,
+    FINGER_GRIP,
+    HAND_WIDTH,
+    NAMES,
+    attachment_columns,
+)
 from gbc_plugins.selectors.ranker_model import RankerWeights, fit_ranker, load_weights  # noqa: E402
 from gbc_plugins.selectors.ranker_training import (  # noqa: E402
     FIT_VIEWS,
@@ -133,14 +139,13 @@ def boundary_crease(seg: SegmentedObject, feats: Featurised) -> np.ndarray:
     return out
 
 
-ATTACHMENT_COLUMNS = [NAMES.index(n) for n in ("patches", "log_boundary", "neighbours", "loop")]
+ATTACHMENT_COLUMNS = [NAMES.index(n) for n in ATTACHMENT_NAMES]
 
 
 def proximity_attachment_columns(seg: SegmentedObject, feats: Featurised) -> np.ndarray:
     """The attachment columns recomputed with contacts between separate surfaces counted
-    (benchmarks/proximity_contacts.py), clipped as part_features clips them."""
-    attach = proximity_attachment(seg.obj, seg.face_labels, list(feats.labels))
-    return np.column_stack([np.minimum(attach[:, 0], 4.0), attach[:, 1], np.minimum(attach[:, 2], 4.0), attach[:, 3]])
+    (benchmarks/proximity_contacts.py)."""
+    return attachment_columns(proximity_attachment(seg.obj, seg.face_labels, list(feats.labels)))
 
 
 def with_columns(

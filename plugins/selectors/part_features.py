@@ -117,6 +117,16 @@ def attachment(
     return out
 
 
+ATTACHMENT_NAMES = ("patches", "loop", "log_boundary", "neighbours")
+"""The feature columns :func:`attachment_columns` fills, in that order (consecutive in NAMES)."""
+
+
+def attachment_columns(attach: np.ndarray) -> np.ndarray:
+    """The ranker's attachment columns (ATTACHMENT_NAMES) from :func:`attachment`'s output, the
+    counts of patches and neighbours capped at 4."""
+    return np.column_stack([np.minimum(attach[:, 0], 4.0), attach[:, 3], attach[:, 1], np.minimum(attach[:, 2], 4.0)])
+
+
 def part_features(
     obj: ObjectModel,
     face_labels: np.ndarray,
@@ -177,10 +187,7 @@ def part_features(
             com,
             radial,
             axial,
-            np.minimum(attach[:, 0], 4.0),
-            attach[:, 3],
-            attach[:, 1],
-            np.minimum(attach[:, 2], 4.0),
+            attachment_columns(attach),
             np.clip(fit_error, 0.0, 0.1) * 10.0,
             np.asarray(pair_score, dtype=float),
             np.abs(log_width),
