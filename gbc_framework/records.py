@@ -224,8 +224,9 @@ class Primitive:
 class Selection:
     """The part chosen for grasping, with the score each part got (higher = more graspable).
 
-    ``ranking`` lists the parts worth trying, best first (``part_label`` first); a selector that
-    gives none leaves it empty and :meth:`ranked` orders the scored parts by score."""
+    ``ranking`` lists the parts to try, best first (``part_label`` first), and may end with parts the
+    selector scored 0 but that can still be grasped; a selector that gives none leaves it empty and
+    :meth:`ranked` orders the scored parts by score."""
 
     part_label: int
     scores: Mapping[int, float]

@@ -65,7 +65,8 @@ def test_the_ranker_passes_over_a_patch_of_the_mugs_wall(pass_over):
     assert sum(sel.scores.values()) == pytest.approx(1.0)
     if pass_over:
         assert sel.info["surface_fragments"] == {"2": body}
-        assert sel.ranked() == tuple(label for label, _ in sel.info["ranking"]) and 2 not in sel.ranked()
+        ranked = tuple(label for label, _ in sel.info["ranking"])
+        assert 2 not in ranked and sel.ranked() == (*ranked, 2)  # the fragment is the last fallback
         assert sel.scores[2] == 0.0
     else:
         assert sel.info["surface_fragments"] == {} and set(sel.ranked()) == {0, 1, 2}

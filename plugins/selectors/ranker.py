@@ -6,8 +6,9 @@ Parts below ``min_area_fraction`` of the surface (scan debris) do not compete. W
 second fits too (fits kept within their points) rank each competing part by its mean score over its
 fit and a second one, made only where its fit reaches past its points (:mod:`.fit_views`). Parts that
 lie on a larger neighbour's model (:mod:`.surface_fragments`: patches a noisy scan cut from a wall)
-are passed over. The selection's ``ranking`` lists the other competing parts best first with their
-probabilities, for stages that fall back to the next part when the first cannot be grasped.
+are passed over: they get no probability and come last in the selection's ``ranking``, which lists
+the competing parts best first for stages that fall back to the next part when the first cannot be
+grasped (a piece of a wall is still the object's surface).
 """
 
 from __future__ import annotations
@@ -89,6 +90,16 @@ def rank(
     return [(competing[kept[i]].label, float(prob[i])) for i in order]
 
 
+def passed_over_order(
+    weights: RankerWeights, competing: Sequence[Part], fits: Sequence[np.ndarray], passed_over: Collection[int]
+) -> list[int]:
+    """The labels of the competing parts ``passed_over``, best mean score first (ties: larger part):
+    the fallbacks after the ranked parts."""
+    scores = weights.scores_of_fits(fits)
+    order = sorted(range(len(competing)), key=lambda k: -scores[k])
+    return [competing[k].label for k in order if competing[k].label in passed_over]
+
+
 class RankerSelector:
     def __init__(self, params: RankerParams):
         self.params = params
@@ -124,6 +135,7 @@ class RankerSelector:
             else {}
         )
         ranking = rank(self.weights, competing, features, fragments)
+        fallbacks = passed_over_order(self.weights, competing, features, fragments)
         table = {p.label: 0.0 for p in parts}
         table.update(dict(ranking))
         refitted = sorted({p.part_label for fit in fits[1:] for p, q in zip(fit, primitives) if p is not q})
@@ -133,7 +145,8 @@ class RankerSelector:
             "second_fits": refitted,
             "surface_fragments": {str(k): v for k, v in sorted(fragments.items())},
         }
-        return Selection(ranking[0][0], table, method="ranker", info=info, ranking=tuple(label for label, _ in ranking))
+        ordered = (*(label for label, _ in ranking), *fallbacks)
+        return Selection(ranking[0][0], table, method="ranker", info=info, ranking=ordered)
 
 
 @hookimpl
