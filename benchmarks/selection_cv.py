@@ -9,7 +9,8 @@ object's family (all mugs, cups, tankards, kettles and pitchers are one family; 
 FAMILIES) nor, in the second scheme, its source data set: grouped 5-fold by family (the headline),
 leave-one-family-out and leave-one-source-out. The segmented catalogue is training data in every
 fold. Baselines run on the same segments and fits. AO / CO-MP / CO-ALO as in Table I, counted over
-objects × seeds.
+objects × seeds, per family under every scheme, and for four training seeds (the spread a
+difference between two settings must exceed).
 """
 
 from __future__ import annotations
@@ -37,15 +38,12 @@ from gbc_plugins.selectors.labelled import read_labels, segment_all, segment_cat
 from gbc_plugins.selectors.ranker import RankerParams, RankerSelector  # noqa: E402
 from gbc_plugins.selectors.ranker_model import (  # noqa: E402
     WEIGHTS_FILE,
-    listwise_loss,  # noqa: E402
     load_weights,
-    softmax,
 )
 from gbc_plugins.selectors.ranker_training import (  # noqa: E402
     FIT_VIEWS,
     SHIPPED,
     TrainingSettings,
-    calibrate,
     family_folds,
     featurise,
     ranked_scores,
@@ -54,12 +52,16 @@ from gbc_plugins.selectors.ranker_training import (  # noqa: E402
 )
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from cv_scores import pct, right, tally  # noqa: E402
 from results_file import publish  # noqa: E402
-from selection import score  # noqa: E402  (Table I's verdict, as booleans)
+from selection_calibration import calibration_lines  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 CACHE = HERE.parent / "build" / "selection-cv"
 SEEDS = (0, 1, 2)
+TRAINING_SEEDS = (0, 1, 2, 3)
+"""Training seeds of the spread table (the shipped weights are seed 0's: the headline)."""
+SCHEMES = ("family-5fold", "leave-one-family-out", "leave-one-source-out")
 BASELINES = ("mlp", "largest", "most-elongated", "random")
 
 
@@ -72,31 +74,6 @@ def cached(name: str, key: str, make):
     value = make()
     path.write_bytes(pickle.dumps(value))
     return value
-
-
-def verdict(seg, label: int) -> dict[str, bool]:
-    """Table I verdict of choosing part ``label`` on a segmented real object."""
-    return score(seg.item.entry, list(seg.covers[[p.label for p in seg.parts].index(label)]))
-
-
-def right(seg, label: int) -> bool:
-    """Whether choosing part ``label`` counts: AO for an AO object, most people's part for a CO one."""
-    return verdict(seg, label)["AO" if seg.item.entry["class"] == "AO" else "MP"]
-
-
-def tally(segs, choices) -> dict[str, tuple[int, int]]:
-    """(successes, trials) of AO, MP, ALO."""
-    out = {"AO": [0, 0], "MP": [0, 0], "ALO": [0, 0]}
-    for seg, label in zip(segs, choices):
-        v = verdict(seg, label)
-        if seg.item.entry["class"] == "AO":
-            out["AO"][0] += v["AO"]
-            out["AO"][1] += 1
-        else:
-            for key in ("MP", "ALO"):
-                out[key][0] += v[key]
-                out[key][1] += 1
-    return {k: (a, b) for k, (a, b) in out.items()}
 
 
 def baseline_choices(segs, name: str) -> list[int]:
@@ -147,74 +124,6 @@ def cross_validate(
     default the training features)."""
     models = fold_models(real, real_feats, extra_feats, settings, scheme, train)
     return fold_choices(real_feats if test_feats is None else test_feats, models, settings)
-
-
-CONFIDENCE_BINS = (0.0, 0.5, 0.8, 0.95, 1.0 + 1e-9)
-"""Bins of the chosen part's probability in the calibration table."""
-
-
-def calibration_lines(real, real_feats, extra_feats, test_feats, models: list[tuple[np.ndarray, object]]) -> list[str]:
-    """How often the cross-validated choice (family-5fold ``models``, uncalibrated) is right (AO, or
-    CO most people) per bin of the probability the ranker gives it: the raw softmax, and calibrated
-    as the shipped training does (each fold's temperature fitted on its own held-out families: nested)."""
-    calibrated = [
-        (test, calibrate(model, [f for f, t in zip(real_feats, test) if not t] + list(extra_feats), SHIPPED))
-        for test, model in models
-    ]
-    columns, loss = {}, {}
-    for name, fold_set in (("raw softmax", models), ("calibrated", calibrated)):
-        choices, confidence, temperatures, scored = [None] * len(real), [0.0] * len(real), [], []
-        for test, model in fold_set:
-            temperatures.append(model.temperature)
-            for k in np.flatnonzero(test):
-                scores = ranked_scores(model, test_feats[k], SHIPPED) / model.temperature
-                prob = softmax(scores)
-                choices[k], confidence[k] = test_feats[k].labels[int(np.argmax(prob))], float(prob.max())
-                ranked = np.isfinite(scores)  # the parts the selector ranks (not its surface fragments)
-                if test_feats[k].votes[ranked].sum() > 0:
-                    scored.append((scores[ranked], test_feats[k].votes[ranked]))
-        columns[name] = (choices, confidence, temperatures)
-        loss[name] = listwise_loss(
-            [s for s, _ in scored], [v / v.sum() for _, v in scored], np.full(len(scored), 1 / len(scored)), 1.0
-        )
-    lines = [
-        "",
-        "Calibration (family-5fold): how often the choice is right, by the probability the ranker gives it "
-        "(AO objects: AO; CO objects: most people), objects × seeds. The choices are the same in both columns "
-        "(a temperature does not change the ranking); 'calibrated' divides the scores by a temperature fitted, "
-        "in each training fold, on that fold's own held-out families, as `gbc train-ranker` does for the shipped "
-        "weights:",
-        "",
-        "| probability of the chosen part | " + " | ".join(f"{n}: object-seeds | {n}: right" for n in columns) + " |",
-        "|---|" + "---:|---:|" * len(columns),
-    ]
-    for lo, hi in zip(CONFIDENCE_BINS[:-1], CONFIDENCE_BINS[1:]):
-        cells = []
-        for choices, confidence, _ in columns.values():
-            rows = [k for k, p in enumerate(confidence) if lo <= p < hi]
-            hits = sum(right(real[k], choices[k]) for k in rows)
-            cells += [str(len(rows)), pct((hits, len(rows))) if rows else "—"]
-        lines.append(f"| {lo:.2f} to {min(hi, 1.0):.2f} | " + " | ".join(cells) + " |")
-    summary = []
-    for name, (choices, confidence, _) in columns.items():
-        hits = sum(right(s, c) for s, c in zip(real, choices))
-        summary.append(
-            f"{name}: mean probability {np.mean(confidence):.2f} against {100 * hits / len(real):.0f} % right, "
-            f"cross-entropy against the votes {loss[name]:.3f}"
-        )
-    lines += [
-        "",
-        "; ".join(summary)
-        + " (lower is better). Temperatures fitted in the five training folds: "
-        + ", ".join(f"{t:.2f}" for t in columns["calibrated"][2])
-        + f"; in the shipped weights (every object): {load_weights().temperature:.2f}.",
-    ]
-    return lines
-
-
-def pct(cell: tuple[int, int]) -> str:
-    a, b = cell
-    return f"{100 * a / max(b, 1):.0f} % ({a}/{b})"
 
 
 TRIED = (
@@ -300,6 +209,28 @@ def run_time_features(real, workers: int) -> list:
     return featurise([dataclasses.replace(s, views=(v,)) for s, v in zip(real, second)], SHIPPED, fragments=True)
 
 
+def seed_spread_lines(real, real_feats, extra_feats, test_feats, seed_zero: dict[str, list[int]]) -> list[str]:
+    """The ranker's cells under every scheme for each of TRAINING_SEEDS (``seed_zero``: seed 0's
+    choices per scheme, already made): how much of a difference between two settings is chance."""
+    cells = {scheme: [] for scheme in SCHEMES}
+    for seed in TRAINING_SEEDS:
+        settings = dataclasses.replace(SHIPPED, seed=seed)
+        for scheme in SCHEMES:
+            choices = seed_zero[f"`ranker` ({scheme})"] if seed == SHIPPED.seed else None
+            choices = choices or cross_validate(real, real_feats, extra_feats, settings, scheme, test_feats=test_feats)
+            t = tally(real, choices)
+            cells[scheme].append(f"{t['AO'][0]} / {t['MP'][0]} / {t['ALO'][0]}")
+    return [
+        "",
+        f"The `ranker` over training seeds {', '.join(map(str, TRAINING_SEEDS))} (seed {SHIPPED.seed} is the "
+        "shipped weights' and the rows above): AO / CO most people / CO at least one, in object-seeds.",
+        "",
+        "| scheme | " + " | ".join(f"seed {s}" for s in TRAINING_SEEDS) + " |",
+        "|---|" + "---:|" * len(TRAINING_SEEDS),
+        *(f"| {scheme} | " + " | ".join(row) + " |" for scheme, row in cells.items()),
+    ]
+
+
 def choices_of(model, feats, settings: TrainingSettings = SHIPPED) -> list[int]:
     return [f.labels[int(np.argmax(ranked_scores(model, f, settings)))] for f in feats]
 
@@ -340,7 +271,7 @@ def main(argv=None) -> int:
         )
     headline, by_family = None, {"`mlp`": baseline_choices(real, "mlp")}
     five = fold_models(real, real_feats, extra_feats, SHIPPED, "family-5fold")  # the headline, and calibration's
-    for scheme in ("family-5fold", "leave-one-family-out", "leave-one-source-out"):
+    for scheme in SCHEMES:
         choices = (
             fold_choices(test_feats, five, SHIPPED)
             if scheme == "family-5fold"
@@ -348,7 +279,7 @@ def main(argv=None) -> int:
         )
         rows[f"**`ranker`, {scheme}**"] = tally(real, choices)
         headline = headline or rows[f"**`ranker`, {scheme}**"]
-        by_family.setdefault("`ranker` (family-5fold)", choices)
+        by_family[f"`ranker` ({scheme})"] = choices
     model = train_calibrated(list(real_feats) + list(extra_feats), SHIPPED)
     rows["`ranker`, training set (every real object: not evidence)"] = tally(real, choices_of(model, test_feats))
     lines = head + ["| selector | AO | CO most people | CO at least one |", "|---|---:|---:|---:|"]
@@ -372,6 +303,7 @@ def main(argv=None) -> int:
             f"/{len(members)}"
         )
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
+    lines += seed_spread_lines(real, real_feats, extra_feats, test_feats, by_family)
     lines += calibration_lines(real, real_feats, extra_feats, test_feats, five)
     lines += [
         "",

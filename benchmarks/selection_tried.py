@@ -52,6 +52,7 @@ from proximity_contacts import proximity_attachment  # noqa: E402
 from results_file import publish  # noqa: E402
 from selection_cv import (  # noqa: E402
     BASELINES,
+    SCHEMES,
     SEEDS,
     baseline_choices,
     cached,
@@ -66,7 +67,6 @@ from selection_cv import (  # noqa: E402
     tally,
 )
 
-SCHEMES = ("family-5fold", "leave-one-family-out", "leave-one-source-out")
 TRAINING_SEEDS = (0, 1)
 
 
