@@ -1,4 +1,4 @@
-"""Selection on perturbed copies of the real labelled objects: vertex noise and coarser meshes (issue 21).
+"""Selection on perturbed copies of the real labelled objects: noise, other meshes, other frames (issue 21).
 
     .venv/bin/python benchmarks/selection_perturbed.py ../shared/data/objects/labels.json \
         ../shared/data/objects2/labels.json [--write]
@@ -9,7 +9,9 @@ decimated to a share of its faces (quadric decimation; each label's sample faces
 nearest to their sample points), or it is cut into separate pieces, as CAD and PartNet models are
 built: every segment of its default segmentation becomes a surface of its own, moved rigidly in a
 random direction by a fraction of the diagonal, so that pieces meet with gaps and overlaps instead
-of shared edges (the labels' faces stay where they are). Every copy is segmented and fitted by the
+of shared edges (the labels' faces stay where they are), or it is turned by a random rotation and
+moved (a sensor's or a CAD file's own frame), or its faces are subdivided (a finer mesh of the same
+shape). Every copy is segmented and fitted by the
 default stages (pipeline seed 0, cached in build/selection-perturbed/) and scored by selection_cv.py's
 family-5fold models, trained on the clean objects, beside the baselines and the oracle of the same
 segments.
@@ -47,6 +49,8 @@ PERTURBATIONS = (
     ("decimated to 50 % of the faces", "decimate", 0.5),
     ("decimated to 25 %", "decimate", 0.25),
     ("separate pieces (each segment moved by 0.1 % of the diagonal)", "pieces", 0.001),
+    ("rotated at random and moved by its diagonal", "rotate", 1.0),
+    ("subdivided (every face split in four)", "subdivide", 1.0),
 )
 
 
@@ -64,10 +68,20 @@ def perturbed_item(
         out = trimesh.Trimesh(vertices + rng.normal(scale=amount * diagonal, size=vertices.shape), faces, process=False)
     elif kind == "pieces":
         out = separate_pieces(vertices, faces, segments, amount * diagonal, rng)
+    elif kind == "rotate":  # the faces keep their order, so the labels' faces stay; their points turn
+        rotation, shift = random_rotation(rng), amount * diagonal * rng.normal(size=3) / np.sqrt(3)
+        out = trimesh.Trimesh(vertices @ rotation.T + shift, faces, process=False)
+        entry["parts"] = [
+            {**part, "face_points": (np.asarray(part["face_points"], dtype=float) @ rotation.T + shift).tolist()}
+            for part in entry["parts"]
+        ]
     else:
-        out = trimesh.Trimesh(vertices, faces, process=False).simplify_quadric_decimation(
-            face_count=max(int(len(faces) * amount), 100)
-        )
+        if kind == "subdivide":
+            out = trimesh.Trimesh(*trimesh.remesh.subdivide(vertices, faces), process=False)
+        else:
+            out = trimesh.Trimesh(vertices, faces, process=False).simplify_quadric_decimation(
+                face_count=max(int(len(faces) * amount), 100)
+            )
         parts = []
         for part in entry["parts"]:
             _, _, nearest = trimesh.proximity.closest_point(out, np.asarray(part["face_points"], dtype=float))
@@ -77,6 +91,13 @@ def perturbed_item(
     path = MESHES / f"{item.name}-{kind}-{amount:g}.ply"
     out.export(path)
     return dataclasses.replace(item, path=path, entry=entry)
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """A rotation matrix drawn uniformly (QR of a Gaussian matrix, signs fixed, determinant +1)."""
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
 
 
 def separate_pieces(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray, shift: float, rng) -> trimesh.Trimesh:
