@@ -10,6 +10,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .parts import principal_extents, principal_frame
 from .records import ObjectModel, Part
 from .wrench import tangent_frames
 
@@ -22,6 +23,9 @@ def exposures(obj: ObjectModel, parts: Sequence[Part], rng: np.random.Generator,
     """(len(parts),) fraction in [0, 1] of escaping rays per part; all parts' rays in one query."""
     mesh = obj.mesh
     area = mesh.area_faces
+    centres = mesh.triangles_center
+    frame = principal_frame(centres - centres.mean(axis=0))  # the tilts turn with the object, not with its file's axes
+    offset = 1e-5 * float(np.linalg.norm(principal_extents(np.asarray(mesh.vertices))))
     sides = (1.0,) if obj.watertight else (1.0, -1.0)
     origins, directions, sampled = [], [], []  # sampled: (part index, sample points), in ray order
     for k, part in enumerate(parts):
@@ -32,9 +36,9 @@ def exposures(obj: ObjectModel, parts: Sequence[Part], rng: np.random.Generator,
         pick = rng.choice(faces, size=min(rays_per_part, len(faces)), p=weight / weight.sum())
         for side in sides:
             n = side * mesh.face_normals[pick]
-            a, b = tangent_frames(n)
+            a, b = (t @ frame.T for t in tangent_frames(n @ frame))
             for d in (n, *(np.cos(TILT) * n + np.sin(TILT) * u for u in (a, -a, b, -b))):
-                origins.append(mesh.triangles_center[pick] + d * 1e-5 * mesh.scale)
+                origins.append(centres[pick] + d * offset)
                 directions.append(d)
         sampled.append((k, len(pick)))
     out = np.ones(len(parts))

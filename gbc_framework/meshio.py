@@ -18,6 +18,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from .errors import MeshError
+from .parts import principal_frame
 from .pointcloud import POINT_SUFFIXES, PointCloud, read_point_cloud
 from .reconstruction import PARTIAL_FRACTION, UNSEEN_SPACING, reconstruct_surface
 from .records import CloudInput, ObjectModel
@@ -237,19 +238,22 @@ modelled apart from the cup it sits on)."""
 
 def separate_bodies(mesh: trimesh.Trimesh) -> list[np.ndarray]:
     """Face indices of each separate body. Connected pieces form one body unless a gap of at least
-    BODY_GAP splits them along an axis, recursively (two objects side by side in one file); a
-    triangle soup of touching pieces stays one body. O(n log n) in the number of pieces."""
+    BODY_GAP splits them along one of the object's principal axes, recursively (two objects side by
+    side in one file); a triangle soup of touching pieces stays one body. O(n log n) in the number
+    of pieces."""
     count = len(mesh.faces)
     piece = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=count)
     n = int(piece.max()) + 1 if count else 0
     if n <= 1:
         return [np.arange(count)]
-    corners = mesh.vertices[mesh.faces]  # (F, 3, 3)
+    centred = np.asarray(mesh.vertices) - np.asarray(mesh.vertices).mean(axis=0)
+    local = centred @ principal_frame(centred)  # gaps along the object's own axes, whatever the file's frame
+    corners = local[mesh.faces]  # (F, 3, 3)
     lo = np.full((n, 3), np.inf)
     hi = np.full((n, 3), -np.inf)
     np.minimum.at(lo, piece, corners.min(axis=1))
     np.maximum.at(hi, piece, corners.max(axis=1))
-    gap = BODY_GAP * float(np.linalg.norm(mesh.extents))
+    gap = BODY_GAP * float(np.linalg.norm(local.max(axis=0) - local.min(axis=0)))
     body = np.zeros(n, dtype=np.int64)
     pending, groups = [np.arange(n)], 0
     while pending:

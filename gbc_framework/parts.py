@@ -47,6 +47,20 @@ def principal_extents(points: np.ndarray) -> np.ndarray:
     return np.sort(ext)[::-1]
 
 
+def principal_frame(centred: np.ndarray) -> np.ndarray:
+    """A rotation whose columns are the (centred) points' principal axes, largest spread first, each
+    signed so that the points' third moment along it is positive: a frame that turns with them."""
+    axes = np.eye(3)
+    if len(centred) >= 2:
+        _, _, vt = np.linalg.svd(centred, full_matrices=False)
+        axes[: len(vt)] = vt
+    skew = ((centred @ axes.T) ** 3).sum(axis=0)
+    axes[skew < 0] *= -1.0
+    if np.linalg.det(axes) < 0:
+        axes[2] *= -1.0
+    return axes.T
+
+
 def parts_from_segmentation(obj: ObjectModel, seg: Segmentation) -> tuple[Part, ...]:
     """One Part per label, ordered by label."""
     labels = seg.face_labels

@@ -310,3 +310,22 @@ def test_a_noisy_mesh_that_comes_out_whole_is_segmented_again_smoothed():
     z = obj.mesh.triangles_center[:, 2]
     bowl, foot = np.bincount(seg.face_labels[z > 0.15]).argmax(), np.bincount(seg.face_labels[z < 0.005]).argmax()
     assert bowl != foot and _one_region_per_label(obj, seg.face_labels)
+
+
+@pytest.mark.parametrize("name", ["ag_bottle_244894af", "ag_scissors_7269bfab"])
+def test_a_turned_and_moved_object_is_segmented_as_it_was(name):
+    """The same CAD model in another frame gets the same parts. Both once came out otherwise: the
+    bottle's flat faces had Gaussian curvatures whose sign was rounding, and the scissors' finger
+    loop was measured with a box along the file's axes."""
+    from scipy.spatial.transform import Rotation
+
+    mesh = trimesh.load(shared_path("data", "objects2", f"{name}.ply"), process=False)
+    turn = Rotation.from_rotvec([1.1, 0.3, -2.0]).as_matrix()
+    moved = trimesh.Trimesh(np.asarray(mesh.vertices) @ turn.T + [0.3, -0.7, 0.2], mesh.faces, process=False)
+    labels = [
+        o.labels_for_input(_segment(o).face_labels)
+        for o in (object_from_mesh(mesh, name), object_from_mesh(moved, name))
+    ]
+    assert len(np.unique(labels[0])) > 1
+    pairs = {(int(a), int(b)) for a, b in zip(*labels)}
+    assert len(pairs) == len(np.unique(labels[0])) == len(np.unique(labels[1]))  # the same parts, renamed at most

@@ -387,6 +387,27 @@ def test_exposure_tells_a_cups_inner_wall_from_its_outside():
     assert e[1] > 0.9 and e[2] > 0.9
 
 
+def test_exposure_turns_with_the_object():
+    """The rays' tilts are set in the object's principal frame, so the same object turned and moved
+    gets the same exposures from the same generator (they once followed the file's axes)."""
+    from scipy.spatial.transform import Rotation
+
+    from gbc_framework.exposure import exposures
+
+    obj, parts = _tube_parts()
+    mesh = trimesh.creation.annulus(r_min=0.03, r_max=0.035, height=0.1, sections=48)
+    turn = Rotation.from_rotvec([0.7, -1.9, 0.5]).as_matrix()
+    moved = object_from_mesh(trimesh.Trimesh(mesh.vertices @ turn.T + 0.2, mesh.faces, process=False), "tube")
+    labels = np.empty(len(mesh.faces), dtype=np.int64)
+    for p in parts:
+        labels[p.face_ids] = p.label
+    turned = parts_from_segmentation(moved, Segmentation(labels, "by normals", {}))
+    a = exposures(obj, parts, np.random.default_rng(4))
+    b = exposures(moved, turned, np.random.default_rng(4))
+    np.testing.assert_allclose(b, a, atol=1e-9)
+    assert a[0] < 0.5 < a[1]
+
+
 def test_exposure_of_a_double_sided_surface_counts_the_side_that_faces_out():
     """Every face repeated with the other winding (a CAD export): not watertight, so each sample
     escapes on its better side; the outer wall stays reachable and the inner wall still is not."""

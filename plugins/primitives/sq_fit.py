@@ -141,14 +141,17 @@ def _solve(
     bent = bool(np.isin(K, free).any() or base[K] != 0)
     tapered = bool(np.isin([KX, KY], free).any() or base[KX] != 0 or base[KY] != 0)
 
-    def fun(x):
-        return residuals(full(x), pts, opt.cost, bent, tapered, opt.overreach_weight)
+    def fun(x):  # a step onto a bend's fold has no residual there: NaN, which the solver refuses as a step
+        with np.errstate(invalid="ignore"):
+            return residuals(full(x), pts, opt.cost, bent, tapered, opt.overreach_weight)
 
     def jac(x):
         h = 1e-6 * np.maximum(1.0, np.abs(x))
         xs = np.vstack([x, x + np.diag(h)])
-        r = residuals(full(xs), pts, opt.cost, bent, tapered, opt.overreach_weight)
-        return ((r[1:] - r[0]) / h[:, None]).T
+        with np.errstate(invalid="ignore"):
+            r = residuals(full(xs), pts, opt.cost, bent, tapered, opt.overreach_weight)
+        slope = ((r[1:] - r[0]) / h[:, None]).T
+        return np.where(np.isfinite(slope), slope, 0.0)  # a difference across the fold gives no slope
 
     with np.errstate(invalid="ignore"):
         start_residuals = fun(x0)

@@ -40,6 +40,10 @@ from .curvature_fields import curvature_fields, object_radius
 from .fit_merge import merge_by_fit
 from .regions import connected_labels, mask_components, merge_regions
 
+GAUSSIAN_ROUNDING = 1e-6
+"""Ring Gaussian curvatures × R² within this of 0 are 0: on flat and cylindrical faces the sign of
+what is left (about 1e-9) is rounding, and turning the mesh would flip it."""
+
 
 class CurvatureParams(PluginParams):
     ring_radius: float = Field(0.1, gt=0.0, le=0.5)
@@ -138,14 +142,15 @@ def segment_resampled(mesh, prm: "CurvatureParams") -> tuple[np.ndarray, dict]:
     votes = np.bincount(origin * k + fine_labels, weights=fine.area_faces, minlength=len(mesh.faces) * k).reshape(
         len(mesh.faces), k
     )
-    labels = connected_labels(mesh, votes.argmax(axis=1))
+    shares = np.round(votes / np.maximum(votes.sum(axis=1, keepdims=True), 1e-300), 6)  # a tie is a tie in any frame
+    labels = connected_labels(mesh, shares.argmax(axis=1))
     info.update(resampled_faces=int(len(faces)), parts=int(labels.max()) + 1)
     return labels, info
 
 
 def boundary_score(mesh, prm: CurvatureParams) -> tuple[np.ndarray, dict]:
     fields = curvature_fields(mesh, prm.ring_radius, prm.max_rings, rings=prm.rings)
-    weight = np.where(fields.gaussian < -prm.saddle_gaussian, 1.0, prm.saddle_weight)
+    weight = np.where(fields.gaussian < -max(prm.saddle_gaussian, GAUSSIAN_ROUNDING), 1.0, prm.saddle_weight)
     crease = np.maximum(fields.concave - prm.background * fields.concave_wide, 0.0)
     return crease * weight, {"rings": fields.rings}
 

@@ -42,7 +42,7 @@ def merge_regions(
     a uniformly concave wall (the inside of a cup) is weak, a crease between two smooth parts is
     strong. The weakest boundary below ``merge_threshold`` goes first; then a region below
     ``min_part_fraction`` of the area joins the neighbour it shares the longest boundary with,
-    unless it is a thin handle rather than a crumb: its bounding box's diagonal at least
+    unless it is a thin handle rather than a crumb: its principal bounding box's diagonal at least
     ``min_part_span`` × the object's, its area at least a tenth of ``min_part_fraction`` and that
     boundary's strength at least ``small_part_crease`` (a bucket's wire handle is a small area).
     """
@@ -52,7 +52,7 @@ def merge_regions(
     areas = mesh.area_faces
     total = float(areas.sum())
     centers = mesh.triangles_center
-    object_span = float(np.linalg.norm(centers.max(axis=0) - centers.min(axis=0)))
+    object_span = float(np.linalg.norm(parts.principal_extents(centers)))
     labels = labels.copy()
     kept = np.zeros(len(labels), dtype=bool)  # faces of small regions kept as thin handles
     while True:
@@ -103,9 +103,9 @@ def merge_regions(
 def _is_long(
     mask: np.ndarray, areas: np.ndarray, centers: np.ndarray, object_span: float, min_span: float, min_area: float
 ) -> bool:
-    """A region whose bounding box's diagonal is at least ``min_span`` × the object's and whose area
-    is at least ``min_area``."""
-    pts = centers[mask]
+    """A region whose bounding box's diagonal (along its principal axes: the same in any frame) is at
+    least ``min_span`` × the object's and whose area is at least ``min_area``."""
     return bool(
-        areas[mask].sum() >= min_area and np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)) >= min_span * object_span
+        areas[mask].sum() >= min_area
+        and np.linalg.norm(parts.principal_extents(centers[mask])) >= min_span * object_span
     )
