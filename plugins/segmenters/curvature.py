@@ -69,8 +69,8 @@ class CurvatureParams(PluginParams):
     min_part_fraction: float = Field(0.02, ge=0.0, lt=0.5)
     """parts with less than this fraction of the area join a neighbour"""
     min_part_span: float = Field(0.1, ge=0.0, le=10.0)
-    """...unless they are thin handles: their bounding box's diagonal at least this fraction of the object's, their area
-    at least a tenth of min_part_fraction..."""
+    """...unless they are thin handles: their principal bounding box's diagonal at least this fraction of the object's,
+    their area at least a tenth of min_part_fraction..."""
     small_part_crease: float = Field(6.0, ge=0.0, le=1000.0)
     """...and their boundary at least this strong (as merge_threshold)"""
     resample_edge: float = Field(0.05, ge=0.0, le=1.0)
