@@ -79,23 +79,20 @@ def competing_features_of_fits(
 
 
 def rank(
-    weights: RankerWeights, competing: Sequence[Part], fits: Sequence[np.ndarray], passed_over: Collection[int] = ()
+    weights: RankerWeights, competing: Sequence[Part], scores: np.ndarray, passed_over: Collection[int] = ()
 ) -> list[tuple[int, float]]:
     """(part label, probability) of the competing parts, most probable first (ties: larger part), but
-    for those ``passed_over``; ``fits``: their features under each fit, the probabilities from the
-    mean scores, over the parts ranked (the largest part is never passed over)."""
+    for those ``passed_over``; ``scores``: their mean scores over the fits (RankerWeights.scores_of_fits),
+    the probabilities a softmax over the parts ranked (the largest part is never passed over)."""
     kept = [k for k, p in enumerate(competing) if p.label not in passed_over]
-    prob = softmax(weights.scores_of_fits(fits)[kept] / weights.temperature)
+    prob = softmax(scores[kept] / weights.temperature)
     order = sorted(range(len(kept)), key=lambda i: -prob[i])
     return [(competing[kept[i]].label, float(prob[i])) for i in order]
 
 
-def passed_over_order(
-    weights: RankerWeights, competing: Sequence[Part], fits: Sequence[np.ndarray], passed_over: Collection[int]
-) -> list[int]:
+def passed_over_order(competing: Sequence[Part], scores: np.ndarray, passed_over: Collection[int]) -> list[int]:
     """The labels of the competing parts ``passed_over``, best mean score first (ties: larger part):
     the fallbacks after the ranked parts."""
-    scores = weights.scores_of_fits(fits)
     order = sorted(range(len(competing)), key=lambda k: -scores[k])
     return [competing[k].label for k in order if competing[k].label in passed_over]
 
@@ -134,8 +131,9 @@ class RankerSelector:
             if self.params.pass_over_fragments
             else {}
         )
-        ranking = rank(self.weights, competing, features, fragments)
-        fallbacks = passed_over_order(self.weights, competing, features, fragments)
+        scores = self.weights.scores_of_fits(features)
+        ranking = rank(self.weights, competing, scores, fragments)
+        fallbacks = passed_over_order(competing, scores, fragments)
         table = {p.label: 0.0 for p in parts}
         table.update(dict(ranking))
         refitted = sorted({p.part_label for fit in fits[1:] for p, q in zip(fit, primitives) if p is not q})
