@@ -61,6 +61,26 @@ def principal_frame(centred: np.ndarray) -> np.ndarray:
     return axes.T
 
 
+def surface_frame(mesh) -> np.ndarray:
+    """The principal frame (:func:`principal_frame`) of a mesh's surface, each face weighted by its area:
+    it turns with the object and hardly moves with its tessellation. Fits made in it do not depend on
+    the file's frame, and match the file's for a model drawn along its own axes."""
+    area = np.asarray(mesh.area_faces, dtype=float)
+    centres = np.asarray(mesh.triangles_center, dtype=float)
+    total = float(area.sum())
+    if not total > 0 or len(centres) < 2:
+        return np.eye(3)
+    w = area / total
+    centred = centres - w @ centres
+    _, vectors = np.linalg.eigh((centred * w[:, None]).T @ centred)
+    axes = vectors[:, ::-1].T  # rows: largest spread first
+    skew = (w[:, None] * (centred @ axes.T) ** 3).sum(axis=0)
+    axes[skew < 0] *= -1.0
+    if np.linalg.det(axes) < 0:
+        axes[2] *= -1.0
+    return axes.T
+
+
 def parts_from_segmentation(obj: ObjectModel, seg: Segmentation) -> tuple[Part, ...]:
     """One Part per label, ordered by label."""
     labels = seg.face_labels

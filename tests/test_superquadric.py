@@ -422,3 +422,45 @@ def test_the_plugin_fits_arc_tubes_unless_told_not_to():
         kinds[arc_tubes] = (fit.kind, 1.0 / max(fit.bend[0], 1e-9))
     assert kinds[True][0] == "bent_cylinder" and 0.8 * 0.045 < kinds[True][1] < 1.25 * 0.045, kinds
     assert kinds[False][0] != "bent_cylinder" or not 0.8 * 0.045 < kinds[False][1] < 1.25 * 0.045, kinds
+
+
+def _turned(obj, turn: np.ndarray, shift) -> object:
+    moved = trimesh.Trimesh(np.asarray(obj.mesh.vertices) @ turn.T + shift, obj.mesh.faces, process=False)
+    return object_from_mesh(moved, "turned.ply")
+
+
+def test_a_turned_object_gets_the_same_fits_along_its_own_axes(mug):
+    """Fits made along the object's principal axes (``fit_frame: object``) turn with it: the same
+    parts, turned, get the same classes and sizes, and models that lie where the turned ones do
+    (along the file's axes, one half of the turned mug came out a bent cylinder instead of a box)."""
+    from scipy.spatial import cKDTree
+
+    turn = Rotation.from_rotvec([1.1, 0.3, -2.0]).as_matrix()
+    shift = np.array([0.3, -0.7, 0.2])
+    turned = _turned(mug, turn, shift)
+    labels = np.asarray(mug.mesh.triangles_center[:, 0] > np.median(mug.mesh.triangles_center[:, 0]), dtype=int)
+    fitter = SuperquadricFitter(SuperquadricParams(fit_frame="object"))
+    fits = [
+        fitter.fit(
+            o, parts_from_segmentation(o, Segmentation(labels, "t")), RunContext(0, np.random.default_rng(0), "p")
+        )
+        for o in (mug, turned)
+    ]
+    for a, b in zip(*fits):
+        assert a.kind == b.kind
+        np.testing.assert_allclose(a.sizes, b.sizes, rtol=5e-3)
+        on_a = a.sample_surface(3000)[0] @ turn.T + shift
+        assert cKDTree(on_a).query(b.sample_surface(3000)[0])[0].mean() < 0.01 * a.sizes.max()
+
+
+def test_the_surface_frame_turns_with_the_object_and_orders_its_spreads(mug):
+    from gbc_framework.parts import surface_frame
+
+    turn = Rotation.from_rotvec([-0.4, 2.2, 0.9]).as_matrix()
+    frame, turned = surface_frame(mug.mesh), surface_frame(_turned(mug, turn, [1.0, 2.0, 3.0]).mesh)
+    np.testing.assert_allclose(turn @ frame[:, 0], turned[:, 0], atol=1e-9)  # the mug is skewed along its longest axis
+    np.testing.assert_allclose(np.abs(turn @ frame), np.abs(turned), atol=1e-9)  # the others' signs: its mirror plane
+    assert np.isclose(np.linalg.det(frame), 1.0) and np.isclose(np.linalg.det(turned), 1.0)
+    box = trimesh.creation.box(extents=[0.02, 0.3, 0.1]).subdivide()
+    axes = np.abs(surface_frame(box))
+    assert axes[1, 0] > 0.99 and axes[2, 1] > 0.99 and axes[0, 2] > 0.99  # longest, middle, shortest

@@ -44,6 +44,8 @@ from gbc_framework.superquadric import (
     canonical_surface,
     from_canonical,
     inside_outside,
+    rotation_matrices,
+    rotation_vector,
     to_canonical,
 )
 
@@ -92,7 +94,8 @@ class FitOptions:
 @dataclass
 class SQFit:
     """A fitted model (world units) with its class and figures. ``chamfer_rel``: the points' mean
-    distance to the model over their bounding-box diagonal (radial; to an arc tube's surface grid)."""
+    distance to the model over ``diagonal``, their bounding box's diagonal in the frame the fit was
+    made in (radial; to an arc tube's surface grid)."""
 
     params: np.ndarray
     kind: str
@@ -100,11 +103,15 @@ class SQFit:
     chamfer_rel: float
     margins: dict[str, float] = field(default_factory=dict)
     seconds: float = 0.0
+    diagonal: float = float("nan")
+
+    @property
+    def mean_distance(self) -> float:
+        """The points' mean distance to the model (world units)."""
+        return self.chamfer_rel * self.diagonal
 
     @property
     def pose(self) -> np.ndarray:
-        from gbc_framework.superquadric import rotation_matrices
-
         m = np.eye(4)
         m[:3, :3] = rotation_matrices(self.params[R])
         m[:3, 3] = self.params[T]
@@ -277,10 +284,16 @@ def _probabilities(weights: np.ndarray | None, count: int) -> np.ndarray | None:
 
 
 def fit_superquadric(
-    points: np.ndarray, opt: FitOptions, rng: np.random.Generator, weights: np.ndarray | None = None
+    points: np.ndarray,
+    opt: FitOptions,
+    rng: np.random.Generator,
+    weights: np.ndarray | None = None,
+    frame: np.ndarray | None = None,
 ) -> SQFit:
     """Fit and classify; raises ValueError for point sets that cannot define a solid. ``weights``
-    (the surface area each point stands for) make the solver's subset even over the surface."""
+    (the surface area each point stands for) make the solver's subset even over the surface. The fit
+    is made in ``frame`` (a rotation, columns the axes: the object's :func:`~gbc_framework.parts.surface_frame`),
+    by default the file's."""
     start = time.perf_counter()
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 3 or not np.isfinite(pts).all():
@@ -288,10 +301,11 @@ def fit_superquadric(
     if len(pts) < 10:
         raise ValueError(f"only {len(pts)} points (at least 10 needed)")
     centre = pts.mean(axis=0)
-    scale = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    local = pts - centre if frame is None else (pts - centre) @ np.asarray(frame, dtype=float)
+    scale = float(np.linalg.norm(local.max(axis=0) - local.min(axis=0)))
     if not scale > 0:
         raise ValueError("all points coincide")
-    q = (pts - centre) / scale
+    q = local / scale
     sv = np.linalg.svd(q, compute_uv=False)
     if sv[2] < 1e-4 * sv[0]:
         raise ValueError("points are planar or collinear: no solid to fit")
@@ -376,7 +390,11 @@ def fit_superquadric(
     world = chosen.copy()
     world[:3] *= scale
     world[K] /= scale
-    world[T] = world[T] * scale + centre
+    if frame is None:
+        world[T] = world[T] * scale + centre
+    else:
+        world[T] = np.asarray(frame, dtype=float) @ (world[T] * scale) + centre
+        world[R] = rotation_vector(np.asarray(frame, dtype=float) @ rotation_matrices(chosen[R]))
     dist = radial_distance(chosen, q) * scale
     return SQFit(
         params=world,
@@ -385,4 +403,5 @@ def fit_superquadric(
         chamfer_rel=arc_chamfer_relative(chosen, q) if arc_chosen else chamfer_relative(chosen, q),
         margins=margins,
         seconds=time.perf_counter() - start,
+        diagonal=scale,
     )

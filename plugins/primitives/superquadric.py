@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import Field
 
 from gbc_framework import PluginParams, StagePlugin, hookimpl
+from gbc_framework.parts import surface_frame
 from gbc_framework.records import ObjectModel, Part, Primitive
 from gbc_framework.stages import RunContext
 from gbc_framework.superquadric import ALPHA, E1, E2, KX, KY, K
@@ -55,6 +56,8 @@ class SuperquadricParams(PluginParams):
     overreach_weight: float = Field(0.0, ge=0.0, le=10.0)
     """weight of a cost for a model reaching past the part's points on either side along its axes (0: off); keeps a
     sheet (a knife blade) from being fitted as one face of a far larger model; for whole surfaces, not partial views"""
+    fit_frame: Literal["object", "file"] = "file"
+    """axes the fits are made along: the object's principal axes (a turned object gets the same fits) or the file's"""
 
 
 class SuperquadricFitter:
@@ -73,7 +76,8 @@ class SuperquadricFitter:
         method = f"superquadric/{self.params.model}"
         try:
             pts, weights = part_points(obj, part, self.params.max_points, ctx.rng)
-            fit = fit_superquadric(pts, self.options, ctx.rng, weights)
+            frame = surface_frame(obj.mesh) if self.params.fit_frame == "object" else None
+            fit = fit_superquadric(pts, self.options, ctx.rng, weights, frame)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
             ctx.warn(f"part {part.label}: no primitive fitted ({exc})")
             return Primitive(

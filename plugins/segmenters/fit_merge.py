@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gbc_framework.parts import surface_frame
 from gbc_plugins.primitives.sq_fit import FitOptions, SQFit, fit_superquadric
 from gbc_plugins.primitives.superquadric import face_points
 
@@ -35,24 +36,25 @@ FIT_CHECK_OPTIONS = FitOptions(deformable=False, denoise_min_points=SMOOTHED_MIN
 """The fit check's fits: rigid, and smoothed only when a segment has points enough to tell noise."""
 
 
-def fitted_segment(mesh, faces: np.ndarray, options: FitOptions) -> tuple[SQFit, np.ndarray] | None:
-    """The superquadric fitted to a segment's points (a fixed subset of MAX_POINTS at most) and
-    those points; None when they define no solid (too few, planar)."""
+def fitted_segment(
+    mesh, faces: np.ndarray, options: FitOptions, frame: np.ndarray | None = None
+) -> tuple[SQFit, np.ndarray] | None:
+    """The superquadric fitted to a segment's points (a fixed subset of MAX_POINTS at most), along
+    ``frame`` (default: the mesh's :func:`.surface_frame`), and those points; None when they define
+    no solid (too few, planar)."""
     pts = face_points(mesh, faces, MAX_POINTS, np.random.default_rng(0))
+    frame = surface_frame(mesh) if frame is None else frame
     try:
-        return fit_superquadric(pts, options, np.random.default_rng(0)), pts
+        return fit_superquadric(pts, options, np.random.default_rng(0), frame=frame), pts
     except (ValueError, np.linalg.LinAlgError, FloatingPointError):
         return None
 
 
-def fit_distance(mesh, faces: np.ndarray, options: FitOptions) -> float:
-    """Mean radial distance (m) from the segment's points to the superquadric fitted to them; inf
-    when they define no solid (too few, planar)."""
-    result = fitted_segment(mesh, faces, options)
-    if result is None:
-        return float("inf")
-    fit, pts = result
-    return float(fit.chamfer_rel * np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+def fit_distance(mesh, faces: np.ndarray, options: FitOptions, frame: np.ndarray | None = None) -> float:
+    """Mean radial distance (m) from the segment's points to the superquadric fitted to them
+    (:func:`fitted_segment`); inf when they define no solid (too few, planar)."""
+    result = fitted_segment(mesh, faces, options, frame)
+    return float("inf") if result is None else float(result[0].mean_distance)
 
 
 def merge_by_fit(
@@ -74,6 +76,7 @@ def merge_by_fit(
     labels = np.asarray(labels, dtype=np.int64).copy()
     adj = mesh.face_adjacency
     areas = mesh.area_faces
+    frame = surface_frame(mesh)
     own: dict[int, float] = {}
     union: dict[tuple[int, int], float] = {}
     merges = 0
@@ -91,7 +94,7 @@ def merge_by_fit(
                 continue
             for r in (a, b):
                 if r not in own:
-                    own[r] = fit_distance(mesh, np.flatnonzero(labels == r), options)
+                    own[r] = fit_distance(mesh, np.flatnonzero(labels == r), options, frame)
             if not (np.isfinite(own[a]) and np.isfinite(own[b])):  # a piece without a solid
                 continue
             wa, wb = region_area[a], region_area[b]
@@ -100,7 +103,7 @@ def merge_by_fit(
             if not (pieces <= tolerance or larger <= ABSORB_LIMIT * tolerance):  # neither test can pass
                 continue
             if (a, b) not in union:
-                union[(a, b)] = fit_distance(mesh, np.flatnonzero((labels == a) | (labels == b)), options)
+                union[(a, b)] = fit_distance(mesh, np.flatnonzero((labels == a) | (labels == b)), options, frame)
             d = union[(a, b)]
             fits = d <= tolerance or (d <= larger and larger <= ABSORB_LIMIT * tolerance)
             if fits and d <= ratio * max(pieces, NOISE_FLOOR * tolerance) and d < best_d:

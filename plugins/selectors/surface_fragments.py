@@ -14,6 +14,7 @@ from typing import Sequence
 
 import numpy as np
 
+from gbc_framework.parts import surface_frame
 from gbc_framework.surface import edge_adjacency
 from gbc_plugins.primitives.sq_fit import radial_distance
 from gbc_plugins.primitives.superquadric import face_points
@@ -28,10 +29,10 @@ FRAGMENT_TOLERANCE = 0.03
 neighbour's own distance counts as at least NOISE_FLOOR of it, as in the fit check."""
 
 
-def _model(mesh, faces: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """The fit check's superellipsoid of these faces and its points' mean radial distance (m);
-    None when the points define no solid."""
-    result = fitted_segment(mesh, faces, FIT_CHECK_OPTIONS)
+def _model(mesh, faces: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """The fit check's superellipsoid of these faces (along ``frame``) and its points' mean radial
+    distance (m); None when the points define no solid."""
+    result = fitted_segment(mesh, faces, FIT_CHECK_OPTIONS, frame)
     if result is None:
         return None
     fit, pts = result
@@ -51,6 +52,7 @@ def surface_fragments(mesh, face_labels: np.ndarray, candidates: Sequence[int]) 
     la, lb, edges = la[cut], lb[cut], edges[cut]
     length = np.linalg.norm(mesh.vertices[edges[:, 0]] - mesh.vertices[edges[:, 1]], axis=1)
     floor = NOISE_FLOOR * FRAGMENT_TOLERANCE * object_radius(mesh)
+    frame = surface_frame(mesh)
     models: dict[int, tuple[np.ndarray, float] | None] = {}
     out: dict[int, int] = {}
     for part in candidates:
@@ -62,7 +64,7 @@ def surface_fragments(mesh, face_labels: np.ndarray, candidates: Sequence[int]) 
             continue
         neighbour = int(np.argmax(shared))
         if neighbour not in models:
-            models[neighbour] = _model(mesh, np.flatnonzero(labels == neighbour))
+            models[neighbour] = _model(mesh, np.flatnonzero(labels == neighbour), frame)
         if models[neighbour] is None:
             continue
         params, own = models[neighbour]
