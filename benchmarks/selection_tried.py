@@ -33,6 +33,7 @@ from gbc_plugins.selectors.part_features import (  # noqa: E402
     FINGER_GRIP,
     HAND_WIDTH,
     NAMES,
+    attachment,
     attachment_columns,
 )
 from gbc_plugins.selectors.ranker_model import RankerWeights, fit_ranker, load_weights  # noqa: E402
@@ -48,7 +49,6 @@ from gbc_plugins.selectors.ranker_training import (  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from extra_templates import EXTRA_TEMPLATES, NAMED_FAMILIES  # noqa: E402
-from proximity_contacts import proximity_attachment  # noqa: E402
 from results_file import publish  # noqa: E402
 from selection_cv import (  # noqa: E402
     BASELINES,
@@ -142,10 +142,10 @@ def boundary_crease(seg: SegmentedObject, feats: Featurised) -> np.ndarray:
 ATTACHMENT_COLUMNS = [NAMES.index(n) for n in ATTACHMENT_NAMES]
 
 
-def proximity_attachment_columns(seg: SegmentedObject, feats: Featurised) -> np.ndarray:
-    """The attachment columns recomputed with contacts between separate surfaces counted
-    (benchmarks/proximity_contacts.py)."""
-    return attachment_columns(proximity_attachment(seg.obj, seg.face_labels, list(feats.labels)))
+def edge_attachment_columns(seg: SegmentedObject, feats: Featurised) -> np.ndarray:
+    """The attachment columns from shared edges alone, as before contacts between separate surfaces
+    counted (shipped until session 30)."""
+    return attachment_columns(attachment(seg.obj, seg.face_labels, list(feats.labels)))
 
 
 def with_columns(
@@ -229,8 +229,9 @@ VARIANTS = (
     Variant("+ a rod too thin to wrap (under 4 mm half-width)", columns=thin_rod),
     Variant("+ the share of the boundary that is a concave crease", part_columns=boundary_crease),
     Variant(
-        "+ attachment by proximity: contacts with separate surfaces count (CAD pieces)",
-        attachment=proximity_attachment_columns,
+        "without attachment by proximity: contacts with separate surfaces (CAD pieces) not counted (shipped until "
+        "session 30)",
+        attachment=edge_attachment_columns,
     ),
     Variant("3 members (shipped in sessions 16 to 18)", settings=dataclasses.replace(SHIPPED, members=3)),
     Variant("10 members, L2 3", settings=dataclasses.replace(SHIPPED, members=10, l2=3.0)),

@@ -1,27 +1,18 @@
-"""benchmarks/proximity_contacts.py, the experiment "attachment by proximity": a handle that pierces
+"""Attachment by proximity (:mod:`gbc_plugins.selectors.proximity_contacts`): a handle that pierces
 its body as a separate surface (as CAD and PartNet models build it) is attached as it would be were
-the two joined by a union."""
+the two joined by a union, and the ranker's features count it so."""
 
 from __future__ import annotations
-
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
 
 from gbc_framework.meshio import object_from_mesh
-from gbc_framework.records import ObjectModel
-from gbc_plugins.selectors.part_features import attachment
-
-BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
-_spec = importlib.util.spec_from_file_location("proximity_contacts", BENCHMARKS / "proximity_contacts.py")
-proximity_contacts = importlib.util.module_from_spec(_spec)
-sys.modules["proximity_contacts"] = proximity_contacts  # its frozen dataclass looks its module up
-_spec.loader.exec_module(proximity_contacts)
-CONTACT_GAP, proximity_patches = proximity_contacts.CONTACT_GAP, proximity_contacts.proximity_patches
+from gbc_framework.parts import parts_from_segmentation
+from gbc_framework.records import ObjectModel, Primitive, Segmentation
+from gbc_plugins.selectors.part_features import NAMES, attachment, part_features
+from gbc_plugins.selectors.proximity_contacts import CONTACT_GAP, proximity_contacts, proximity_patches
 
 TUBE_RADIUS = 0.006
 
@@ -62,7 +53,7 @@ def test_separate_pieces_are_attached_as_their_boolean_union_is():
     near_ring = trimesh.proximity.closest_point(ring, joined.triangles_center)[1]
     near_body = trimesh.proximity.closest_point(body, joined.triangles_center)[1]
     joined_labels = (near_ring < near_body).astype(np.int64)
-    apart = proximity_contacts.proximity_attachment(as_object(mesh), labels, [0, 1])
+    apart = attachment(as_object(mesh), labels, [0, 1], proximity_contacts(mesh, labels))
     together = attachment(as_object(joined), joined_labels, [0, 1])
     # patches, neighbours and loop agree exactly; the boundary's length (feature 1 is its log over
     # √area, and the pieces' hidden insides add area the union drops) within 10 %
@@ -79,10 +70,21 @@ def test_separate_pieces_are_attached_as_their_boolean_union_is():
 def test_pieces_apart_by_more_than_the_gap_do_not_touch():
     mesh, labels = separate(*body_and_handle(offset=0.03 + TUBE_RADIUS + 2 * CONTACT_GAP))  # its ring clears the wall
     assert proximity_patches(mesh, labels) == []
-    assert proximity_contacts.proximity_attachment(as_object(mesh), labels, [0, 1]).tolist() == [[0.0] * 4] * 2
+    assert attachment(as_object(mesh), labels, [0, 1], proximity_contacts(mesh, labels)).tolist() == [[0.0] * 4] * 2
 
 
 def test_a_single_surface_has_no_proximity_contacts():
     body, ring = body_and_handle()
     joined = trimesh.boolean.union([body, ring], engine="manifold")
     assert proximity_patches(joined, np.arange(len(joined.faces)) % 2) == []
+
+
+def test_the_rankers_features_count_a_piercing_handle_as_a_loop():
+    """part_features sees the separate handle's two contact patches, as it would see a union's."""
+    mesh, labels = separate(*body_and_handle())
+    obj = as_object(mesh)
+    parts = parts_from_segmentation(obj, Segmentation(labels, "test"))
+    fits = [Primitive(k, "unknown", np.zeros(3), np.eye(4)) for k in (0, 1)]
+    features = part_features(obj, labels, parts, fits, np.ones(2), np.zeros(2))
+    assert features[1, NAMES.index("patches")] == 2 and features[1, NAMES.index("loop")] == 1.0
+    assert features[0, NAMES.index("neighbours")] == 1 and features[0, NAMES.index("loop")] == 0.0

@@ -26,7 +26,7 @@ all parameters in one vectorized evaluation.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -52,6 +52,7 @@ from gbc_framework.superquadric import (
 from .sq_arc import arc_tube_start, surface_distances
 from .sq_cost import residuals
 from .sq_noise import denoise_subset, estimate_noise
+from .sq_record import SQFit
 from .sq_starts import (
     BEND_STARTS,
     BENT,
@@ -89,33 +90,6 @@ class FitOptions:
     tolerance: float = 1e-5
     arc_tubes: bool = True
     overreach_weight: float = 0.0
-
-
-@dataclass
-class SQFit:
-    """A fitted model (world units) with its class and figures. ``chamfer_rel``: the points' mean
-    distance to the model over ``diagonal``, their bounding box's diagonal in the frame the fit was
-    made in (radial; to an arc tube's surface grid)."""
-
-    params: np.ndarray
-    kind: str
-    residual: float
-    chamfer_rel: float
-    margins: dict[str, float] = field(default_factory=dict)
-    seconds: float = 0.0
-    diagonal: float = float("nan")
-
-    @property
-    def mean_distance(self) -> float:
-        """The points' mean distance to the model (world units)."""
-        return self.chamfer_rel * self.diagonal
-
-    @property
-    def pose(self) -> np.ndarray:
-        m = np.eye(4)
-        m[:3, :3] = rotation_matrices(self.params[R])
-        m[:3, 3] = self.params[T]
-        return m
 
 
 def radial_distance(p: np.ndarray, pts: np.ndarray) -> np.ndarray:

@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from gbc_framework.parts import surface_frame
-from gbc_plugins.primitives.sq_fit import FitOptions, SQFit, fit_superquadric
+from gbc_plugins.primitives.sq_fit import FitOptions, fit_superquadric
+from gbc_plugins.primitives.sq_record import SQFit
 from gbc_plugins.primitives.superquadric import face_points
 
 NOISE_FLOOR = 0.3

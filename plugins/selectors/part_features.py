@@ -7,7 +7,8 @@ exposure to the outside, the paper's pairwise MLP's score of the part, distance 
 mass, the part's position in the largest other part's superquadric (outside it, like a handle, or
 inside, like a rim), and its attachment: how many separate contact patches it shares with the rest
 (a loop handle meets its body twice, a spout, lid or knob once) and how long those are against the
-part's size.
+part's size. A patch is a stretch of shared boundary, or, between separate surfaces of one mesh (a
+CAD handle piercing its body), where they touch (:mod:`.proximity_contacts`).
 """
 
 from __future__ import annotations
@@ -23,8 +24,9 @@ from gbc_framework.surface import edge_adjacency
 
 from .class_uncertainty import class_distribution
 from .features import axial_position, radial_position
+from .proximity_contacts import proximity_contacts
 
-PART_FEATURE_VERSION = 2
+PART_FEATURE_VERSION = 3
 HAND_WIDTH = 0.08
 """A palm's width (m): lengths are measured against it."""
 FINGER_GRIP = 0.02
@@ -88,7 +90,7 @@ def attachment(
     """(len(labels), 4): contact patches (boundaries of at least PATCH_SHARE of the part's), log of
     boundary length / √area (0 for a part with no boundary), neighbouring parts, and whether the
     part is a loop: two or more patches with one larger neighbour (a handle, not its body).
-    ``contacts`` (label, neighbour, length) add patches that share no edge (an experiment's)."""
+    ``contacts`` (label, neighbour, length) add patches that share no edge (:mod:`.proximity_contacts`)."""
     areas = np.bincount(face_labels, obj.mesh.area_faces, minlength=int(face_labels.max()) + 1)
     boundaries = part_boundaries(obj, face_labels)
     la, lb, _ = boundaries
@@ -170,7 +172,8 @@ def part_features(
     axial = axial_position(centroids, params[ref]) if n > 1 else np.zeros(n)
     com = np.linalg.norm(centroids - obj.center_of_mass, axis=1) / max(obj.torque_scale, 1e-9)
     log_width = np.log(s[:, 1] / FINGER_GRIP)
-    attach = attachment(obj, np.asarray(face_labels), [p.label for p in parts])
+    labels = np.asarray(face_labels)
+    attach = attachment(obj, labels, [p.label for p in parts], proximity_contacts(obj.mesh, labels))
     fit_error = np.array([f.chamfer_rel if f is not None and np.isfinite(f.chamfer_rel) else 0.1 for f in fits])
     return np.column_stack(
         [

@@ -1,6 +1,6 @@
-"""Contacts between parts on separate surfaces of one mesh, for the ranker variant "attachment by
-proximity" (selection_tried.py; tried, not shipped): CAD and PartNet models attach a handle or a
-bail by touching or piercing the body, with no shared edge, so edge-based attachment sees none.
+"""Contacts between parts on separate surfaces of one mesh, counted by the ranker's attachment
+features (:mod:`.part_features`): CAD and PartNet models attach a handle or a bail by touching or
+piercing the body, with no shared edge, so edge-based attachment sees none.
 
 The surface is sampled at random (seeded), about eight samples per CONTACT_GAP square; samples of
 two different surfaces closer than CONTACT_GAP are in contact. A part's contact samples split into
@@ -19,9 +19,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 
 from gbc_framework.parts import connected_labels
-from gbc_framework.records import ObjectModel
 from gbc_framework.surface import edge_adjacency
-from gbc_plugins.selectors.part_features import attachment
 
 CONTACT_GAP = 0.002
 """Surfaces closer than this (m) touch: a gap a finger cannot tell from a joint."""
@@ -119,7 +117,7 @@ def proximity_patches(mesh: trimesh.Trimesh, face_labels: np.ndarray) -> list[Co
     return patches
 
 
-def proximity_attachment(obj: ObjectModel, face_labels: np.ndarray, labels: list[int]) -> np.ndarray:
-    """The ranker's attachment features (:func:`attachment`) with these contacts counted as patches."""
-    contacts = [(p.label, p.neighbour, p.length) for p in proximity_patches(obj.mesh, face_labels)]
-    return attachment(obj, np.asarray(face_labels), labels, contacts)
+def proximity_contacts(mesh: trimesh.Trimesh, face_labels: np.ndarray) -> list[tuple[int, int, float]]:
+    """(part label, neighbour, length) of every patch of :func:`proximity_patches`: the extra
+    contacts :func:`.part_features.attachment` counts."""
+    return [(p.label, p.neighbour, p.length) for p in proximity_patches(mesh, face_labels)]
