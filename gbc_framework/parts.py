@@ -54,7 +54,12 @@ def principal_frame(centred: np.ndarray) -> np.ndarray:
     if len(centred) >= 2:
         _, _, vt = np.linalg.svd(centred, full_matrices=False)
         axes[: len(vt)] = vt
-    skew = ((centred @ axes.T) ** 3).sum(axis=0)
+    return _signed_frame(axes, ((centred @ axes.T) ** 3).sum(axis=0))
+
+
+def _signed_frame(axes: np.ndarray, skew: np.ndarray) -> np.ndarray:
+    """Rows ``axes`` turned to positive ``skew`` (third moments along them), made right-handed, as columns."""
+    axes = axes.copy()
     axes[skew < 0] *= -1.0
     if np.linalg.det(axes) < 0:
         axes[2] *= -1.0
@@ -74,11 +79,7 @@ def surface_frame(mesh) -> np.ndarray:
     centred = centres - w @ centres
     _, vectors = np.linalg.eigh((centred * w[:, None]).T @ centred)
     axes = vectors[:, ::-1].T  # rows: largest spread first
-    skew = (w[:, None] * (centred @ axes.T) ** 3).sum(axis=0)
-    axes[skew < 0] *= -1.0
-    if np.linalg.det(axes) < 0:
-        axes[2] *= -1.0
-    return axes.T
+    return _signed_frame(axes, (w[:, None] * (centred @ axes.T) ** 3).sum(axis=0))
 
 
 def parts_from_segmentation(obj: ObjectModel, seg: Segmentation) -> tuple[Part, ...]:

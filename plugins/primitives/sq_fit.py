@@ -275,7 +275,8 @@ def fit_superquadric(
     if len(pts) < 10:
         raise ValueError(f"only {len(pts)} points (at least 10 needed)")
     centre = pts.mean(axis=0)
-    local = pts - centre if frame is None else (pts - centre) @ np.asarray(frame, dtype=float)
+    frame = None if frame is None else np.asarray(frame, dtype=float)
+    local = pts - centre if frame is None else (pts - centre) @ frame
     scale = float(np.linalg.norm(local.max(axis=0) - local.min(axis=0)))
     if not scale > 0:
         raise ValueError("all points coincide")
@@ -367,8 +368,8 @@ def fit_superquadric(
     if frame is None:
         world[T] = world[T] * scale + centre
     else:
-        world[T] = np.asarray(frame, dtype=float) @ (world[T] * scale) + centre
-        world[R] = rotation_vector(np.asarray(frame, dtype=float) @ rotation_matrices(chosen[R]))
+        world[T] = frame @ (world[T] * scale) + centre
+        world[R] = rotation_vector(frame @ rotation_matrices(chosen[R]))
     dist = radial_distance(chosen, q) * scale
     return SQFit(
         params=world,
