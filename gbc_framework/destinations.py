@@ -13,19 +13,11 @@ import tempfile
 from pathlib import Path
 from typing import Callable, Iterable
 
-from .errors import GBCError
+from .errors import PathError
 
 
-class OutputError(GBCError):
+class OutputError(PathError):
     """An output path GBC will not write to (not a regular file, not a folder, not writable)."""
-
-    def __init__(self, path: object, problem: str):
-        self.path = str(path)
-        self.problem = problem
-        super().__init__(f"{self.path}: {problem}")
-
-    def __reduce__(self):  # pickled as its arguments: it crosses process pools whole
-        return type(self), (self.path, self.problem)
 
 
 def _kind(mode: int) -> str:

@@ -9,8 +9,8 @@ class GBCError(Exception):
     exit_code = 2
 
 
-class MeshError(GBCError):
-    """An input mesh that cannot be used (missing, unreadable, empty, NaN, too large)."""
+class PathError(GBCError):
+    """A file GBC cannot use, with what is wrong with it: ``path: problem``."""
 
     def __init__(self, path: object, problem: str):
         self.path = str(path)
@@ -19,6 +19,10 @@ class MeshError(GBCError):
 
     def __reduce__(self):  # pickled as its arguments: it crosses process pools whole
         return type(self), (self.path, self.problem)
+
+
+class MeshError(PathError):
+    """An input mesh that cannot be used (missing, unreadable, empty, NaN, too large)."""
 
 
 class ConfigError(GBCError):

@@ -88,3 +88,13 @@ def test_the_rankers_features_count_a_piercing_handle_as_a_loop():
     features = part_features(obj, labels, parts, fits, np.ones(2), np.zeros(2))
     assert features[1, NAMES.index("patches")] == 2 and features[1, NAMES.index("loop")] == 1.0
     assert features[0, NAMES.index("neighbours")] == 1 and features[0, NAMES.index("loop")] == 0.0
+
+
+def test_a_band_between_two_caps_of_one_surface_is_no_loop():
+    """A band between two caps of one closed surface has two contact patches, one with each cap: it
+    meets no part twice, so it is no loop (and neither cap is)."""
+    capsule = trimesh.creation.capsule(height=0.1, radius=0.02, count=[32, 32])
+    z = capsule.triangles_center[:, 2]
+    labels = np.digitize(z, [-0.02, 0.02]).astype(np.int64)  # bottom 0, band 1, top 2
+    attach = attachment(as_object(capsule), labels, [0, 1, 2])
+    assert attach[1, 0] == 2 and attach[:, 3].tolist() == [0.0, 0.0, 0.0]

@@ -16,9 +16,10 @@ def test_a_section_is_replaced_and_the_text_around_it_kept(tmp_path):
     path = tmp_path / "RESULTS.md"
     path.write_text("# R\n\nbefore\n<!-- a:begin -->\nold\n<!-- a:end -->\nafter\n")
     results_file.write_section(path, "a", "new")
-    assert path.read_text() == "# R\n\nbefore\n<!-- a:begin -->\nnew\n<!-- a:end -->\nafter\n"
+    a, b = results_file.digest("new"), results_file.digest("more")
+    assert path.read_text() == f"# R\n\nbefore\n<!-- a:begin -->\nnew\n<!-- a:written {a} -->\n<!-- a:end -->\nafter\n"
     results_file.write_section(path, "b", "more")
-    assert path.read_text().endswith("after\n\n<!-- b:begin -->\nmore\n<!-- b:end -->\n")
+    assert path.read_text().endswith(f"after\n\n<!-- b:begin -->\nmore\n<!-- b:written {b} -->\n<!-- b:end -->\n")
 
 
 def test_a_section_holding_another_is_not_overwritten(tmp_path):
@@ -38,3 +39,24 @@ def test_no_section_of_the_shipped_results_holds_another():
     for key in keys:
         begin = f"<!-- {key}:begin -->"
         assert ":begin -->" not in text[text.index(begin) + len(begin) : text.index(f"<!-- {key}:end -->")], key
+
+
+def test_a_section_edited_by_hand_since_its_write_is_not_overwritten(tmp_path):
+    """Hand-written notes inside a script's markers would be lost at its next --write."""
+    path = tmp_path / "RESULTS.md"
+    results_file.write_section(path, "a", "table\n")
+    results_file.write_section(path, "a", "new table\n")  # untouched since written: replaced
+    assert "new table" in path.read_text() and "\ntable" not in path.read_text().replace("new table", "")
+    edited = path.read_text().replace("new table\n", "new table\n\nA note on the table.\n")
+    path.write_text(edited)
+    with pytest.raises(SystemExit, match="section 'a' was edited by hand"):
+        results_file.write_section(path, "a", "newer table\n")
+    assert path.read_text() == edited
+
+
+def test_every_written_section_of_the_shipped_results_is_as_its_script_wrote_it():
+    text = results_file.RESULTS.read_text()
+    for key in re.findall(r"<!-- ([\w-]+):begin -->", text):
+        begin = f"<!-- {key}:begin -->"
+        old = text[text.index(begin) + len(begin) : text.index(f"<!-- {key}:end -->")]
+        assert results_file.section_problem(key, old) == "", key
