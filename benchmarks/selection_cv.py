@@ -52,7 +52,7 @@ from gbc_plugins.selectors.ranker_training import (  # noqa: E402
 )
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cv_scores import pct, right, tally  # noqa: E402
+from cv_scores import best_part, pct, right, tally, wrong_choice_lines  # noqa: E402
 from results_file import publish  # noqa: E402
 from selection_calibration import calibration_lines  # noqa: E402
 
@@ -262,9 +262,7 @@ def main(argv=None) -> int:
         "",
     ]
 
-    rows = {
-        "oracle (the best part of these segments)": tally(real, [s.parts[int(np.argmax(s.votes))].label for s in real])
-    }
+    rows = {"oracle (the best part of these segments)": tally(real, [best_part(s) for s in real])}
     for name in BASELINES:
         rows[f"`{name}`" + (" (the paper's pair MLP, trained on the catalogue only)" if name == "mlp" else "")] = tally(
             real, baseline_choices(real, name)
@@ -303,6 +301,7 @@ def main(argv=None) -> int:
             f"/{len(members)}"
         )
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
+    lines += wrong_choice_lines(real, {name: c for name, c in by_family.items() if name != "`mlp`"})
     lines += seed_spread_lines(real, real_feats, extra_feats, test_feats, by_family)
     lines += calibration_lines(real, real_feats, extra_feats, test_feats, five)
     lines += [

@@ -174,7 +174,7 @@ def main(argv=None) -> int:
         "|---|---:|" + "---:|" * len(names),
     ]
     for name, segs in inputs:
-        choices = [[s.parts[int(np.argmax(s.votes))].label for s in segs], ranker_choices(segs, models_by_family)]
+        choices = [[cv.best_part(s) for s in segs], ranker_choices(segs, models_by_family)]
         choices += [cv.baseline_choices(segs, b) for b in cv.BASELINES]
         parts = np.mean([len(s.parts) for s in segs])
         lines.append(f"| {name} | {parts:.1f} | " + " | ".join(cell(cv.tally(segs, c)) for c in choices) + " |")
