@@ -23,6 +23,7 @@ import argparse  # noqa: E402
 import dataclasses  # noqa: E402
 import hashlib  # noqa: E402
 import pickle  # noqa: E402
+import re  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
@@ -61,18 +62,31 @@ CACHE = HERE.parent / "build" / "selection-cv"
 SEEDS = (0, 1, 2)
 TRAINING_SEEDS = (0, 1, 2, 3)
 """Training seeds of the spread table (the shipped weights are seed 0's: the headline)."""
+CACHE_KEEP = 2
+"""Cached results kept per name: the current code's and the last one before it (a cache is 0.1–0.6 GB)."""
 SCHEMES = ("family-5fold", "leave-one-family-out", "leave-one-source-out")
 BASELINES = ("mlp", "largest", "most-elongated", "random")
 
 
 def cached(name: str, key: str, make):
-    """``make()``, pickled under build/selection-cv/NAME-KEY.pkl."""
+    """``make()``, pickled under build/selection-cv/NAME-KEY.pkl (written whole or not at all); of
+    NAME's files for other keys (older code), only the newest CACHE_KEEP − 1 are kept."""
     CACHE.mkdir(parents=True, exist_ok=True)
     path = CACHE / f"{name}-{hashlib.sha1(key.encode()).hexdigest()[:12]}.pkl"
     if path.exists():
         return pickle.loads(path.read_bytes())
     value = make()
-    path.write_bytes(pickle.dumps(value))
+    partial = path.with_suffix(".partial")
+    partial.write_bytes(pickle.dumps(value))
+    partial.replace(path)
+    same_name = re.compile(rf"{re.escape(name)}-[0-9a-f]{{12}}\.pkl")
+    older = sorted(
+        (p for p in CACHE.iterdir() if same_name.fullmatch(p.name) and p != path),
+        key=lambda p: p.stat().st_mtime,
+        reverse=True,
+    )
+    for stale in older[CACHE_KEEP - 1 :]:
+        stale.unlink(missing_ok=True)
     return value
 
 
