@@ -7,9 +7,14 @@ import numpy as np
 from selection import score  # Table I's verdict, as booleans
 
 
+def covers_of(seg, label: int) -> tuple[str, ...]:
+    """The labelled parts that choosing part ``label`` of a segmented real object takes in."""
+    return seg.covers[[p.label for p in seg.parts].index(label)]
+
+
 def verdict(seg, label: int) -> dict[str, bool]:
     """Table I verdict of choosing part ``label`` on a segmented real object."""
-    return score(seg.item.entry, list(seg.covers[[p.label for p in seg.parts].index(label)]))
+    return score(seg.item.entry, list(covers_of(seg, label)))
 
 
 def right(seg, label: int) -> bool:
@@ -44,7 +49,7 @@ def best_part(seg) -> int:
 
 def covered(seg, label: int) -> str:
     """What choosing part ``label`` of a segmented real object takes in: its labelled parts, or none."""
-    names = seg.covers[[p.label for p in seg.parts].index(label)]
+    names = covers_of(seg, label)
     return " + ".join(names) if names else "no labelled part"
 
 

@@ -32,7 +32,7 @@ from gbc_plugins.selectors.labelled import LabelledObject, read_labels  # noqa: 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from results_file import publish  # noqa: E402
 from selection import score  # noqa: E402
-from selection_cv import labelled_objects_arguments  # noqa: E402
+from selection_cv import labelled_command, labelled_objects_arguments  # noqa: E402
 
 MESHES = Path(__file__).resolve().parent.parent / "build" / "input-form"
 FORMS = ("as given", "faces shuffled", "STL")
@@ -91,8 +91,7 @@ def main(argv=None) -> int:
     ]
     lines += ["", "Objects whose verdict depends on the form: " + ("; ".join(differ) if differ else "none") + "."]
     lines += ["", f"({time.perf_counter() - start:.0f} s)"]
-    labels = " ".join(map(str, args.labels))
-    command = f"Command: `.venv/bin/python benchmarks/input_form.py {labels} --write`."
+    command = labelled_command("input_form.py", args.labels)
     publish("input-form", "\n".join(lines) + "\n", args.write, command)
     return 0
 

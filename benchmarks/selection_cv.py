@@ -249,6 +249,11 @@ def choices_of(model, feats, settings: TrainingSettings = SHIPPED) -> list[int]:
     return [f.labels[int(np.argmax(ranked_scores(model, f, settings)))] for f in feats]
 
 
+def labelled_command(script: str, labels) -> str:
+    """The heading of a labelled-objects benchmark's section: the command that writes it."""
+    return f"Command: `.venv/bin/python benchmarks/{script} {' '.join(map(str, labels))} --write`."
+
+
 def labelled_objects_arguments(doc: str, argv=None) -> argparse.Namespace:
     """The command line the selection benchmarks share: labels files, --workers, --write."""
     ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -345,7 +350,7 @@ def main(argv=None) -> int:
         f"bit: {'yes' if same else 'no'}.",
         f"({time.perf_counter() - start:.0f} s)",
     ]
-    command = f"Command: `.venv/bin/python benchmarks/selection_cv.py {' '.join(map(str, args.labels))} --write`."
+    command = labelled_command("selection_cv.py", args.labels)
     publish("selection-cv", "\n".join(lines) + "\n", args.write, command)
     return 0 if headline else 1
 

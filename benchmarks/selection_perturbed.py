@@ -179,8 +179,7 @@ def main(argv=None) -> int:
         parts = np.mean([len(s.parts) for s in segs])
         lines.append(f"| {name} | {parts:.1f} | " + " | ".join(cell(cv.tally(segs, c)) for c in choices) + " |")
     lines += ["", f"({time.perf_counter() - start:.0f} s)"]
-    labels = " ".join(map(str, args.labels))
-    command = f"Command: `.venv/bin/python benchmarks/selection_perturbed.py {labels} --write`."
+    command = cv.labelled_command("selection_perturbed.py", args.labels)
     publish("selection-perturbed", "\n".join(lines) + "\n", args.write, command)
     return 0
 

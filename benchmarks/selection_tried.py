@@ -59,6 +59,7 @@ from selection_cv import (  # noqa: E402
     catalogue_key,
     choices_of,
     cross_validate,
+    labelled_command,
     labelled_objects_arguments,
     pct,
     run_time_features,
@@ -358,7 +359,7 @@ def main(argv=None) -> int:
     lines += stability_table(real, real_base, catalogue_base, real_test)
     lines += unseen_templates_table(extra, run_time_features(extra, args.workers))
     lines += ["", f"The shipped settings' headline: AO {pct(headline['AO'])}. ({time.perf_counter() - start:.0f} s)"]
-    command = f"Command: `.venv/bin/python benchmarks/selection_tried.py {' '.join(map(str, args.labels))} --write`."
+    command = labelled_command("selection_tried.py", args.labels)
     publish("selection-tried", "\n".join(lines) + "\n", args.write, command)
     return 0
 
