@@ -1,16 +1,18 @@
 """Grouped cross-validation of the grasp-part selectors on real labelled objects (issue 21).
 
     .venv/bin/python benchmarks/selection_cv.py ../shared/data/objects/labels.json \
-        ../shared/data/objects2/labels.json [--write]
+        ../shared/data/objects2/labels.json [--write | --seeds 3,4,5]
 
 Every object is segmented and fitted by the default stages with pipeline seeds 0-2 (cached in
-build/selection-cv/). A trained selector is scored on an object only by a model that never saw that
-object's family (all mugs, cups, tankards, kettles and pitchers are one family; :mod:`labelled`'s
-FAMILIES) nor, in the second scheme, its source data set: grouped 5-fold by family (the headline),
-leave-one-family-out and leave-one-source-out. The segmented catalogue is training data in every
-fold. Baselines run on the same segments and fits. AO / CO-MP / CO-ALO as in Table I, counted over
-objects × seeds, per family under every scheme, and for four training seeds (the spread a
-difference between two settings must exceed).
+build/selection-cv/); ``--seeds`` draws every fit afresh with other seeds (printed, not written: the
+settings were chosen on seeds 0-2, so only other seeds measure them without that choice). A
+trained selector is scored on an object only by a model that never saw that object's family (all
+mugs, cups, tankards, kettles and pitchers are one family; :mod:`labelled`'s FAMILIES) nor, in the
+second scheme, its source data set: grouped 5-fold by family (the headline), leave-one-family-out
+and leave-one-source-out. The segmented catalogue is training data in every fold. Baselines run on
+the same segments and fits. AO / CO-MP / CO-ALO as in Table I, counted over objects × seeds, per
+family under every scheme, and for four training seeds (the spread a difference between two
+settings must exceed).
 """
 
 from __future__ import annotations
@@ -187,10 +189,11 @@ def catalogue_key() -> str:
     ).hexdigest()
 
 
-def segmented(items, workers: int) -> tuple[list, list]:
+def segmented(items, workers: int, seeds: tuple[int, ...] = SEEDS) -> tuple[list, list]:
     """The real objects (every pipeline seed) and the catalogue, segmented and fitted (cached)."""
     key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
-    real = cached("real", key, lambda: segment_all(items, SEEDS, workers, views=FIT_VIEWS))
+    key += "" if seeds == SEEDS else f"|seeds {seeds}"
+    real = cached("real", key, lambda: segment_all(items, seeds, workers, views=FIT_VIEWS))
     catalogue = cached(
         "catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(workers, views=FIT_VIEWS)
     )
@@ -254,27 +257,38 @@ def labelled_command(script: str, labels) -> str:
     return f"Command: `.venv/bin/python benchmarks/{script} {' '.join(map(str, labels))} --write`."
 
 
-def labelled_objects_arguments(doc: str, argv=None) -> argparse.Namespace:
-    """The command line the selection benchmarks share: labels files, --workers, --write."""
+def labelled_objects_arguments(doc: str, argv=None, seeds: bool = False) -> argparse.Namespace:
+    """The command line the selection benchmarks share: labels files, --workers, --write (and, with
+    ``seeds``, --seeds: other pipeline seeds, a fresh draw of every fit, printed but never written)."""
     ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("labels", nargs="+", type=Path)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--write", action="store_true", help="write the tables into benchmarks/RESULTS.md")
-    return ap.parse_args(argv)
+    if seeds:
+        ap.add_argument(
+            "--seeds",
+            type=lambda text: tuple(int(s) for s in text.split(",")),
+            default=SEEDS,
+            help=f"pipeline seeds, comma-separated (default {','.join(map(str, SEEDS))}, the headline's)",
+        )
+    args = ap.parse_args(argv)
+    if seeds and args.write and args.seeds != SEEDS:
+        ap.error(f"--write is for the headline's pipeline seeds {','.join(map(str, SEEDS))}; print other seeds' tables")
+    return args
 
 
 def main(argv=None) -> int:
-    args = labelled_objects_arguments(__doc__, argv)
+    args = labelled_objects_arguments(__doc__, argv, seeds=True)
     start = time.perf_counter()
     items = read_labels(args.labels)
-    real, catalogue = segmented(items, args.workers)
+    real, catalogue = segmented(items, args.workers, args.seeds)
     real_feats, extra_feats = featurise(real, SHIPPED), featurise(catalogue, SHIPPED)
     test_feats = run_time_features(real, args.workers)  # what the selector sees: its own second fits
     families = Counter(i.family for i in items)
     head = [
         f"{len(items)} real objects ({len(families)} families: "
         + ", ".join(f"{f} {n}" for f, n in families.most_common())
-        + f") × pipeline seeds {', '.join(map(str, SEEDS))}; "
+        + f") × pipeline seeds {', '.join(map(str, args.seeds))}; "
         f"{len(catalogue)} segmented catalogue objects in every training fold. A part some segmentation lets be "
         "chosen exists on "
         f"{sum(s.answerable for s in real)} of {len(real)} object-seeds (the oracle row).",
