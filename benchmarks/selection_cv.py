@@ -191,8 +191,7 @@ def catalogue_key() -> str:
 
 def segmented(items, workers: int, seeds: tuple[int, ...] = SEEDS) -> tuple[list, list]:
     """The real objects (every pipeline seed) and the catalogue, segmented and fitted (cached)."""
-    key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
-    key += "" if seeds == SEEDS else f"|seeds {seeds}"
+    key = source_key() + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items) + f"|seeds {seeds}"
     real = cached("real", key, lambda: segment_all(items, seeds, workers, views=FIT_VIEWS))
     catalogue = cached(
         "catalogue", source_key() + catalogue_key(), lambda: segment_catalogue_all(workers, views=FIT_VIEWS)
