@@ -150,7 +150,8 @@ def main(argv=None) -> int:
     ap.add_argument("--param", nargs="*", default=[], metavar="KEY=VALUE", help="more mujoco params (YAML values)")
     ap.add_argument("--write", action="store_true")
     args = ap.parse_args(argv)
-    tmp = Path(tempfile.mkdtemp(prefix="gbc-check-"))
+    scratch = tempfile.TemporaryDirectory(prefix="gbc-check-")  # removed when main returns
+    tmp = Path(scratch.name)
     found = [o for o in objects(Path(args.shared), tmp) if not args.only or o[0] in args.only]
     extra = tuple((k, yaml.safe_load(v)) for k, _, v in (item.partition("=") for item in args.param))
     jobs = [(h, n, p, up, args.grasps, args.shake, extra) for h in args.hands for n, p, up in found]

@@ -133,7 +133,8 @@ def main(argv=None) -> int:
     from gbc_plugins.selectors.catalogue import TEMPLATES
     from gbc_plugins.selectors.catalogue_objects import object_mesh
 
-    tmp = Path(tempfile.mkdtemp(prefix="gbc-hands-"))
+    scratch = tempfile.TemporaryDirectory(prefix="gbc-hands-")  # removed when main returns
+    tmp = Path(scratch.name)
     objects = []
     for name in GENERATED:
         path = tmp / f"{name}.ply"

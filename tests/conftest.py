@@ -1,15 +1,20 @@
 """Shared fixtures. Entry-point autoloading is off for the whole suite, so plugins installed on the
 machine cannot leak into the tests; tests of entry points turn it back on explicitly. The hands'
-reach-map cache goes to a fresh folder of the session, never the user's."""
+reach-map cache goes to a fresh folder of the session, never the user's, removed when the process ends
+(each xdist worker has its own)."""
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
 os.environ["GBC_DISABLE_PLUGIN_AUTOLOAD"] = "1"
-os.environ["GBC_CACHE_DIR"] = tempfile.mkdtemp(prefix="gbc-test-cache-")
+_SESSION_CACHE = tempfile.mkdtemp(prefix="gbc-test-cache-")
+os.environ["GBC_CACHE_DIR"] = _SESSION_CACHE
+atexit.register(shutil.rmtree, _SESSION_CACHE, ignore_errors=True)
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
