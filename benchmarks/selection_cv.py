@@ -199,30 +199,36 @@ def segmented(items, workers: int, seeds: tuple[int, ...] = SEEDS) -> tuple[list
     return real, catalogue
 
 
-def second_fits_of(seg) -> tuple:
-    """The second fits the shipped selector makes of one object's parts at run time (its own method)."""
+def run_time_fits_of(seg) -> tuple:
+    """The fits the shipped selector makes of one object's parts at run time besides the pipeline's
+    (its own method): its second fits, and its redraws with theirs."""
     if "ranker" not in _SELECTOR:
         _SELECTOR["ranker"] = RankerSelector(RankerParams())
     ctx = RunContext(seg.seed, np.random.default_rng(0), "selector")
-    (second,) = _SELECTOR["ranker"].second_fits(seg.obj, seg.parts, seg.primitives, ctx)
-    return second
+    return tuple(_SELECTOR["ranker"].fits(seg.obj, seg.parts, seg.primitives, ctx)[1:])
 
 
 _SELECTOR: dict = {}
 """The shipped ranker, built once per process."""
 
 
-def second_fits_all(real, workers: int) -> list:
-    """The second fits the selector would make of every real object's parts (cached)."""
-    key = source_key() + "".join(f"{s.item.name}:{s.seed}" for s in real)
+def run_time_fits_key() -> str:
+    """What the selector's own fits depend on besides the segmentations: its code and defaults."""
+    selectors = HERE.parent / "plugins" / "selectors"
+    return hashlib.sha1((selectors / "ranker.py").read_bytes() + repr(RankerParams()).encode()).hexdigest()
+
+
+def run_time_fits_all(real, workers: int) -> list:
+    """The fits the selector would make of every real object's parts (cached)."""
+    key = source_key() + run_time_fits_key() + "".join(f"{s.item.name}:{s.seed}" for s in real)
     with ProcessPoolExecutor(workers) as pool:
-        return cached("second-fits", key, lambda: list(pool.map(second_fits_of, real, chunksize=1)))
+        return cached("run-time-fits", key, lambda: list(pool.map(run_time_fits_of, real, chunksize=1)))
 
 
 def run_time_features(real, workers: int) -> list:
-    """The real objects' features under their fits and the second fits the selector would make (cached)."""
-    second = second_fits_all(real, workers)
-    return featurise([dataclasses.replace(s, views=(v,)) for s, v in zip(real, second)], SHIPPED, fragments=True)
+    """The real objects' features under their fits and the fits the selector would add (cached)."""
+    extra = run_time_fits_all(real, workers)
+    return featurise([dataclasses.replace(s, views=v) for s, v in zip(real, extra)], SHIPPED, fragments=True)
 
 
 def seed_spread_lines(real, real_feats, extra_feats, test_feats, seed_zero: dict[str, list[int]]) -> list[str]:
@@ -282,7 +288,7 @@ def main(argv=None) -> int:
     items = read_labels(args.labels)
     real, catalogue = segmented(items, args.workers, args.seeds)
     real_feats, extra_feats = featurise(real, SHIPPED), featurise(catalogue, SHIPPED)
-    test_feats = run_time_features(real, args.workers)  # what the selector sees: its own second fits
+    test_feats = run_time_features(real, args.workers)  # what the selector sees: its own fits too
     families = Counter(i.family for i in items)
     head = [
         f"{len(items)} real objects ({len(families)} families: "

@@ -112,17 +112,22 @@ def separate_pieces(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray,
 
 
 def segmented_copy(job: tuple):
-    """One perturbed object segmented and fitted as the pipeline would, with the ranker's second fits."""
+    """One perturbed object segmented and fitted as the pipeline would, with the ranker's own fits."""
     item, kind, amount, segments = job
     seg = segment_labelled(perturbed_item(item, kind, amount, segments), SEED)
-    return dataclasses.replace(seg, views=(cv.second_fits_of(seg),))
+    return dataclasses.replace(seg, views=cv.run_time_fits_of(seg))
 
 
 def perturbed_segments(items, kind: str, amount: float, workers: int, segments: dict | None = None) -> list:
     """Every object's perturbed copy, segmented and fitted (cached; the seed is part of the key, since
     it draws the noise and seeds the pipeline); ``segments`` gives the "pieces" copies each object's
     own segmentation (per input face, by name)."""
-    key = cv.source_key() + f"{kind}{amount}seed{SEED}" + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
+    key = (
+        cv.source_key()
+        + cv.run_time_fits_key()
+        + f"{kind}{amount}seed{SEED}"
+        + "|".join(f"{i.name}:{i.path.stat().st_size}" for i in items)
+    )
 
     def make() -> list:
         with ProcessPoolExecutor(workers) as pool:
@@ -154,8 +159,8 @@ def main(argv=None) -> int:
     for test, model in cv.fold_models(real, real_feats, extra_feats, SHIPPED, "family-5fold"):
         models_by_family.update({real[k].item.family: model for k in np.flatnonzero(test)})
     clean = [
-        dataclasses.replace(s, views=(second,))
-        for s, second in zip(real, cv.second_fits_all(real, args.workers))
+        dataclasses.replace(s, views=extra)
+        for s, extra in zip(real, cv.run_time_fits_all(real, args.workers))
         if s.seed == SEED
     ]
     inputs = [("the objects as they are", clean)]

@@ -323,7 +323,7 @@ def main(argv=None) -> int:
         lambda: segment_catalogue_all(args.workers, templates=EXTRA_TEMPLATES, views=FIT_VIEWS),
     )
     real_base, catalogue_base, extra_base = (featurise(s, SHIPPED) for s in (real, catalogue, extra))
-    real_test = run_time_features(real, args.workers)  # what the selector sees: its own second fits
+    real_test = run_time_features(real, args.workers)  # what the selector sees: its own fits too
     lines = [
         f"{len(items)} real objects × pipeline seeds {', '.join(map(str, SEEDS))}, as in the headline table; "
         f"each cell is AO / CO most people / CO at least one in object-seeds (of 147 / 30 / 30), for training seeds "

@@ -65,7 +65,7 @@ def test_the_ranker_ranks_by_the_mean_score_over_both_fits_and_says_which_parts_
     face_labels = np.zeros(len(obj.mesh.faces), dtype=np.int64)
     for p in parts:
         face_labels[p.face_ids] = p.label
-    ranker = RankerSelector(RankerParams())
+    ranker = RankerSelector(RankerParams(fit_draws=1))  # the pipeline's draw alone (tests/test_fit_draws.py: more)
     sel = ranker.select(obj, parts, fits, RunContext(0, np.random.default_rng(2), "selector"))
     assert sel.info["second_fits"] == [parts[0].label]
     second = refit_reaching(view_fitter(FIT_VIEWS[0]), obj, parts, fits, RunContext(0, None, "selector"))
@@ -74,7 +74,7 @@ def test_the_ranker_ranks_by_the_mean_score_over_both_fits_and_says_which_parts_
     )
     expected = softmax((weights.scores(features[0]) + weights.scores(features[1])) / 2 / weights.temperature)
     assert [sel.scores[p.label] for p in competing] == pytest.approx(expected.tolist(), abs=1e-12)
-    alone = RankerSelector(RankerParams(second_fits=False)).select(
+    alone = RankerSelector(RankerParams(second_fits=False, fit_draws=1)).select(
         obj, parts, fits, RunContext(0, np.random.default_rng(2), "selector")
     )
     assert alone.info["second_fits"] == []

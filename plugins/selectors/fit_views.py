@@ -58,21 +58,59 @@ def refit_reaching(
     parts: Sequence[Part],
     primitives: Sequence[Primitive],
     ctx: RunContext,
+    draw: int = 0,
 ) -> tuple[Primitive, ...]:
     """``primitives`` with the fit of every one of ``parts`` that reaches past its vertices made
-    again by ``fitter``. Each refit has its own generator (the run's seed, the part's label), so a
-    part's second fit does not depend on which others were fitted again; a refit that fails keeps
-    the first fit, and its warning goes to ``ctx``."""
+    again by ``fitter``. Each refit has its own generator (the run's seed, the part's label and, past
+    the first, the ``draw``), so a part's second fit does not depend on which others were fitted
+    again; a refit that fails keeps the first fit, and its warning goes to ``ctx``."""
+    by_label = {p.part_label: p for p in primitives}
+    reaching = [part for part in parts if part.label in by_label and reaches_past(obj, part, by_label[part.label])]
+    return refit(fitter, obj, reaching, primitives, ctx, (5, draw), "second fit")
+
+
+def redraw(
+    fitter: PrimitiveFitter,
+    obj: ObjectModel,
+    parts: Sequence[Part],
+    primitives: Sequence[Primitive],
+    ctx: RunContext,
+    draw: int,
+) -> tuple[Primitive, ...]:
+    """``primitives`` with every one of ``parts`` fitted again by ``fitter`` on another random draw
+    of its points (generator: the run's seed, the ``draw``, the part's label): how much a part's
+    features hang on the one draw the pipeline made. A redraw by another method than the first fit's
+    (a pipeline with other primitives) is not kept."""
+    return refit(fitter, obj, parts, primitives, ctx, (6, draw), f"draw {draw}", same_method=True)
+
+
+def refit(
+    fitter: PrimitiveFitter,
+    obj: ObjectModel,
+    parts: Sequence[Part],
+    primitives: Sequence[Primitive],
+    ctx: RunContext,
+    stream: tuple[int, int],
+    what: str,
+    same_method: bool = False,
+) -> tuple[Primitive, ...]:
+    """``primitives`` with each of ``parts`` fitted again by ``fitter``, each with its own generator
+    (the run's seed, ``stream``, the part's label; a stream's draw 0 leaves the draw out); a refit
+    that fails (or, with ``same_method``, comes from another method) keeps the first fit, and its
+    warning goes to ``ctx`` prefixed with ``what``."""
+    kind, draw = stream
     by_label = {p.part_label: p for p in primitives}
     again = {}
     for part in parts:
-        fit = by_label.get(part.label)
-        if fit is None or not reaches_past(obj, part, fit):
+        first = by_label.get(part.label)
+        if first is None:
             continue
-        own = RunContext(ctx.seed, np.random.default_rng([ctx.seed, 5, part.label]), "primitives")
-        refit = list(fitter.fit(obj, [part], own))
+        key = [ctx.seed, kind, part.label] if draw == 0 else [ctx.seed, kind, part.label, draw]
+        own = RunContext(ctx.seed, np.random.default_rng(key), "primitives")
+        fitted = list(fitter.fit(obj, [part], own))
         for warning in own.warnings:
-            ctx.warn(f"second fit: {warning}")
-        if len(refit) == 1 and refit[0].part_label == part.label and refit[0].kind != "unknown":
-            again[part.label] = refit[0]
+            ctx.warn(f"{what}: {warning}")
+        usable = len(fitted) == 1 and fitted[0].part_label == part.label and fitted[0].kind != "unknown"
+        if usable and (not same_method or fitted[0].method == first.method):
+            again[part.label] = fitted[0]
     return tuple(again.get(p.part_label, p) for p in primitives)

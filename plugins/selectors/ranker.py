@@ -4,7 +4,8 @@ ranked by the probability, a softmax over the object's parts, that people grasp 
 
 Parts below ``min_area_fraction`` of the surface (scan debris) do not compete. Weights trained on
 second fits too (fits kept within their points) rank each competing part by its mean score over its
-fit and a second one, made only where its fit reaches past its points (:mod:`.fit_views`). Parts that
+fit and a second one, made only where its fit reaches past its points (:mod:`.fit_views`), over
+``fit_draws`` random draws of the fits' points, so that a choice does not hang on one draw. Parts that
 lie on a larger neighbour's model (:mod:`.surface_fragments`: patches a noisy scan cut from a wall)
 are passed over: they get no probability and come last in the selection's ``ranking``, which lists
 the competing parts best first for stages that fall back to the next part when the first cannot be
@@ -25,7 +26,7 @@ from gbc_framework.exposure import exposures
 from gbc_framework.records import ObjectModel, Part, Primitive, Selection
 from gbc_framework.stages import RunContext
 
-from .fit_views import refit_reaching, view_fitter
+from .fit_views import redraw, refit_reaching, view_fitter
 from .mlp import MLPParams, MLPSelector
 from .part_features import part_features
 from .ranker_model import RankerWeights, load_weights, softmax
@@ -40,6 +41,10 @@ class RankerParams(PluginParams):
     second_fits: bool = True
     """with weights trained on second fits: fit again the competing parts whose fit reaches past their points, and
     rank by the mean score over both fits (false: the pipeline's fits alone)"""
+    fit_draws: int = Field(3, ge=1, le=10)
+    """random draws of every competing part's fit (the first is the pipeline's, the others the default primitives
+    stage's on other points), each with its second fits; parts are ranked by their mean score over all (1: the
+    pipeline's draw alone)"""
     pass_over_fragments: bool = True
     """parts that lie on the model of a larger neighbour they share a boundary with (pieces of its surface) are not
     ranked"""
@@ -107,14 +112,25 @@ class RankerSelector:
             self.refitters = [view_fitter(view) for view in views]
         except (ValueError, TypeError, GBCError) as exc:
             raise GBCError(f"ranker weights {params.weights or 'shipped'}: unusable fit_views ({exc})") from None
+        self.redrawer = view_fitter({})
 
     def second_fits(
-        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext, draw: int = 0
     ) -> list[tuple[Primitive, ...]]:
         """The primitives under each second fit the weights were trained on: the competing parts whose
         fit reaches past their points fitted again (none with ``second_fits: false``)."""
         competing = competing_parts(parts, self.params.min_area_fraction)
-        return [refit_reaching(fitter, obj, competing, primitives, ctx) for fitter in self.refitters]
+        return [refit_reaching(fitter, obj, competing, primitives, ctx, draw) for fitter in self.refitters]
+
+    def fits(
+        self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
+    ) -> list[tuple[Primitive, ...]]:
+        """Every fit the parts are scored under: the pipeline's, then ``fit_draws`` − 1 redraws of the
+        competing parts, each followed by its second fits."""
+        competing = competing_parts(parts, self.params.min_area_fraction)
+        draws = [tuple(primitives)]
+        draws += [redraw(self.redrawer, obj, competing, primitives, ctx, d) for d in range(1, self.params.fit_draws)]
+        return [fit for d, drawn in enumerate(draws) for fit in (drawn, *self.second_fits(obj, parts, drawn, ctx, d))]
 
     def select(
         self, obj: ObjectModel, parts: Sequence[Part], primitives: Sequence[Primitive], ctx: RunContext
@@ -122,7 +138,7 @@ class RankerSelector:
         face_labels = np.empty(len(obj.mesh.faces), dtype=np.int64)
         for p in parts:
             face_labels[p.face_ids] = p.label
-        fits = [primitives, *self.second_fits(obj, parts, primitives, ctx)]
+        fits = self.fits(obj, parts, primitives, ctx)
         competing, features = competing_features_of_fits(
             obj, face_labels, parts, fits, ctx.rng, self.params.min_area_fraction, self.pair_selector
         )
@@ -136,11 +152,13 @@ class RankerSelector:
         fallbacks = passed_over_order(competing, scores, fragments)
         table = {p.label: 0.0 for p in parts}
         table.update(dict(ranking))
-        refitted = sorted({p.part_label for fit in fits[1:] for p, q in zip(fit, primitives) if p is not q})
+        per_draw = len(fits) // self.params.fit_draws
+        refitted = sorted({p.part_label for fit in fits[1:per_draw] for p, q in zip(fit, primitives) if p is not q})
         info = {
             "competing": [p.label for p in competing],
             "ranking": [[label, round(prob, 4)] for label, prob in ranking],
             "second_fits": refitted,
+            "fit_draws": self.params.fit_draws,
             "surface_fragments": {str(k): v for k, v in sorted(fragments.items())},
         }
         ordered = (*(label for label, _ in ranking), *fallbacks)
