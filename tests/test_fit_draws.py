@@ -8,12 +8,10 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
+from two_bodies import two_body_object
 
-from gbc_framework.meshio import object_from_mesh
-from gbc_framework.parts import parts_from_segmentation
-from gbc_framework.records import Segmentation
 from gbc_framework.stages import RunContext
-from gbc_plugins.primitives.superquadric import SuperquadricFitter, SuperquadricParams
+from gbc_plugins.primitives.superquadric import SuperquadricParams
 from gbc_plugins.selectors.fit_views import redraw, view_fitter
 from gbc_plugins.selectors.ranker import RankerParams, RankerSelector, competing_features_of_fits
 from gbc_plugins.selectors.ranker_model import load_weights, softmax
@@ -26,13 +24,7 @@ def _mug_like():
     handle = trimesh.creation.torus(major_radius=0.03, minor_radius=0.007, major_sections=64, minor_sections=24)
     handle.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
     handle.apply_translation([0.075, 0.0, 0.0])
-    obj = object_from_mesh(trimesh.util.concatenate([body, handle]), "mug.stl", bodies="all")
-    labels = np.r_[np.zeros(len(body.faces), dtype=int), np.ones(len(handle.faces), dtype=int)]
-    parts = parts_from_segmentation(obj, Segmentation(labels, "test"))
-    fits = SuperquadricFitter(SuperquadricParams()).fit(
-        obj, parts, RunContext(0, np.random.default_rng(1), "primitives")
-    )
-    return obj, parts, fits
+    return two_body_object(body, handle, "mug.stl")
 
 
 def test_a_redraw_fits_every_part_again_on_other_points_and_is_reproducible():

@@ -6,13 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import trimesh
+from two_bodies import two_body_object
 
 from gbc_framework.errors import GBCError
-from gbc_framework.meshio import object_from_mesh
-from gbc_framework.parts import parts_from_segmentation
-from gbc_framework.records import Segmentation
 from gbc_framework.stages import RunContext
-from gbc_plugins.primitives.superquadric import SuperquadricFitter, SuperquadricParams
 from gbc_plugins.selectors.fit_views import FIT_VIEWS, reaches_past, refit_reaching, view_fitter
 from gbc_plugins.selectors.ranker import RankerParams, RankerSelector, competing_features_of_fits
 from gbc_plugins.selectors.ranker_model import RankerWeights, load_weights, softmax
@@ -27,13 +24,7 @@ def _blade_and_handle():
     blade.vertices = vertices
     handle = trimesh.creation.box(extents=[0.1, 0.02, 0.02]).subdivide().subdivide()
     handle.apply_translation([-0.14, 0.0, 0.0])
-    obj = object_from_mesh(trimesh.util.concatenate([blade, handle]), "knife.stl", bodies="all")
-    labels = np.r_[np.zeros(len(blade.faces), dtype=int), np.ones(len(handle.faces), dtype=int)]
-    parts = parts_from_segmentation(obj, Segmentation(labels, "test"))
-    fits = SuperquadricFitter(SuperquadricParams()).fit(
-        obj, parts, RunContext(0, np.random.default_rng(1), "primitives")
-    )
-    return obj, parts, fits
+    return two_body_object(blade, handle, "knife.stl")
 
 
 def test_only_a_fit_that_reaches_past_its_part_is_made_again_and_within_it():
