@@ -4,6 +4,8 @@ older code left are pruned so that repeated runs do not fill the disk."""
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 sys.path.insert(0, str(BENCHMARKS))
 import selection_cv  # noqa: E402
@@ -36,8 +38,6 @@ def test_a_cached_result_is_made_once_and_only_the_newest_keys_are_kept(tmp_path
 def test_other_pipeline_seeds_are_cached_apart_and_never_written(tmp_path, monkeypatch):
     """``--seeds`` is a fresh draw of every fit: its segmentations get their own cache key, and its
     tables cannot replace the headline's, which were made (and chosen on) seeds 0-2."""
-    import pytest
-
     monkeypatch.setattr(selection_cv, "CACHE", tmp_path)
     made = []
     monkeypatch.setattr(selection_cv, "segment_all", lambda items, seeds, workers, views: made.append(seeds) or [])

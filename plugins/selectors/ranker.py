@@ -152,8 +152,8 @@ class RankerSelector:
         fallbacks = passed_over_order(competing, scores, fragments)
         table = {p.label: 0.0 for p in parts}
         table.update(dict(ranking))
-        per_draw = len(fits) // self.params.fit_draws
-        refitted = sorted({p.part_label for fit in fits[1:per_draw] for p, q in zip(fit, primitives) if p is not q})
+        first_draw = fits[1 : 1 + len(self.refitters)]  # the pipeline's draw's second fits
+        refitted = sorted({p.part_label for fit in first_draw for p, q in zip(fit, primitives) if p is not q})
         info = {
             "competing": [p.label for p in competing],
             "ranking": [[label, round(prob, 4)] for label, prob in ranking],
